@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.22)
+project(coman VERSION 0.1.0 LANGUAGES CXX)
+
+# COMAN compliant-humanoid control stack.  One build for the C++ libraries, the daemon,
+# the Python extension (driven by scikit-build-core from python/pyproject.toml), the
+# GoogleTest tests and the Google Benchmark targets.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(COMAN_WERROR "Treat warnings as errors (on in CI)" OFF)
+option(COMAN_BUILD_TESTS "Build the GoogleTest tests" ON)
+option(COMAN_BUILD_BENCH "Build the Google Benchmark targets" ON)
+option(COMAN_BUILD_PYTHON "Build the pybind11 extension" ON)
+
+add_compile_options(-Wall -Wextra)
+if(COMAN_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(urdfdom REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+add_subdirectory(cpp/core)
+
+if(COMAN_BUILD_PYTHON)
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  add_subdirectory(python/bindings)
+endif()
+
+if(COMAN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests/cpp)
+endif()
+
+if(COMAN_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,56 @@
+// Flexible-joint (series-elastic) model of one walking phase, paper eqs. (1)-(4):
+//   M(q) qdd + N qd + C(q, qd) qd + S^T P (S q - theta) = tau_g(q)       (1), (3)
+//   J thdd + D thd - P S q + P theta = K_VT V                           (2), (4)
+// S (drives x link DOF) assigns drives to joints: a permutation in single support, the
+// over-actuation matrix S_m of eq. (5) (two drives per joint) in double support.  The
+// motor vectors are always in the robot's drive order (LA LK LH RH RK RA).
+#pragma once
+
+#include "coman/core/coman_config.hpp"
+#include "coman/core/planar_dynamics.hpp"
+#include "coman/core/planar_model.hpp"
+
+namespace coman {
+
+enum class Phase { DS = 0, LSS = 1, RSS = 2 };
+const char* phase_name(Phase p);
+
+struct FlexibleJointModel {
+  Phase phase = Phase::DS;
+  PlanarModel rigid;
+  MatS S;            // drives x n, eq. (5) transposed
+  MatS St_pinv;      // (S^T)^+, Moore-Penrose pseudoinverse of S^T (drives x n), eq. (12)
+  Vec6 P, J, D, KVT; // per drive
+  VecN N;            // link friction in link coordinates, S^T diag(N_drive) S (diagonal)
+  double voltage_limit = 24.0;
+  int swing_ankle_frame = -1;   // -1 in double support
+  int swing_sole_frame = -1;
+  int support_sole_frame = -1;
+
+  int nq() const { return rigid.nq; }
+  int nx() const { return rigid.nq + kNumDrives; }   // size of q_F = [q; theta]
+};
+
+FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, const MatS& S,
+                                             const SeaParams& sea);
+
+// Accelerations of eqs. (1)-(4) for motor voltages V.  No allocation.
+void flexible_forward_dynamics(const FlexibleJointModel& fm, PlanarData& data, const VecN& q,
+                               const VecN& v, const Vec6& theta, const Vec6& theta_dot,
+                               const Vec6& V, VecN& qdd, Vec6& theta_dd);
+
+// Stored energy: link + motor kinetic, gravity, springs.
+double flexible_energy(const FlexibleJointModel& fm, PlanarData& data, const VecN& q,
+                       const VecN& v, const Vec6& theta, const Vec6& theta_dot);
+
+// blkdiag(M_J(q), J) of eq. (B6).
+MatF flexible_inertia(const FlexibleJointModel& fm, PlanarData& data, const VecN& q);
+
+// Overall stiffness: T_S of eq. (9) in single support, T_D of eq. (13) in double support:
+//   [[S^T P S, -S^T P], [-P S, K_VT K_m1 + P]]   (K_m1 per drive, V/rad)
+MatF stiffness_matrix(const FlexibleJointModel& fm, const Vec6& K_m1);
+
+// Smallest eigenvalue of the symmetric part of a square matrix.
+double min_eigenvalue_sym(const Eigen::Ref<const Eigen::MatrixXd>& A);
+
+}  // namespace coman

@@ -1,0 +1,7 @@
+pybind11_add_module(_core MODULE module.cpp)
+target_link_libraries(_core PRIVATE coman_core)
+configure_file(_paths.py.in ${CMAKE_CURRENT_BINARY_DIR}/_paths.py @ONLY)
+if(SKBUILD)
+  install(TARGETS _core LIBRARY DESTINATION coman)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/_paths.py DESTINATION coman)
+endif()
