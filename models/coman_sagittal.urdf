@@ -11,7 +11,7 @@
      paper Table 2 (one leg's values; "2*m" in the table means two legs).
    - CoM heights of thigh/shank/foot: public COMAN URDF (iit-coman-ros-pkg legs.urdf.xacro);
      their x/y offsets there are ~1 mm and are set to zero (sagittal model).
-   - upper-body CoM height above the hip: not published; 0.130 m chosen (docs/model.md).
+   - upper-body CoM height above the hip: not published; 0.140 m chosen (docs/model.md).
    - joint limits, hip lateral offset 0.0726 m, velocity/effort limits: same public URDF.
   The lateral (stiff) joints are not modelled: the lateral offsets do not enter the
   sagittal dynamics.
@@ -19,7 +19,7 @@
 <robot name="coman_sagittal">
   <link name="upper_body">
     <inertial>
-      <origin xyz="0 0 0.130" rpy="0 0 0"/>
+      <origin xyz="0 0 0.140" rpy="0 0 0"/>
       <mass value="5.54"/>
       <inertia ixx="0.0253" ixy="0" ixz="0" iyy="0.0085" iyz="0" izz="0.0216"/>
     </inertial>

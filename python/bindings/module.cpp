@@ -144,8 +144,8 @@ py::dict sea_dict(const SeaParams& s) {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "COMAN sagittal models and algorithms (C++ core)";
-  static py::exception<ConfigError> config_error(m, "ConfigError", PyExc_ValueError);
-  static py::exception<ModelError> model_error(m, "ModelError", PyExc_ValueError);
+  py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  py::register_exception<ModelError>(m, "ModelError", PyExc_ValueError);
   m.attr("NUM_DRIVES") = kNumDrives;
 
   py::class_<PyModel>(m, "Model", "One phase model (DS, LSS or RSS) with its own workspace.")
