@@ -32,7 +32,15 @@ add_subdirectory(cpp/core)
 
 if(COMAN_BUILD_PYTHON)
   find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
-  find_package(pybind11 CONFIG REQUIRED)
+  # pybind11 from PyPI (in the build's Python environment): NumPy 2 needs pybind11 >= 2.12,
+  # newer than Debian 12's 2.10.
+  execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir
+                  OUTPUT_VARIABLE _coman_pybind11_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _coman_pybind11_rc ERROR_QUIET)
+  if(_coman_pybind11_rc EQUAL 0)
+    set(pybind11_DIR "${_coman_pybind11_dir}" CACHE PATH "pybind11 CMake package (PyPI)" FORCE)
+  endif()
+  find_package(pybind11 2.12 CONFIG REQUIRED)
   add_subdirectory(python/bindings)
 endif()
 

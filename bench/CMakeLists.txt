@@ -24,8 +24,11 @@ if(Python_EXECUTABLE)
 elseif(Python3_EXECUTABLE)
   set(_coman_bench_python "${Python3_EXECUTABLE}")
 else()
-  find_program(COMAN_BENCH_PYTHON NAMES python3 python
-    HINTS "$ENV{VIRTUAL_ENV}/bin" "${PROJECT_SOURCE_DIR}/.venv/bin"
+  set(_coman_py_hints "${PROJECT_SOURCE_DIR}/.venv/bin")
+  if(DEFINED ENV{VIRTUAL_ENV} AND NOT "$ENV{VIRTUAL_ENV}" STREQUAL "")
+    list(PREPEND _coman_py_hints "$ENV{VIRTUAL_ENV}/bin")
+  endif()
+  find_program(COMAN_BENCH_PYTHON NAMES python3 python HINTS ${_coman_py_hints}
     DOC "Python interpreter whose site-packages may hold the pin wheel (cmeel.prefix)")
   if(COMAN_BENCH_PYTHON)
     set(_coman_bench_python "${COMAN_BENCH_PYTHON}")
@@ -43,13 +46,11 @@ if(_coman_bench_python)
   endif()
 endif()
 
+# Set it to an empty string to build without the comparison.  The default is computed on
+# the first configure only (it is a cache variable): a build directory configured before
+# the venv had the pin wheel needs -DCOMAN_PINOCCHIO_PREFIX=<site-packages>/cmeel.prefix.
 set(COMAN_PINOCCHIO_PREFIX "${_coman_pin_default}" CACHE PATH
   "Install prefix of Pinocchio (include/pinocchio, Boost headers) for the comparison in bench_dynamics; empty = none")
-# An empty cache value set before a Python environment existed should not stick.
-if(NOT COMAN_PINOCCHIO_PREFIX AND _coman_pin_default)
-  set(COMAN_PINOCCHIO_PREFIX "${_coman_pin_default}" CACHE PATH
-    "Install prefix of Pinocchio (include/pinocchio, Boost headers) for the comparison in bench_dynamics; empty = none" FORCE)
-endif()
 
 set(_coman_have_pinocchio OFF)
 if(COMAN_PINOCCHIO_PREFIX AND EXISTS "${COMAN_PINOCCHIO_PREFIX}/include/pinocchio/config.hpp")

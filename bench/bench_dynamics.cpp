@@ -1,15 +1,464 @@
-// Placeholder replaced by the Pinocchio comparison benchmark.
+// Timing of the planar closed-form dynamics (coman_core) and, when built with Pinocchio
+// (COMAN_BENCH_WITH_PINOCCHIO, see bench/CMakeLists.txt), of Pinocchio's C++ algorithms
+// for the same quantity on the same model, in the same run.
+//
+//   quantity           ours                                Pinocchio
+//   mass_matrix        mass_matrix                         crba + fill of the lower triangle
+//   gravity            gravity_torque (= -g(q))            computeGeneralizedGravity
+//   coriolis_v         coriolis_times_velocity             nonLinearEffects, gravity zeroed
+//   gravity_jacobian   gravity_jacobian (= -dg/dq)         computeGeneralizedGravityDerivatives
+//   inverse_dynamics   M a + C v - tau_g (three calls)     rnea(q, v, a)
+//
+// Benchmark names are "<quantity>/<model>/<impl>" (impl: ours, pinocchio); bench/run_dynamics
+// turns the JSON output into a table.  Every benchmark cycles through a fixed set of random
+// configurations inside the joint limits, and reports heap allocations per call as the
+// counter "allocs_per_call".
+//
+// Before anything is timed, our results are checked against Pinocchio's for every
+// configuration (relative 1e-9); a mismatch aborts the run, since the timings would then
+// compare different models.
+//
+// The Pinocchio model is built programmatically from our PlanarModel (no URDF parser: the
+// pin wheel's urdfdom 6 must not meet Debian's urdfdom 3 that coman_core links).  Body i
+// gets a revolute joint about +y (JointModelRY); a joint reversed because the tree is rooted
+// at the support foot (sign -1) turns about -y, which is written as JointModelRY inside a
+// joint frame flipped by Rx(pi) -- Rx(pi) Ry(q) Rx(pi)^T = Ry(-q) -- so Pinocchio runs its
+// fastest joint type everywhere.  The same model with JointModelRevoluteUnaligned(0,-1,0)
+// is built as a cross-check of the flip (verified, and timed as "pinocchio_unaligned").
 #include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <new>
+#include <random>
+#include <string>
+#include <vector>
 
 #include "coman/core/coman_models.hpp"
 #include "coman/core/planar_dynamics.hpp"
 
-static void BM_MassMatrixSS(benchmark::State& st) {
-  auto models = coman::load_coman_models(COMAN_SOURCE_DIR "/config/coman.yaml");
-  const auto& m = models->lss.rigid;
-  coman::PlanarData d(m);
-  coman::VecN q = coman::VecN::Constant(6, 0.2);
-  for (auto _ : st) benchmark::DoNotOptimize(coman::mass_matrix(m, d, q).data());
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+#endif
+
+// ---------------------------------------------------------------------------------------
+// Heap-allocation counter.  Global operator new is replaced (as in
+// tests/cpp/test_no_alloc_dynamics.cpp); on glibc the malloc family is wrapped as well,
+// because Eigen's dynamic-size storage goes to std::malloc directly, not through new.
+namespace {
+std::atomic<long> g_allocs{0};
+std::atomic<bool> g_counting{false};
+inline void note_alloc() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
 }
-BENCHMARK(BM_MassMatrixSS);
-BENCHMARK_MAIN();
+}  // namespace
+
+#if defined(__GLIBC__)
+#define COMAN_BENCH_COUNT_MALLOC 1
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void* malloc(std::size_t n) noexcept {
+  note_alloc();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) noexcept {
+  note_alloc();
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  note_alloc();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
+  note_alloc();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
+  note_alloc();
+  void* p = __libc_memalign(a, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+}
+#else
+#define COMAN_BENCH_COUNT_MALLOC 0
+#endif
+
+// noinline: GCC would otherwise see malloc/free through the inlined operators and warn
+// (-Wmismatched-new-delete) about the new-expression in check_alloc_counter().
+__attribute__((noinline)) void* operator new(std::size_t n) {
+  if (!COMAN_BENCH_COUNT_MALLOC) note_alloc();   // else counted by the malloc wrapper
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+class AllocCounter {
+ public:
+  AllocCounter() {
+    g_allocs = 0;
+    g_counting = true;
+  }
+  ~AllocCounter() { g_counting = false; }
+  long stop() {
+    g_counting = false;
+    return g_allocs.load();
+  }
+};
+
+[[noreturn]] void die(const std::string& msg) {
+  std::fprintf(stderr, "bench_dynamics: %s\n", msg.c_str());
+  std::exit(2);
+}
+
+// The instrument must see both kinds of allocation, or a zero would mean nothing.
+void check_alloc_counter() {
+  long via_new = 0, via_eigen = 0;
+  {
+    AllocCounter c;
+    auto* v = new std::vector<double>(100);
+    benchmark::DoNotOptimize(v->data());
+    via_new = c.stop();
+    delete v;
+  }
+  {
+    AllocCounter c;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(100);
+    benchmark::DoNotOptimize(x.data());
+    via_eigen = c.stop();
+  }
+  if (via_new < 1) die("allocation counter does not see operator new");
+  if (COMAN_BENCH_COUNT_MALLOC && via_eigen < 1)
+    die("allocation counter does not see Eigen heap storage (malloc wrapper not interposed)");
+}
+
+constexpr int kConfigs = 64;   // power of two: the index cycles with a mask
+
+struct Case {
+  std::string label;   // "LSS", "DS"
+  const coman::PlanarModel* m = nullptr;
+  std::vector<coman::VecN> q, v, a;
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+  pinocchio::Model pin, pin0;         // RY joints with flipped frames; gravity on / zero
+  pinocchio::Model pin_ua, pin_ua0;   // RevoluteUnaligned variant; gravity on / zero
+  std::vector<Eigen::VectorXd> pq, pv, pa;
+#endif
+};
+
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+// Our PlanarModel as a Pinocchio model.  Frames: Pinocchio's joint frame i sits at the
+// joint point p_i with orientation Ry(phi_i) F_i, F_i = Rx(pi) for a reversed joint when
+// `flip` (else identity).  Child placements and CoMs follow from the planar data:
+//   joint point of i in the frame of parent joint p:  F_p^T (joint_in_parent_i - joint_in_body_p)
+//   CoM of i in its joint frame:                      F_i^T (com_i - joint_in_body_i)
+pinocchio::Model to_pinocchio(const coman::PlanarModel& m, bool flip, double gravity) {
+  using pinocchio::SE3;
+  auto v3 = [](const coman::Vec2& p) { return Eigen::Vector3d(p[0], 0.0, p[1]); };
+  const Eigen::Matrix3d Fx = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();   // Rx(pi)
+  pinocchio::Model pm;
+  pm.name = m.name;
+  std::vector<Eigen::Matrix3d> F(m.nq);
+  std::vector<pinocchio::JointIndex> jid(m.nq);
+  for (int i = 0; i < m.nq; ++i) {
+    const coman::PlanarBody& b = m.bodies[i];
+    const bool reversed = b.sign < 0.0;
+    F[i] = (flip && reversed) ? Fx : Eigen::Matrix3d::Identity();
+    Eigen::Matrix3d Fp = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d t;
+    pinocchio::JointIndex parent = 0;
+    if (b.parent < 0) {
+      t = v3(m.base_origin_world + b.joint_in_parent);
+    } else {
+      Fp = F[b.parent];
+      parent = jid[b.parent];
+      t = Fp.transpose() * v3(b.joint_in_parent - m.bodies[b.parent].joint_in_body);
+    }
+    const SE3 placement(Fp.transpose() * F[i], t);
+    if (reversed && !flip) {
+      jid[i] = pm.addJoint(parent, pinocchio::JointModelRevoluteUnaligned(0.0, -1.0, 0.0),
+                           placement, m.joint_names[i]);
+    } else {
+      jid[i] = pm.addJoint(parent, pinocchio::JointModelRY(), placement, m.joint_names[i]);
+    }
+    // Only the pitch inertia matters (every angular velocity is along y); the other two
+    // principal moments are set equal to it to keep the spatial inertia physical.
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity() * b.inertia;
+    pm.appendBodyToJoint(jid[i],
+                         pinocchio::Inertia(b.mass, F[i].transpose() * v3(b.com - b.joint_in_body),
+                                            F[i].transpose() * I * F[i]));
+  }
+  pm.lowerPositionLimit = m.lower;
+  pm.upperPositionLimit = m.upper;
+  pm.gravity.linear(Eigen::Vector3d(0.0, 0.0, -gravity));
+  pm.gravity.angular().setZero();
+  return pm;
+}
+
+struct PinWork {
+  explicit PinWork(const pinocchio::Model& m)
+      : data(m), dg(Eigen::MatrixXd::Zero(m.nv, m.nv)) {}
+  pinocchio::Data data;
+  Eigen::MatrixXd dg;
+};
+
+void fill_lower(Eigen::MatrixXd& M) {
+  M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+}
+
+// max |ours - ref| <= 1e-9 max(|ours|, |ref|), elementwise maxima over the whole result.
+void expect_close(const std::string& what, const Case& c, int k, const Eigen::MatrixXd& ours,
+                  const Eigen::MatrixXd& ref) {
+  if (ours.rows() != ref.rows() || ours.cols() != ref.cols())
+    die("MISMATCH in " + what + " on " + c.label + ": sizes differ");
+  const double scale = std::max(ours.cwiseAbs().maxCoeff(), ref.cwiseAbs().maxCoeff());
+  const double err = (ours - ref).cwiseAbs().maxCoeff();
+  if (!(err <= 1e-9 * scale)) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "max |diff| = %.3e, max |value| = %.3e (tolerance 1e-9 relative)",
+                  err, scale);
+    std::fprintf(stderr, "ours =\n");
+    for (int r = 0; r < ours.rows(); ++r) {
+      for (int col = 0; col < ours.cols(); ++col) std::fprintf(stderr, " %+.12e", ours(r, col));
+      std::fprintf(stderr, "\n");
+    }
+    std::fprintf(stderr, "pinocchio =\n");
+    for (int r = 0; r < ref.rows(); ++r) {
+      for (int col = 0; col < ref.cols(); ++col) std::fprintf(stderr, " %+.12e", ref(r, col));
+      std::fprintf(stderr, "\n");
+    }
+    die("MISMATCH between our " + what + " and Pinocchio's on model " + c.label +
+        ", configuration " + std::to_string(k) + ": " + buf +
+        ". The benchmark would compare different models; not timing anything.");
+  }
+}
+
+void verify_against(const Case& c, const pinocchio::Model& pin, const std::string& variant) {
+  const coman::PlanarModel& m = *c.m;
+  coman::PlanarData d(m);
+  PinWork w(pin);
+  pinocchio::Model pin0 = pin;
+  pin0.gravity.setZero();
+  pinocchio::Data d0(pin0);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.nq);
+  for (int k = 0; k < kConfigs; ++k) {
+    const Eigen::VectorXd& q = c.pq[k];
+    const Eigen::VectorXd& v = c.pv[k];
+    const Eigen::VectorXd& a = c.pa[k];
+    const std::string sfx = " (" + variant + ")";
+
+    Eigen::MatrixXd M = pinocchio::crba(pin, w.data, q);
+    fill_lower(M);
+    expect_close("mass matrix" + sfx, c, k, coman::mass_matrix(m, d, c.q[k]), M);
+
+    const Eigen::VectorXd g = pinocchio::computeGeneralizedGravity(pin, w.data, q);
+    expect_close("gravity torque (ours = -g)" + sfx, c, k, coman::gravity_torque(m, d, c.q[k]), -g);
+
+    const Eigen::VectorXd cv = pinocchio::nonLinearEffects(pin0, d0, q, v);
+    expect_close("C(q,v) v" + sfx, c, k, coman::coriolis_times_velocity(m, d, c.q[k], c.v[k]), cv);
+    const Eigen::VectorXd cv2 = pinocchio::rnea(pin, w.data, q, v, zero) - g;
+    expect_close("C(q,v) v vs rnea(q,v,0) - g" + sfx, c, k, coman::coriolis_times_velocity(m, d, c.q[k], c.v[k]), cv2);
+    expect_close("C(q,v) v vs coriolis_matrix(q,v) v" + sfx, c, k,
+                 coman::MatN(coman::coriolis_matrix(m, d, c.q[k], c.v[k])) * c.v[k], cv);
+
+    w.dg.setZero();
+    pinocchio::computeGeneralizedGravityDerivatives(pin, w.data, q, w.dg);
+    expect_close("gravity jacobian (ours = -dg/dq)" + sfx, c, k, coman::gravity_jacobian(m, d, c.q[k]),
+                 -w.dg);
+
+    const Eigen::VectorXd tau = pinocchio::rnea(pin, w.data, q, v, a);
+    const coman::VecN ours = coman::MatN(coman::mass_matrix(m, d, c.q[k])) * c.a[k] +
+                             coman::coriolis_times_velocity(m, d, c.q[k], c.v[k]) -
+                             coman::gravity_torque(m, d, c.q[k]);
+    expect_close("inverse dynamics M a + C v - tau_g vs rnea" + sfx, c, k, ours, tau);
+  }
+}
+#endif  // COMAN_BENCH_WITH_PINOCCHIO
+
+std::vector<std::unique_ptr<Case>> make_cases(const coman::ComanModels& models) {
+  std::vector<std::unique_ptr<Case>> out;
+  std::mt19937_64 rng(20180101);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const coman::FlexibleJointModel* fm : {&models.lss, &models.ds}) {
+    auto c = std::make_unique<Case>();
+    c->m = &fm->rigid;
+    c->label = coman::phase_name(fm->phase);
+    const coman::PlanarModel& m = *c->m;
+    for (int k = 0; k < kConfigs; ++k) {
+      coman::VecN q(m.nq), v(m.nq), a(m.nq);
+      for (int i = 0; i < m.nq; ++i) {
+        q[i] = m.lower[i] + u(rng) * (m.upper[i] - m.lower[i]);
+        v[i] = -2.0 + 4.0 * u(rng);
+        a[i] = -5.0 + 10.0 * u(rng);
+      }
+      c->q.push_back(q);
+      c->v.push_back(v);
+      c->a.push_back(a);
+    }
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+    c->pin = to_pinocchio(m, /*flip=*/true, m.gravity);
+    c->pin0 = c->pin;
+    c->pin0.gravity.setZero();
+    c->pin_ua = to_pinocchio(m, /*flip=*/false, m.gravity);
+    c->pin_ua0 = c->pin_ua;
+    c->pin_ua0.gravity.setZero();
+    for (int k = 0; k < kConfigs; ++k) {
+      c->pq.emplace_back(c->q[k]);
+      c->pv.emplace_back(c->v[k]);
+      c->pa.emplace_back(c->a[k]);
+    }
+#endif
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+// Runs f(k) for k cycling through the configurations; counts heap allocations in the loop.
+template <class F>
+void timed(benchmark::State& st, F&& f) {
+  f(0);   // warm up caches (and any lazy first-call work) outside the count
+  int k = 0;
+  AllocCounter count;
+  for (auto _ : st) {
+    f(k);
+    k = (k + 1) & (kConfigs - 1);
+  }
+  const long n = count.stop();
+  st.counters["allocs_per_call"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kAvgIterations);
+}
+
+void add(const std::string& quantity, const Case& c, const std::string& impl,
+         std::function<void(benchmark::State&)> fn) {
+  benchmark::RegisterBenchmark((quantity + "/" + c.label + "/" + impl).c_str(),
+                               [fn](benchmark::State& st) { fn(st); });
+}
+
+void register_ours(const Case& c) {
+  const coman::PlanarModel& m = *c.m;
+  auto d = std::make_shared<coman::PlanarData>(m);
+  const Case* pc = &c;
+  add("mass_matrix", c, "ours", [&m, d, pc](benchmark::State& st) {
+    timed(st, [&](int k) { benchmark::DoNotOptimize(coman::mass_matrix(m, *d, pc->q[k]).data()); });
+  });
+  add("gravity", c, "ours", [&m, d, pc](benchmark::State& st) {
+    timed(st, [&](int k) { benchmark::DoNotOptimize(coman::gravity_torque(m, *d, pc->q[k]).data()); });
+  });
+  add("coriolis_v", c, "ours", [&m, d, pc](benchmark::State& st) {
+    timed(st, [&](int k) {
+      benchmark::DoNotOptimize(coman::coriolis_times_velocity(m, *d, pc->q[k], pc->v[k]).data());
+    });
+  });
+  add("gravity_jacobian", c, "ours", [&m, d, pc](benchmark::State& st) {
+    timed(st, [&](int k) { benchmark::DoNotOptimize(coman::gravity_jacobian(m, *d, pc->q[k]).data()); });
+  });
+  add("inverse_dynamics", c, "ours", [&m, d, pc](benchmark::State& st) {
+    coman::VecN tau(m.nq);
+    timed(st, [&](int k) {
+      tau.noalias() = coman::mass_matrix(m, *d, pc->q[k]) * pc->a[k];
+      tau += coman::coriolis_times_velocity(m, *d, pc->q[k], pc->v[k]);
+      tau -= coman::gravity_torque(m, *d, pc->q[k]);
+      benchmark::DoNotOptimize(tau.data());
+      benchmark::ClobberMemory();
+    });
+  });
+}
+
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+void register_pinocchio(const Case& c, const pinocchio::Model& pin, const pinocchio::Model& pin0,
+                        const std::string& impl, bool all) {
+  auto w = std::make_shared<PinWork>(pin);
+  auto w0 = std::make_shared<PinWork>(pin0);
+  const Case* pc = &c;
+  const pinocchio::Model* pm = &pin;
+  const pinocchio::Model* pm0 = &pin0;
+  add("mass_matrix", c, impl, [pm, w, pc](benchmark::State& st) {
+    timed(st, [&](int k) {
+      pinocchio::crba(*pm, w->data, pc->pq[k]);
+      fill_lower(w->data.M);
+      benchmark::DoNotOptimize(w->data.M.data());
+      benchmark::ClobberMemory();
+    });
+  });
+  if (all) {
+    add("gravity", c, impl, [pm, w, pc](benchmark::State& st) {
+      timed(st, [&](int k) {
+        benchmark::DoNotOptimize(pinocchio::computeGeneralizedGravity(*pm, w->data, pc->pq[k]).data());
+        benchmark::ClobberMemory();
+      });
+    });
+    add("coriolis_v", c, impl, [pm0, w0, pc](benchmark::State& st) {
+      timed(st, [&](int k) {
+        benchmark::DoNotOptimize(
+            pinocchio::nonLinearEffects(*pm0, w0->data, pc->pq[k], pc->pv[k]).data());
+        benchmark::ClobberMemory();
+      });
+    });
+    add("gravity_jacobian", c, impl, [pm, w, pc](benchmark::State& st) {
+      timed(st, [&](int k) {
+        pinocchio::computeGeneralizedGravityDerivatives(*pm, w->data, pc->pq[k], w->dg);
+        benchmark::DoNotOptimize(w->dg.data());
+        benchmark::ClobberMemory();
+      });
+    });
+  }
+  add("inverse_dynamics", c, impl, [pm, w, pc](benchmark::State& st) {
+    timed(st, [&](int k) {
+      benchmark::DoNotOptimize(pinocchio::rnea(*pm, w->data, pc->pq[k], pc->pv[k], pc->pa[k]).data());
+      benchmark::ClobberMemory();
+    });
+  });
+}
+#endif
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  check_alloc_counter();
+
+  auto models = coman::load_coman_models(COMAN_SOURCE_DIR "/config/coman.yaml");
+  auto cases = make_cases(*models);
+
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+  for (const auto& c : cases) {
+    verify_against(*c, c->pin, "RY joints, flipped frames");
+    verify_against(*c, c->pin_ua, "RevoluteUnaligned about -y");
+    std::fprintf(stderr, "bench_dynamics: %s (%d DOF): ours == Pinocchio %s on %d configurations "
+                 "(M, tau_g, C v, d tau_g/dq, inverse dynamics; relative 1e-9)\n",
+                 c->label.c_str(), c->m->nq, PINOCCHIO_VERSION, kConfigs);
+  }
+  benchmark::AddCustomContext("pinocchio", PINOCCHIO_VERSION);
+#else
+  std::fprintf(stderr, "bench_dynamics: built without Pinocchio; timing our routines only\n");
+  benchmark::AddCustomContext("pinocchio", "none");
+#endif
+
+  for (const auto& c : cases) {
+    register_ours(*c);
+#ifdef COMAN_BENCH_WITH_PINOCCHIO
+    register_pinocchio(*c, c->pin, c->pin0, "pinocchio", true);
+    register_pinocchio(*c, c->pin_ua, c->pin_ua0, "pinocchio_unaligned", false);
+#endif
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -8,6 +8,11 @@ add_library(coman_core
   src/flexible_joint.cpp
   src/coman_models.cpp
   src/gravity_bound.cpp
+  src/feedforward.cpp
+  src/controller.cpp
+  src/gains.cpp
+  src/linear_model.cpp
+  src/criteria.cpp
 )
 add_library(coman::core ALIAS coman_core)
 target_include_directories(coman_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

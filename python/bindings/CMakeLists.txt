@@ -1,4 +1,4 @@
-pybind11_add_module(_core MODULE module.cpp)
+pybind11_add_module(_core MODULE module.cpp control_bindings.cpp)
 target_link_libraries(_core PRIVATE coman_core)
 configure_file(_paths.py.in ${CMAKE_CURRENT_BINARY_DIR}/_paths.py @ONLY)
 if(SKBUILD)

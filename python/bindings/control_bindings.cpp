@@ -1,0 +1,201 @@
+// Bindings of the controllers, gains, linearisation and stability criteria.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "coman/core/controller.hpp"
+#include "coman/core/criteria.hpp"
+#include "coman/core/gains.hpp"
+#include "coman/core/inverse_dynamics.hpp"
+#include "coman/core/linear_model.hpp"
+#include "py_model.hpp"
+
+namespace py = pybind11;
+using namespace coman;
+using namespace coman::py_bind;
+
+namespace {
+
+ControllerType ctype(const std::string& s) {
+  if (s == "A") return ControllerType::A;
+  if (s == "B") return ControllerType::B;
+  if (s == "C") return ControllerType::C;
+  throw py::value_error("controller: expected 'A', 'B' or 'C', got '" + s + "'");
+}
+
+Phase phase_of(const std::string& s) {
+  if (s == "DS") return Phase::DS;
+  if (s == "LSS") return Phase::LSS;
+  if (s == "RSS") return Phase::RSS;
+  throw py::value_error("phase: expected 'DS', 'LSS' or 'RSS', got '" + s + "'");
+}
+
+PhaseGains gains_from(const py::dict& d) {
+  PhaseGains g;
+  for (auto item : d) {
+    const std::string k = item.first.cast<std::string>();
+    const Vec6 v = to6(item.second.cast<Vec>(), k.c_str());
+    if (!v.allFinite()) throw py::value_error("gains: " + k + " must be finite");
+    if (k == "K_m1") g.K_m1 = v;
+    else if (k == "K_m2") g.K_m2 = v;
+    else if (k == "K_j1") g.K_j1 = v;
+    else if (k == "K_j2") g.K_j2 = v;
+    else throw py::key_error("gains: unknown gain '" + k + "' (K_m1, K_m2, K_j1, K_j2)");
+  }
+  return g;
+}
+
+py::dict gains_to(const PhaseGains& g) {
+  py::dict d;
+  d["K_m1"] = Vec(g.K_m1);
+  d["K_m2"] = Vec(g.K_m2);
+  d["K_j1"] = Vec(g.K_j1);
+  d["K_j2"] = Vec(g.K_j2);
+  return d;
+}
+
+JointReference reference_from(const VecRef& q, py::object qd, py::object qdd, py::object q3,
+                              py::object q4) {
+  JointReference r;
+  r.q = to6(q, "q_d");
+  if (!qd.is_none()) r.qd = to6(qd.cast<Vec>(), "qd_d");
+  if (!qdd.is_none()) r.qdd = to6(qdd.cast<Vec>(), "qdd_d");
+  if (!q3.is_none()) r.q3 = to6(q3.cast<Vec>(), "q3_d");
+  if (!q4.is_none()) r.q4 = to6(q4.cast<Vec>(), "q4_d");
+  return r;
+}
+
+class PyController {
+ public:
+  PyController(const PyModel& m, const std::string& type, const py::dict& gains, bool tracking,
+               double limit)
+      : fm_(m.shared()),
+        ctrl_(*fm_, ctype(type), gains_from(gains), tracking, Saturation{Vec6::Constant(limit)}) {
+    if (!(limit > 0.0) || !std::isfinite(limit))
+      throw py::value_error("voltage limit must be finite and > 0");
+  }
+  py::dict compute(const VecRef& q, const VecRef& qdot, const VecRef& theta,
+                   const VecRef& theta_dot, const VecRef& q_d, py::object qd_d, py::object qdd_d,
+                   py::object q3_d, py::object q4_d) {
+    SensorFrame s;
+    s.q = to6(q, "q");
+    s.qdot = to6(qdot, "qdot");
+    s.theta = to6(theta, "theta");
+    s.theta_dot = to6(theta_dot, "theta_dot");
+    const JointReference r = reference_from(q_d, qd_d, qdd_d, q3_d, q4_d);
+    ControlOutput out;
+    ctrl_.compute(s, r, out);
+    py::dict d;
+    d["volts"] = Vec(out.volts);
+    d["unsaturated"] = Vec(out.unsaturated);
+    d["saturated"] = static_cast<int>(out.saturated);
+    d["fault"] = static_cast<int>(out.fault);
+    d["theta_d"] = Vec(out.motor.theta);
+    d["theta_dot_d"] = Vec(out.motor.theta_dot);
+    d["v_ff"] = Vec(out.motor.v_ff);
+    return d;
+  }
+  Vec gravity_compensation(const VecRef& q_d) { return ctrl_.gravity_compensation(to6(q_d, "q_d")); }
+  std::string type() const { return controller_name(ctrl_.type()); }
+  py::dict gains() const { return gains_to(ctrl_.gains()); }
+
+ private:
+  std::shared_ptr<const FlexibleJointModel> fm_;
+  GravityCompensationController ctrl_;
+};
+
+}  // namespace
+
+void bind_control(py::module_& m) {
+  py::class_<PyController>(m, "Controller",
+                           "Controller A (PDD), B (PPDD) or C (PD) with gravity compensation")
+      .def(py::init<const PyModel&, const std::string&, const py::dict&, bool, double>(),
+           py::arg("model"), py::arg("type"), py::arg("gains"), py::arg("tracking") = false,
+           py::arg("voltage_limit") = 24.0)
+      .def("compute", &PyController::compute, py::arg("q"), py::arg("qdot"), py::arg("theta"),
+           py::arg("theta_dot"), py::arg("q_d"), py::arg("qd_d") = py::none(),
+           py::arg("qdd_d") = py::none(), py::arg("q3_d") = py::none(), py::arg("q4_d") = py::none())
+      .def("gravity_compensation", &PyController::gravity_compensation, py::arg("q_d"),
+           "u_gc of eq. (8)/(12)")
+      .def_property_readonly("type", &PyController::type)
+      .def_property_readonly("gains", &PyController::gains);
+
+  m.def("load_gains", [](const std::string& path) {
+    const GainSet g = load_gains(path);
+    py::dict out;
+    for (const char* p : {"DS", "LSS", "RSS"}) {
+      py::dict per;
+      for (const char* c : {"A", "B", "C"}) per[c] = gains_to(g.get(phase_of(p), ctype(c)));
+      out[p] = per;
+    }
+    py::dict mir;
+    for (int c = 0; c < 3; ++c) mir[controller_name(static_cast<ControllerType>(c))] = bool(g.lss_mirrored[c]);
+    out["lss_mirrored"] = mir;
+    return out;
+  }, py::arg("path"), "parse and validate a gains file (config/gains.yaml)");
+  m.def("save_gains", [](const py::dict& gains, const std::string& path, const std::string& header,
+                         bool lss_mirror) {
+    GainSet g;
+    for (const char* p : {"DS", "LSS", "RSS"}) {
+      if (lss_mirror && std::string(p) == "LSS") continue;
+      const py::dict per = gains[p].cast<py::dict>();
+      for (const char* c : {"A", "B", "C"}) g.get(phase_of(p), ctype(c)) = gains_from(per[c].cast<py::dict>());
+    }
+    if (lss_mirror)
+      for (int c = 0; c < 3; ++c) {
+        g.gains[1][c] = mirror_gains(g.gains[2][c]);
+        g.lss_mirrored[c] = true;
+      }
+    save_gains(g, path, header);
+  }, py::arg("gains"), py::arg("path"), py::arg("header") = "", py::arg("lss_mirror") = true);
+  m.def("mirror_gains", [](const py::dict& g) { return gains_to(mirror_gains(gains_from(g))); });
+
+  m.def("linearize", [](const PyModel& pm, const VecRef& q, bool with_gravity) {
+    const LinearModel lm = linearize(pm.flex(), pm.q(q), with_gravity);
+    return py::make_tuple(lm.A, lm.B);
+  }, py::arg("model"), py::arg("q"), py::arg("with_gravity") = true, "(A, B) of eq. (18)");
+  m.def("closed_loop", [](const PyModel& pm, const std::string& type, const py::dict& g,
+                          const VecRef& q) {
+    const ClosedLoop cl = closed_loop(pm.flex(), ctype(type), gains_from(g), pm.q(q));
+    return py::make_tuple(cl.A, cl.B, cl.C);
+  }, py::arg("model"), py::arg("type"), py::arg("gains"), py::arg("q"),
+        "(A_cl, B_cl, C_cl): closed loop from the set-point q_d to the link positions q");
+  m.def("structured_feedback", [](const PyModel& pm, const py::dict& g) {
+    return structured_feedback(pm.flex(), gains_from(g));
+  }, py::arg("model"), py::arg("gains"));
+  m.def("decentralise", [](const PyModel& pm, const Eigen::MatrixXd& K) {
+    const int nx = 2 * pm.flex().nx();
+    if (K.rows() != kNumDrives || K.cols() != nx)
+      throw py::value_error("K: expected shape (6, " + std::to_string(nx) + ")");
+    return gains_to(decentralise(pm.flex(), K));
+  }, py::arg("model"), py::arg("K"));
+  m.def("gamma_pdd", [](const PyModel& pm, const py::dict& g) { return Vec(gamma_pdd(pm.flex(), gains_from(g))); },
+        py::arg("model"), py::arg("gains"), "gamma of eq. (15) / gamma_0 of eq. (16), per drive");
+  m.def("gamma_lqr", [](const PyModel& pm, const py::dict& g) { return Vec(gamma_lqr(pm.flex(), gains_from(g))); },
+        py::arg("model"), py::arg("gains"), "gamma_LQR of eq. (21), per drive");
+  m.def("dissipation_matrix", [](const PyModel& pm, const py::dict& g) {
+    return dissipation_matrix(pm.flex(), gains_from(g)); }, py::arg("model"), py::arg("gains"));
+  m.def("stiffness_matrix_lqr", [](const PyModel& pm, const py::dict& g) {
+    return stiffness_matrix_lqr(pm.flex(), gains_from(g)); }, py::arg("model"), py::arg("gains"));
+  m.def("motor_reference", [](const PyModel& pm, const VecRef& q_d, py::object qd, py::object qdd,
+                              py::object q3, py::object q4, bool tracking) {
+    MotorReference mr;
+    motor_reference(pm.flex(), reference_from(q_d, qd, qdd, q3, q4), tracking, mr);
+    py::dict d;
+    d["theta"] = Vec(mr.theta);
+    d["theta_dot"] = Vec(mr.theta_dot);
+    d["theta_ddot"] = Vec(mr.theta_ddot);
+    d["v_ff"] = Vec(mr.v_ff);
+    return d;
+  }, py::arg("model"), py::arg("q_d"), py::arg("qd_d") = py::none(), py::arg("qdd_d") = py::none(),
+        py::arg("q3_d") = py::none(), py::arg("q4_d") = py::none(), py::arg("tracking") = true);
+  m.def("inverse_dynamics", [](const PyModel& pm, const VecRef& q, const VecRef& v, const VecRef& a) {
+    std::array<double, kMaxDof> qq{}, vv{}, aa{}, t{};
+    const VecN q_ = pm.q(q), v_ = pm.q(v, "v"), a_ = pm.q(a, "a");
+    for (int i = 0; i < pm.n(); ++i) { qq[i] = q_[i]; vv[i] = v_[i]; aa[i] = a_[i]; }
+    inverse_dynamics<double>(pm.rigid(), qq, vv, aa, t);
+    Vec out(pm.n());
+    for (int i = 0; i < pm.n(); ++i) out[i] = t[i];
+    return out;
+  }, py::arg("model"), py::arg("q"), py::arg("v"), py::arg("a"), "M a + C v - tau_g (RNEA)");
+}
