@@ -7,16 +7,17 @@
 //   gravity            gravity_torque (= -g(q))            computeGeneralizedGravity
 //   coriolis_v         coriolis_times_velocity             nonLinearEffects, gravity zeroed
 //   gravity_jacobian   gravity_jacobian (= -dg/dq)         computeGeneralizedGravityDerivatives
-//   inverse_dynamics   M a + C v - tau_g (three calls)     rnea(q, v, a)
+//   inverse_dynamics   inverse_dynamics<double> (RNEA)     rnea(q, v, a)
 //
-// Benchmark names are "<quantity>/<model>/<impl>" (impl: ours, pinocchio); bench/run_dynamics
-// turns the JSON output into a table.  Every benchmark cycles through a fixed set of random
+// Benchmark names are "<quantity>/<model>/<impl>" (impl: ours, pinocchio,
+// pinocchio_unaligned); bench/run_dynamics turns the JSON output into a table.  Every benchmark cycles through a fixed set of random
 // configurations inside the joint limits, and reports heap allocations per call as the
 // counter "allocs_per_call".
 //
 // Before anything is timed, our results are checked against Pinocchio's for every
-// configuration (relative 1e-9); a mismatch aborts the run, since the timings would then
-// compare different models.
+// configuration (relative 1e-9), including M a + C v - tau_g composed from our routines
+// against rnea; a mismatch aborts the run, since the timings would then compare different
+// models.
 //
 // The Pinocchio model is built programmatically from our PlanarModel (no URDF parser: the
 // pin wheel's urdfdom 6 must not meet Debian's urdfdom 3 that coman_core links).  Body i
@@ -41,6 +42,7 @@
 #include <vector>
 
 #include "coman/core/coman_models.hpp"
+#include "coman/core/inverse_dynamics.hpp"
 #include "coman/core/planar_dynamics.hpp"
 
 #ifdef COMAN_BENCH_WITH_PINOCCHIO
@@ -283,10 +285,13 @@ void verify_against(const Case& c, const pinocchio::Model& pin, const std::strin
                  -w.dg);
 
     const Eigen::VectorXd tau = pinocchio::rnea(pin, w.data, q, v, a);
-    const coman::VecN ours = coman::MatN(coman::mass_matrix(m, d, c.q[k])) * c.a[k] +
-                             coman::coriolis_times_velocity(m, d, c.q[k], c.v[k]) -
-                             coman::gravity_torque(m, d, c.q[k]);
-    expect_close("inverse dynamics M a + C v - tau_g vs rnea" + sfx, c, k, ours, tau);
+    coman::VecN ours(m.nq);
+    coman::inverse_dynamics<double>(m, c.q[k], c.v[k], c.a[k], ours);
+    expect_close("inverse dynamics vs rnea" + sfx, c, k, ours, tau);
+    const coman::VecN composed = coman::MatN(coman::mass_matrix(m, d, c.q[k])) * c.a[k] +
+                                 coman::coriolis_times_velocity(m, d, c.q[k], c.v[k]) -
+                                 coman::gravity_torque(m, d, c.q[k]);
+    expect_close("M a + C v - tau_g vs rnea" + sfx, c, k, composed, tau);
   }
 }
 #endif  // COMAN_BENCH_WITH_PINOCCHIO
@@ -368,12 +373,10 @@ void register_ours(const Case& c) {
   add("gravity_jacobian", c, "ours", [&m, d, pc](benchmark::State& st) {
     timed(st, [&](int k) { benchmark::DoNotOptimize(coman::gravity_jacobian(m, *d, pc->q[k]).data()); });
   });
-  add("inverse_dynamics", c, "ours", [&m, d, pc](benchmark::State& st) {
+  add("inverse_dynamics", c, "ours", [&m, pc](benchmark::State& st) {
     coman::VecN tau(m.nq);
     timed(st, [&](int k) {
-      tau.noalias() = coman::mass_matrix(m, *d, pc->q[k]) * pc->a[k];
-      tau += coman::coriolis_times_velocity(m, *d, pc->q[k], pc->v[k]);
-      tau -= coman::gravity_torque(m, *d, pc->q[k]);
+      coman::inverse_dynamics<double>(m, pc->q[k], pc->v[k], pc->a[k], tau);
       benchmark::DoNotOptimize(tau.data());
       benchmark::ClobberMemory();
     });

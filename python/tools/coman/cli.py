@@ -9,8 +9,8 @@ from . import ConfigError, ModelError
 
 def _subcommands():
     # name -> module with add_arguments(parser) and run(args) -> int
-    from . import model_summary
-    return {"model": model_summary}
+    from . import bandwidth, check, model_summary, tune
+    return {"model": model_summary, "tune": tune, "check": check, "bandwidth": bandwidth}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -11,3 +11,19 @@ TABLE4 = {                     # stability criteria
 # Gains implied by Table 4 (coman-parameters.md): per-joint T blocks reach the printed
 # lambda_min(T) for these motor position gains.
 IMPLIED_KM1 = {"SS": 27.0, "DS": 33.0}   # V/rad
+
+# Section 6.1: lambda_min(gamma_LQR) of the paper's PPDD gains.
+GAMMA_LQR = {"DS": 1.64e5, "SS": 1.13e5}
+
+# Link-side bandwidths in Hz, columns LA LK LH RH RK RA (drive order).
+TABLE6_PDD = {"DS": [1.86, 1.84, 3.70, 3.70, 1.84, 1.86],
+              "RSS": [2.56, 2.37, 1.98, 1.77, 1.54, 1.41],
+              "LSS": [1.41, 1.54, 1.77, 1.98, 2.37, 2.56]}
+TABLE7_PPDD = {"DS": [1.96, 1.89, 3.72, 3.72, 1.89, 1.96],
+               "RSS": [2.71, 2.58, 2.13, 1.97, 1.81, 1.66],
+               "LSS": [1.66, 1.81, 1.97, 2.13, 2.58, 2.71]}
+TABLE8_PD = {"DS": [1.57, 1.53, 3.41, 3.41, 1.53, 1.57],
+             "RSS": [2.38, 2.09, 1.69, 1.61, 1.36, 1.27],
+             "LSS": [1.27, 1.36, 1.61, 1.69, 2.09, 2.38]}
+BANDWIDTH_TABLES = {"A": ("Table 6", TABLE6_PDD), "B": ("Table 7", TABLE7_PPDD),
+                    "C": ("Table 8", TABLE8_PD)}

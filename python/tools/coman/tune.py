@@ -1,0 +1,132 @@
+"""LQR tuning of controller B (PPDD): linearise each model (eq. 18, Coriolis dropped,
+inertia inverted) about the stance or points of a trajectory, check controllability, solve
+the LQR of eq. (20) with Q/R from a weights file, decentralise to per-drive gains by
+truncation (a, the paper's way) and by structured optimisation of the same cost (b),
+verify the closed loop of what is written and refuse to write an unstable set."""
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from . import _core, gains_io, load_models, paper
+from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
+from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
+
+HELP = "LQR tuning of controller B (PPDD) with two decentralisations; verified before writing"
+
+
+def add_arguments(p):
+    p.add_argument("--config", help="robot configuration (default config/coman.yaml)")
+    p.add_argument("--damping-variant", default="")
+    p.add_argument("--weights", help="LQR weights file (default config/lqr.yaml)")
+    p.add_argument("--gains", help="gains file whose A and C blocks are kept (default config/gains.yaml)")
+    p.add_argument("--output", help="write the gain set here (nothing is written without it)")
+    p.add_argument("--method", choices=["structured", "truncate"], default="structured",
+                   help="which decentralisation is written (both are computed and reported)")
+    p.add_argument("--trajectory", help="file of configurations (rows of 6 drive-order angles, "
+                   "CSV or .npy): linearise at each (every --stride-th row) instead of the stance")
+    p.add_argument("--stride", type=int, default=1)
+    p.add_argument("--eig-tol", type=float, default=1e-6,
+                   help="closed-loop eigenvalues must have real part < -EIG_TOL (1/s)")
+    p.add_argument("--fit-table7", action="store_true",
+                   help="fit per-joint Q_q weights towards Table 7 within 23 V (prints them)")
+    p.add_argument("--json", action="store_true")
+
+
+def _points(args, model):
+    if not args.trajectory:
+        return [np.zeros(model.dof)]
+    path = args.trajectory
+    try:
+        rows = np.load(path) if path.endswith(".npy") else np.loadtxt(path, delimiter=",", ndmin=2)
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{path}: cannot read configurations ({e})") from None
+    rows = np.atleast_2d(rows)[:: max(args.stride, 1)]
+    if rows.shape[1] != 6 or not np.all(np.isfinite(rows)):
+        raise ValueError(f"{path}: expected rows of 6 finite drive-order angles (LA..RA)")
+    St = model.S.T
+    counts = St.sum(axis=1)
+    return [(St @ r) / counts for r in rows]
+
+
+def run(args) -> int:
+    models = load_models(args.config, args.damping_variant)
+    weights = args.weights or gains_io.default_weights_path()
+    base = gains_io.load(args.gains)
+    report = {"weights": str(weights), "method": args.method, "phases": {}}
+    new = {p: dict(base[p]) for p in ("DS", "LSS", "RSS")}
+    ok = True
+    for phase in ("DS", "RSS"):
+        m = models.model(phase)
+        pts = _points(args, m)
+        try:
+            if args.fit_table7:
+                target = np.array(paper.TABLE7_PPDD[phase])
+                target = np.array([target[np.argmax(m.S[:, i])] for i in range(m.dof)])
+                qq, d, _, _ = fit_weights_to_bandwidths(m, phase, target, pts)
+                report["phases"].setdefault(phase, {})["fitted_Q_q"] = qq.tolist()
+            else:
+                Q, R = load_weights(weights, phase, m)
+                d = design_phase(m, phase, Q, R, pts)
+        except TuningError as e:
+            print(f"coman tune: {e}", file=sys.stderr)
+            return 1
+        g = d.structured if args.method == "structured" else d.truncated
+        new[phase]["B"] = g
+        report["phases"].setdefault(phase, {}).update({
+            "controllability_defect": d.controllability,
+            "cost_centralised": d.centralised_cost, "cost_truncated": d.truncated_cost,
+            "cost_structured": d.structured_cost,
+            "gains": {k: np.asarray(v).tolist() for k, v in g.items()}})
+    new["LSS"]["B"] = _core.mirror_gains(new["RSS"]["B"])
+    # Verify what would be written: every phase (LSS mirrored), every point.
+    for phase in ("DS", "RSS", "LSS"):
+        m = models.model(phase)
+        g = new[phase]["B"]
+        worst = max(max_real_eig(_core.closed_loop(m, "B", g, q)[0]) for q in _points(args, m))
+        gl = float(_core.gamma_lqr(m, g).min())
+        bw = to_drive_order(m, link_bandwidths_hz(m, "B", g))
+        vpk = float(step_peak_voltage(m, "B", g).max())
+        stable = worst < -args.eig_tol
+        r = report["phases"].setdefault(phase, {})
+        r.update({"max_real_eig": worst, "stable": stable, "lambda_min_gamma_lqr": gl,
+                  "bandwidth_hz": bw.tolist(), "paper_bandwidth_hz": paper.TABLE7_PPDD[phase],
+                  "step_peak_voltage": vpk})
+        if not stable or not gl > 0:
+            ok = False
+    report["verified"] = ok
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        _print(report)
+    if not ok:
+        print("coman tune: the gain set fails verification (unstable closed loop or "
+              "lambda_min(gamma_LQR) <= 0); nothing written", file=sys.stderr)
+        return 1
+    if args.output:
+        gains_io.save(new, args.output,
+                      "Written by `coman tune` (controller B); A and C kept from "
+                      f"{args.gains or gains_io.default_gains_path()}.")
+        if not args.json:
+            print(f"wrote {args.output}")
+    return 0
+
+
+def _print(r):
+    print(f"weights: {r['weights']}   written decentralisation: {r['method']}")
+    for phase, p in r["phases"].items():
+        print(f"\n{phase}:")
+        if "cost_centralised" in p:
+            print(f"  controllability (PBH defect) {p['controllability_defect']:.3g}")
+            print(f"  LQR cost  centralised {p['cost_centralised']:.4g}  truncated {p['cost_truncated']:.4g}"
+                  f"  structured {p['cost_structured']:.4g}")
+        if "fitted_Q_q" in p:
+            print("  fitted Q_q " + " ".join(f"{x:.4g}" for x in p["fitted_Q_q"]))
+        print(f"  max Re(eig) {p['max_real_eig']:.4g} 1/s ({'stable' if p['stable'] else 'UNSTABLE'})"
+              f"   lambda_min(gamma_LQR) {p['lambda_min_gamma_lqr']:.4g}"
+              f"   0.3 rad step peak |V| {p['step_peak_voltage']:.1f} V")
+        print("  bandwidth Hz  " + " ".join(f"{d:>5}" for d in ("LA", "LK", "LH", "RH", "RK", "RA")))
+        print("    ours        " + " ".join(f"{x:5.2f}" for x in p["bandwidth_hz"]))
+        print("    Table 7     " + " ".join(f"{x:5.2f}" for x in p["paper_bandwidth_hz"]))
