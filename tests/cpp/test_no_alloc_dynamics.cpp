@@ -10,29 +10,13 @@
 #include "coman/core/planar_dynamics.hpp"
 #include "test_support.hpp"
 
-namespace {
-std::atomic<long> g_allocs{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 using namespace coman;
 
 namespace {
 
-class AllocCounter {
- public:
-  AllocCounter() { g_allocs = 0; g_counting = true; }
-  ~AllocCounter() { g_counting = false; }
-  long count() const { return g_allocs.load(); }
-};
+using coman::test::AllocCounter;
 
 TEST(NoAllocation, CounterSeesAnAllocation) {
   // The instrument works: a std::vector allocation is counted.

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "coman/core/coman_models.hpp"
+#include "coman/core/flexible_joint.hpp"
 
 namespace coman::test {
 
@@ -30,4 +31,12 @@ inline VecN random_v(int n, std::mt19937_64& rng, double scale = 2.0) {
   return v;
 }
 
+}  // namespace coman::test
+
+namespace coman::test {
+// Drive-order values -> the model's link coordinates (mean of the legs in DS).
+inline VecN to_model(const FlexibleJointModel& fm, const Vec6& x) {
+  const VecN counts = fm.S.colwise().sum().transpose();
+  return (fm.S.transpose() * x).cwiseQuotient(counts);
+}
 }  // namespace coman::test

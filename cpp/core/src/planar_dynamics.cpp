@@ -47,14 +47,23 @@ PlanarData::PlanarData(const PlanarModel& model)
       llt(model.nq) {}
 
 void forward_kinematics(const PlanarModel& model, PlanarData& d, const VecN& q) {
+  // One cos/sin per body, reused by its three rotations (and by its children).
+  auto rot = [](double c, double s, const Vec2& r) {
+    return Vec2(c * r[0] + s * r[1], -s * r[0] + c * r[1]);
+  };
   for (int i = 0; i < model.nq; ++i) {
     const PlanarBody& b = model.bodies[i];
-    const double phi_p = b.parent < 0 ? 0.0 : d.phi[b.parent];
-    const Vec2& o_p = b.parent < 0 ? model.base_origin_world : d.origin[b.parent];
-    d.joint_pos[i] = o_p + rotate(phi_p, b.joint_in_parent);
+    const bool root = b.parent < 0;
+    const double phi_p = root ? 0.0 : d.phi[b.parent];
+    const double cp = root ? 1.0 : d.cos_phi[b.parent], sp = root ? 0.0 : d.sin_phi[b.parent];
+    const Vec2& o_p = root ? model.base_origin_world : d.origin[b.parent];
+    d.joint_pos[i] = o_p + rot(cp, sp, b.joint_in_parent);
     d.phi[i] = phi_p + b.sign * q[i];
-    d.origin[i] = d.joint_pos[i] - rotate(d.phi[i], b.joint_in_body);
-    d.com[i] = d.origin[i] + rotate(d.phi[i], b.com);
+    const double c = std::cos(d.phi[i]), s = std::sin(d.phi[i]);
+    d.cos_phi[i] = c;
+    d.sin_phi[i] = s;
+    d.origin[i] = d.joint_pos[i] - rot(c, s, b.joint_in_body);
+    d.com[i] = d.origin[i] + rot(c, s, b.com);
   }
 }
 

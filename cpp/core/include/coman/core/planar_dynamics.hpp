@@ -23,6 +23,7 @@ struct PlanarData {
 
   // Kinematics (world frame).
   std::array<double, kMaxBodies> phi{};     // body pitch angle (rad)
+  std::array<double, kMaxBodies> cos_phi{}, sin_phi{};
   std::array<Vec2, kMaxBodies> joint_pos{}; // joint points p_i
   std::array<Vec2, kMaxBodies> origin{};    // body frame origins
   std::array<Vec2, kMaxBodies> com{};       // body CoMs c_i

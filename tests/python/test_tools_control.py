@@ -1,0 +1,156 @@
+"""coman tune / check / bandwidth: the control-design tools over the C++ core."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import coman
+from coman import _core, gains_io, linear_analysis as la, lqr_tuning as lt
+
+
+def coman_cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "coman.cli", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def gains():
+    return gains_io.load()
+
+
+def test_closed_loop_dc_gain_is_identity(models, gains):
+    """Gravity compensation makes every set-point an exact equilibrium: H(0) = I."""
+    for phase in ("DS", "LSS", "RSS"):
+        m = models.model(phase)
+        for ctrl in "ABC":
+            A, B, C = la.closed_loop(m, ctrl, gains[phase][ctrl])
+            assert la.max_real_eig(A) < 0
+            np.testing.assert_allclose(-C @ np.linalg.solve(A, B), np.eye(m.dof), atol=1e-9)
+
+
+def test_bandwidth_against_scipy_frequency_response(models, gains):
+    m = models.model("RSS")
+    A, B, C = la.closed_loop(m, "B", gains["RSS"]["B"])
+    bw = la.link_bandwidths_hz(m, "B", gains["RSS"]["B"])
+    # Independent evaluation: a direct complex solve (ours diagonalises A), and the first
+    # crossing must lie between two frequencies bracketing the reported bandwidth.
+    import scipy.linalg as sla
+    for i in range(m.dof):
+        h = lambda f: abs(C[i] @ sla.solve(2j * np.pi * f * np.eye(len(A)) - A, B[:, i]))
+        assert h(bw[i]) == pytest.approx(1 / np.sqrt(2), rel=2e-3)
+        fs = np.logspace(-2, np.log10(bw[i] * 0.99), 300)
+        assert all(h(f) > 1 / np.sqrt(2) for f in fs)
+
+
+def test_structured_never_costs_more_than_truncation(models):
+    for phase in ("DS", "RSS"):
+        m = models.model(phase)
+        n = m.dof
+        for qq, r in [(500.0, 1.0), (2000.0, 1.0), (2000.0, 10.0), (8000.0, 1.0)]:
+            Q = np.diag(np.r_[np.full(n, qq), np.ones(6), np.ones(n), np.full(6, 0.01)])
+            d = lt.design_phase(m, phase, Q, np.eye(6) * r, [np.zeros(n)])
+            assert d.centralised_cost <= d.structured_cost * (1 + 1e-9)
+            if np.isfinite(d.truncated_cost):
+                assert d.structured_cost <= d.truncated_cost * (1 + 1e-12)
+
+
+def test_tune_verifies_and_writes(tmp_path):
+    out = tmp_path / "gains.yaml"
+    r = coman_cli("tune", "--output", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["verified"]
+    for phase in ("DS", "LSS", "RSS"):
+        p = rep["phases"][phase]
+        assert p["stable"] and p["max_real_eig"] < -1e-6 and p["lambda_min_gamma_lqr"] > 0
+        assert p["step_peak_voltage"] <= 24.0
+    g = _core.load_gains(str(out))
+    assert g["lss_mirrored"]["B"]
+    np.testing.assert_allclose(g["LSS"]["B"]["K_m1"], g["RSS"]["B"]["K_m1"][::-1])
+
+
+def test_tune_refuses_an_unstable_set(tmp_path):
+    """Truncating a high-gain centralised LQR destabilises the SS model: nothing written."""
+    w = tmp_path / "lqr.yaml"
+    w.write_text("DS: {Q_q: 100000, Q_theta: 1, Q_qdot: 1, Q_thetadot: 0.01, R: 1}\n"
+                 "RSS: {Q_q: 100000, Q_theta: 1, Q_qdot: 1, Q_thetadot: 0.01, R: 1}\nLSS: mirror\n")
+    out = tmp_path / "gains.yaml"
+    r = coman_cli("tune", "--weights", str(w), "--method", "truncate", "--output", str(out))
+    assert r.returncode == 1
+    assert "UNSTABLE" in r.stdout and "nothing written" in r.stderr
+    assert not out.exists()
+
+
+def test_tune_refuses_an_uncontrollable_model(tmp_path, config_path):
+    """With a vanishing joint spring the links cannot be reached from the motors."""
+    cfg = tmp_path / "coman.yaml"
+    cfg.write_text(config_path.read_text()
+                   .replace("stiffness_P: [395.46, 395.46, 395.46, 395.46, 395.46, 395.46]",
+                            "stiffness_P: [1e-14, 1e-14, 1e-14, 1e-14, 1e-14, 1e-14]")
+                   .replace("../models/coman_sagittal.urdf", str(config_path.parent.parent / "models/coman_sagittal.urdf")))
+    out = tmp_path / "gains.yaml"
+    r = coman_cli("tune", "--config", str(cfg), "--output", str(out))
+    assert r.returncode == 1
+    assert "not controllable" in r.stderr
+    assert not out.exists()
+
+
+def test_check_passes_with_defaults_and_fails_on_weak_gains(tmp_path, gains):
+    r = coman_cli("check", "--json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["all_conditions_hold"]
+    assert rep["criteria"]["DS"]["paper"]["alpha"] == 68.0360
+    # K_m1 = 27 V/rad (the gain Table 4 implies) cannot beat our alpha_SS: Theorem 1 fails.
+    weak = {p: {c: dict(v) for c, v in gains[p].items()} for p in ("DS", "LSS", "RSS")}
+    weak["RSS"]["A"]["K_m1"] = np.full(6, 27.0)
+    path = tmp_path / "weak.yaml"
+    gains_io.save(weak, path)
+    r = coman_cli("check", "--gains", str(path))
+    assert r.returncode == 1
+    assert "FAILS" in r.stdout
+
+
+def test_bandwidth_tables_and_plot(tmp_path):
+    png = tmp_path / "bode.png"
+    r = coman_cli("bandwidth", "--json", "--plot", str(png))
+    assert r.returncode == 0, r.stderr
+    b = json.loads(r.stdout)["bandwidth_hz"]
+    assert set(b) == {"A", "B", "C"}
+    assert b["B"]["paper_table"] == "Table 7"
+    for ctrl in "ABC":
+        ds = b[ctrl]["phases"]["DS"]["ours"]
+        assert ds == pytest.approx(ds[::-1])        # both legs of the lumped model
+        lss, rss = b[ctrl]["phases"]["LSS"]["ours"], b[ctrl]["phases"]["RSS"]["ours"]
+        assert lss == pytest.approx(rss[::-1], rel=1e-6)   # mirror images
+    assert png.stat().st_size > 10_000
+
+
+def test_gains_file_errors(tmp_path):
+    p = tmp_path / "g.yaml"
+    base = (gains_io.default_gains_path()).read_text()
+    p.write_text(base.replace("    K_j2: [-1.34, -0.55, -1.28, -1.28, -0.55, -1.34]\n", "", 1))
+    with pytest.raises(coman.ConfigError, match=r"DS\.A\.K_j2: missing"):
+        _core.load_gains(str(p))
+    p.write_text(base.replace("C:\n    K_m1: [33, 33, 33, 33, 33, 33]", "C:\n    K_m1: [33, 33, 0, 33, 33, 33]", 1))
+    with pytest.raises(coman.ConfigError, match=r"DS\.C\.K_m1\[2\]: expected a gain > 0"):
+        _core.load_gains(str(p))
+    p.write_text(base.replace("  C:\n    K_m1: [33, 33, 33, 33, 33, 33]\n",
+                              "  C:\n    K_j1: [1, 1, 1, 1, 1, 1]\n    K_m1: [33, 33, 33, 33, 33, 33]\n", 1))
+    with pytest.raises(coman.ConfigError, match=r"DS\.C\.K_j1: controller C does not use this gain"):
+        _core.load_gains(str(p))
+    p.write_text(base.replace("K_m1: [55, 55, 55, 55, 55, 55]", "K_m1: [55, 55, 55]", 1))
+    with pytest.raises(coman.ConfigError, match=r"RSS\.A\.K_m1: expected a list of 6"):
+        _core.load_gains(str(p))
+
+
+def test_controller_binding_saturates_and_flags_nan(models, gains):
+    c = _core.Controller(models.model("DS"), "A", gains["DS"]["A"], True, 24.0)
+    out = c.compute(np.zeros(6), np.zeros(6), np.full(6, -10.0), np.zeros(6), np.zeros(6))
+    assert np.all(np.abs(out["volts"]) <= 24.0) and out["saturated"] == 0b111111
+    q = np.zeros(6)
+    q[3] = np.nan
+    out = c.compute(q, np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6))
+    assert out["fault"] != 0 and np.all(out["volts"] == 0.0)
