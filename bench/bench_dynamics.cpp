@@ -28,6 +28,11 @@
 // is built as a cross-check of the flip (verified, and timed as "pinocchio_unaligned").
 #include <benchmark/benchmark.h>
 
+#include <random>
+
+#include "coman/core/controller.hpp"
+#include "coman/core/gains.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -383,6 +388,36 @@ void register_ours(const Case& c) {
   });
 }
 
+// One full controller step (controller B with the tracking feed-forward of eqs. C1-C2, the
+// configuration the daemon runs while walking), from a sensor frame to saturated volts.
+void register_controller(const coman::FlexibleJointModel& fm, const std::string& label) {
+  auto gains = std::make_shared<coman::GainSet>(coman::load_gains(COMAN_SOURCE_DIR "/config/gains.yaml"));
+  auto ctrl = std::make_shared<coman::GravityCompensationController>(
+      fm, coman::ControllerType::B, gains->get(fm.phase, coman::ControllerType::B), true,
+      coman::Saturation{});
+  auto frames = std::make_shared<std::vector<std::pair<coman::SensorFrame, coman::JointReference>>>();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  for (int k = 0; k < kConfigs; ++k) {
+    coman::SensorFrame s;
+    coman::JointReference r;
+    for (int i = 0; i < 6; ++i) {
+      s.q[i] = u(rng); s.qdot[i] = u(rng); s.theta[i] = u(rng); s.theta_dot[i] = u(rng);
+      r.q[i] = u(rng); r.qd[i] = u(rng); r.qdd[i] = u(rng); r.q3[i] = u(rng); r.q4[i] = u(rng);
+    }
+    frames->emplace_back(s, r);
+  }
+  benchmark::RegisterBenchmark(("controller_B_ff/" + label + "/ours").c_str(),
+                               [ctrl, frames, gains](benchmark::State& st) {
+    coman::ControlOutput out;
+    timed(st, [&](int k) {
+      ctrl->compute((*frames)[k].first, (*frames)[k].second, out);
+      benchmark::DoNotOptimize(out.volts.data());
+      benchmark::ClobberMemory();
+    });
+  });
+}
+
 #ifdef COMAN_BENCH_WITH_PINOCCHIO
 void register_pinocchio(const Case& c, const pinocchio::Model& pin, const pinocchio::Model& pin0,
                         const std::string& impl, bool all) {
@@ -454,6 +489,8 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("pinocchio", "none");
 #endif
 
+  register_controller(models->lss, "LSS");
+  register_controller(models->ds, "DS");
   for (const auto& c : cases) {
     register_ours(*c);
 #ifdef COMAN_BENCH_WITH_PINOCCHIO
