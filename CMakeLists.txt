@@ -28,7 +28,12 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(urdfdom REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
+add_subdirectory(msgs)
 add_subdirectory(cpp/core)
+add_subdirectory(cpp/sim)
+find_package(Threads REQUIRED)
+add_subdirectory(cpp/hal)
+add_subdirectory(cpp/daemon)
 
 if(COMAN_BUILD_PYTHON)
   find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)

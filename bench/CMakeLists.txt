@@ -97,3 +97,9 @@ else()
   message(STATUS "bench_dynamics: Pinocchio not found (COMAN_PINOCCHIO_PREFIX='${COMAN_PINOCCHIO_PREFIX}'); "
                  "building the benchmark without the Pinocchio comparison")
 endif()
+
+# coman_sim: plant benchmarks (bench_plant; bench/run_plant adds MuJoCo in the same run).
+add_executable(bench_plant bench_plant.cpp)
+target_link_libraries(bench_plant PRIVATE coman_sim benchmark::benchmark)
+target_compile_definitions(bench_plant PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# end coman_sim

@@ -13,6 +13,7 @@ add_library(coman_core
   src/gains.cpp
   src/linear_model.cpp
   src/criteria.cpp
+  src/cop.cpp
 )
 add_library(coman::core ALIAS coman_core)
 target_include_directories(coman_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

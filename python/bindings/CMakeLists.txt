@@ -1,5 +1,5 @@
-pybind11_add_module(_core MODULE module.cpp control_bindings.cpp)
-target_link_libraries(_core PRIVATE coman_core)
+pybind11_add_module(_core MODULE module.cpp control_bindings.cpp sim_bindings.cpp log_bindings.cpp)
+target_link_libraries(_core PRIVATE coman_core coman_sim coman_msgs)
 configure_file(_paths.py.in ${CMAKE_CURRENT_BINARY_DIR}/_paths.py @ONLY)
 if(SKBUILD)
   install(TARGETS _core LIBRARY DESTINATION coman)

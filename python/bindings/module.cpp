@@ -32,6 +32,8 @@ py::dict sea_dict(const SeaParams& s) {
 }  // namespace
 
 void bind_control(pybind11::module_& m);
+void bind_logs(pybind11::module_& m);
+void bind_sim(pybind11::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "COMAN sagittal models and algorithms (C++ core)";
@@ -132,4 +134,6 @@ PYBIND11_MODULE(_core, m) {
     return d;
   }, py::arg("path"), "parse and validate a URDF; returns a short summary");
   bind_control(m);
+  bind_logs(m);
+  bind_sim(m);
 }

@@ -12,3 +12,16 @@ coman_test(test_flexible_energy test_flexible_energy.cpp)
 coman_test(test_model_errors test_model_errors.cpp)
 coman_test(test_no_alloc_dynamics test_no_alloc_dynamics.cpp)
 coman_test(test_controllers test_controllers.cpp)
+
+# coman_sim: the simulated plants.
+foreach(_t test_sim_reduced test_sim_contact test_sim_common test_sim_no_alloc)
+  coman_test(${_t} ${_t}.cpp)
+  target_link_libraries(${_t} PRIVATE coman_sim)
+endforeach()
+# end coman_sim
+if(TARGET coman_daemon_lib)
+  coman_test(test_daemon_loop test_daemon_loop.cpp)
+  target_link_libraries(test_daemon_loop PRIVATE coman_daemon_lib)
+endif()
+coman_test(test_lcm_types test_lcm_types.cpp)
+target_link_libraries(test_lcm_types PRIVATE coman_msgs)

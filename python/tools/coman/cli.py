@@ -9,8 +9,11 @@ from . import ConfigError, ModelError
 
 def _subcommands():
     # name -> module with add_arguments(parser) and run(args) -> int
-    from . import bandwidth, check, model_summary, tune
-    return {"model": model_summary, "tune": tune, "check": check, "bandwidth": bandwidth}
+    from . import (analyze, bandwidth, check, experiment, gains_push, model_summary, monitor,
+                   report, spy, trajectory, tune)
+    return {"model": model_summary, "tune": tune, "check": check, "bandwidth": bandwidth,
+            "trajectory": trajectory, "experiment": experiment, "analyze": analyze,
+            "report": report, "spy": spy, "gains": gains_push, "monitor": monitor}
 
 
 def build_parser() -> argparse.ArgumentParser:

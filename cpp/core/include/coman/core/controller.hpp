@@ -58,6 +58,9 @@ struct ControlOutput {
   MotorReference motor;           // theta_d, rates, V_mff used
 };
 
+// The gains a controller type actually uses (K_j1 = 0 for A; K_j1 = K_j2 = 0 for C).
+PhaseGains effective_gains(ControllerType type, const PhaseGains& g);
+
 // The interface the daemon and the simulator use.
 class JointController {
  public:
@@ -72,6 +75,11 @@ class GravityCompensationController final : public JointController {
                                 const PhaseGains& gains, bool tracking_feedforward,
                                 const Saturation& saturation);
   void compute(const SensorFrame& s, const JointReference& r, ControlOutput& out) override;
+
+  // Runtime changes (the daemon's gains update and controller switch): no allocation.
+  void set_gains(const PhaseGains& g) { gains_ = effective_gains(type_, g); }
+  void set_tracking(bool on) { tracking_ = on; }
+  void set_saturation(const Saturation& s) { sat_ = s; }
 
   ControllerType type() const { return type_; }
   const PhaseGains& gains() const { return gains_; }
@@ -88,6 +96,5 @@ class GravityCompensationController final : public JointController {
   Saturation sat_;
 };
 
-PhaseGains effective_gains(ControllerType type, const PhaseGains& g);
 
 }  // namespace coman

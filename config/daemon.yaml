@@ -1,0 +1,64 @@
+# coman_daemon configuration.  Every key is validated at start (the error names the key);
+# `coman_daemon --print-config` shows the effective configuration after command-line
+# overrides.  Paths are relative to this file.
+
+robot_config: coman.yaml          # models and actuator parameters
+gains: gains.yaml                 # controller gains (A, B, C per phase)
+
+hal: sim                          # sim | robot | idle   (--hal)
+sim:
+  plant: reduced                  # reduced | contact    (--plant)
+  realtime: false                 # pace to the wall clock (--realtime on|off)
+  initial_phase: DS
+
+rate_hz: 1000                     # control rate, 100 .. 5000 (--rate)
+controller: A                     # A (PDD) | B (PPDD) | C (PD)  (--controller)
+tracking: true                    # tracking feed-forward (eqs. C1-C2) in walk mode
+initial_mode: hold                # idle | hold | balance | walk
+
+lcm:
+  url: "udpm://239.255.76.67:7667?ttl=0"   # TTL 0: never leaves this host (--lcm-url)
+  status_rate_hz: 50
+  channels:
+    state: COMAN_STATE            # joint_state_t, every tick
+    ft: COMAN_FT                  # force_torque_t, every tick
+    command: COMAN_VOLTAGE        # voltage_command_t, every tick
+    status: COMAN_STATUS          # controller_status_t, status_rate_hz
+    operator: COMAN_COMMAND       # operator_command_t (in)
+    reference: COMAN_REFERENCE    # joint_reference_t (in)
+    gains: COMAN_GAINS            # gains_update_t (in)
+    gains_ack: COMAN_GAINS_ACK    # gains_ack_t (out)
+    robot_sensors: COMAN_ROBOT_SENSORS   # robot HAL: joint_state_t from the robot (in)
+    robot_ft: COMAN_ROBOT_FT             # robot HAL: force_torque_t from the robot (in)
+    robot_command: COMAN_ROBOT_VOLTAGE   # robot HAL: voltage_command_t to the robot (out)
+    walk: COMAN_WALK              # walk_state_t, every tick: reference, phase, CoM, CoP
+
+limits:
+  voltage: 24.0                   # V, saturation per drive
+  slew_v_per_tick: 1.0            # V, largest change of a drive's voltage per tick
+  soft_stop_margin: 0.05          # rad, inside the URDF limits where the soft stop acts
+  soft_stop_gain: 100.0           # V/rad, pushing back beyond the margin
+  max_link_velocity: 10.0         # rad/s, a faster sensor reading is a fault
+
+watchdog:
+  command_timeout: 1.0            # s without operator command / reference -> hold
+  damp_after: 2.0                 # s further -> damp (safe)
+  sensor_timeout: 0.005           # s without a fresh sensor frame (robot HAL) -> safe
+  safe_damping: 0.0               # V s/rad of motor-velocity damping in safe mode (0: 0 V)
+
+realtime:
+  priority: 80                    # SCHED_FIFO priority when allowed
+  cpu: 1                          # CPU affinity of the loop thread (-1: none)
+  require: false                  # --require-rt: refuse to start without SCHED_FIFO/mlockall
+
+log:
+  path: ""                        # LCM event log of every channel ("" = none; --log FILE)
+
+walk:                             # phase switching (paper Fig. 6) and eqs. (24)-(27)
+  switch_on: schedule             # schedule: at the trajectory's t_d (the reduced plant has no
+                                  # contacts to sense); forces: on the FT sensors within a window
+  unload_fraction: 0.2            # DS -> SS when the lifting foot carries less than this x weight
+  load_fraction: 0.3              # SS -> DS when the swing foot carries more (hysteresis)
+  early_window: 0.05              # s before t_d a force-driven switch may happen
+  max_switch_delay: 0.05          # s after t_d (the bound t_s of eq. 26); later switches are forced
+  alpha_cop: 0.5                  # alpha_CoP of eq. (27)

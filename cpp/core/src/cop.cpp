@@ -1,0 +1,43 @@
+#include "coman/core/cop.hpp"
+
+#include "coman/core/planar_dynamics.hpp"
+
+namespace coman {
+
+namespace {
+void foot(const Wrench& w, const Vec2& S, double pitch, double min_fz, double& x, double& fz,
+          bool& loaded) {
+  const Vec2 F = rotate(pitch, Vec2(w[0], w[2]));   // foot frame -> world
+  fz = F[1];
+  loaded = std::isfinite(fz) && fz > min_fz;
+  if (loaded) x = S[0] - (w[4] + S[1] * F[0]) / F[1];
+}
+}  // namespace
+
+CopEstimate estimate_cop(const FlexibleJointModel& fm, PlanarData& d, const SensorFrame& s,
+                         const VecN& q, double min_fz) {
+  CopEstimate c;
+  const PlanarModel& m = fm.rigid;
+  const int lf = m.frame_index("l_ft_sensor");
+  const int rf_model = m.frame_index("r_ft_sensor");
+  const int rf = rf_model >= 0 ? rf_model : lf;   // DS: feet together
+  if (lf < 0) return c;
+  const Vec2 Sl = frame_position(m, d, q, lf), Sr = frame_position(m, d, q, rf);
+  const double pl = frame_pitch(m, d, q, lf), pr = frame_pitch(m, d, q, rf);
+  foot(s.ft_left, Sl, pl, min_fz, c.left_x, c.fz_left, c.left_loaded);
+  foot(s.ft_right, Sr, pr, min_fz, c.right_x, c.fz_right, c.right_loaded);
+  double num = 0.0, den = 0.0;
+  if (c.left_loaded) {
+    num += c.left_x * c.fz_left;
+    den += c.fz_left;
+  }
+  if (c.right_loaded) {
+    num += c.right_x * c.fz_right;
+    den += c.fz_right;
+  }
+  c.valid = den > 0.0;
+  if (c.valid) c.x = num / den;
+  return c;
+}
+
+}  // namespace coman

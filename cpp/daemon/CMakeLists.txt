@@ -1,0 +1,13 @@
+# coman_daemon: the real-time loop, its configuration, the LCM I/O thread.
+add_library(coman_daemon_lib STATIC daemon_config.cpp control_loop.cpp rt_runner.cpp io_thread.cpp trajectory_file.cpp)
+target_include_directories(coman_daemon_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(coman_daemon_lib PUBLIC coman_core coman_hal coman_msgs yaml-cpp Threads::Threads)
+
+add_executable(coman_daemon main.cpp)
+target_link_libraries(coman_daemon PRIVATE coman_daemon_lib)
+target_compile_definitions(coman_daemon PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(SKBUILD)
+  # Shipped inside the Python package so the tools can start it (coman.daemon_binary()).
+  install(TARGETS coman_daemon RUNTIME DESTINATION coman/bin)
+endif()

@@ -1,0 +1,385 @@
+#include "control_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "coman/core/planar_dynamics.hpp"
+
+namespace coman::daemon {
+
+const char* mode_name(Mode m) {
+  switch (m) {
+    case Mode::Idle: return "idle";
+    case Mode::Hold: return "hold";
+    case Mode::Balance: return "balance";
+    case Mode::Walk: return "walk";
+    case Mode::Safe: return "safe";
+    case Mode::Estop: return "estop";
+    case Mode::Damp: return "damp";
+  }
+  return "?";
+}
+
+Vec6 SafetyChain::apply(const Vec6& desired, const SensorFrame& s, const Vec6& prev,
+                        std::uint8_t& saturated, std::uint8_t& slewed, bool& soft) const {
+  Vec6 v = desired;
+  soft = false;
+  for (int i = 0; i < kNumDrives; ++i) {
+    if (!std::isfinite(v[i])) v[i] = 0.0;
+    // Joint-limit soft stop: a spring pushing back from `margin` inside each limit.
+    const double q = s.q[i];
+    if (std::isfinite(q)) {
+      if (q > upper[i] - margin) {
+        v[i] -= gain * (q - (upper[i] - margin));
+        soft = true;
+      } else if (q < lower[i] + margin) {
+        v[i] += gain * ((lower[i] + margin) - q);
+        soft = true;
+      }
+    }
+  }
+  saturated = 0;
+  slewed = 0;
+  for (int i = 0; i < kNumDrives; ++i) {
+    if (v[i] > voltage || v[i] < -voltage) {
+      v[i] = std::clamp(v[i], -voltage, voltage);
+      saturated |= static_cast<std::uint8_t>(1u << i);
+    }
+    const double dv = v[i] - prev[i];
+    if (dv > slew || dv < -slew) {
+      v[i] = prev[i] + std::clamp(dv, -slew, slew);
+      slewed |= static_cast<std::uint8_t>(1u << i);
+    }
+    v[i] = std::clamp(v[i], -voltage, voltage);
+  }
+  return v;
+}
+
+ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
+                         const GainSet& gains, hal::Hal& hal, Queues& queues)
+    : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues) {
+  const Saturation sat{Vec6::Constant(cfg.voltage)};
+  tracking_ = cfg.tracking;
+  for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
+    for (ControllerType t : {ControllerType::A, ControllerType::B, ControllerType::C})
+      controllers_[static_cast<int>(p)][static_cast<int>(t)] =
+          std::make_unique<GravityCompensationController>(models_->model(p), t, gains.get(p, t),
+                                                          tracking_, sat);
+  ctrl_type_ = cfg.controller == "B" ? ControllerType::B
+               : cfg.controller == "C" ? ControllerType::C : ControllerType::A;
+  phase_ = cfg.initial_phase == "LSS" ? Phase::LSS : cfg.initial_phase == "RSS" ? Phase::RSS : Phase::DS;
+  // Joint limits in drive order: the LSS model's order is the drive order.
+  safety_.lower = models_->lss.rigid.lower;
+  safety_.upper = models_->lss.rigid.upper;
+  safety_.margin = cfg.soft_stop_margin;
+  safety_.gain = cfg.soft_stop_gain;
+  safety_.voltage = cfg.voltage;
+  safety_.slew = cfg.slew_v_per_tick;
+  status_every_ = std::max<std::int64_t>(1, std::llround(cfg.rate_hz / cfg.status_rate_hz));
+  for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
+    data_[static_cast<int>(p)] = std::make_unique<PlanarData>(models_->model(p).rigid);
+  condition_.alpha_cop = cfg.alpha_cop;
+  weight_ = models_->lss.rigid.total_mass * models_->lss.rigid.gravity;
+}
+
+void ControlLoop::estimate_cop(double dt) {
+  const FlexibleJointModel& fm = models_->model(phase_);
+  if (!frame_.all_finite()) return;
+  cop_ = coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
+                             to_model_coordinates(fm, frame_.q), 0.02 * weight_);
+  if (!cop_.valid) return;
+  // CoP speed: first-order filtered derivative (20 ms), bound = decaying max over ~0.5 s.
+  if (std::isfinite(cop_prev_)) {
+    const double v = (cop_.x - cop_prev_) / dt;
+    v_cop_ += (v - v_cop_) * std::min(1.0, dt / 0.02);
+  }
+  cop_prev_ = cop_.x;
+  v_cop_max_ = std::max(std::abs(v_cop_), v_cop_max_ * std::exp(-dt / 0.5));
+  // eq. (24): distance to the polygon edge.  In single support the support foot (model
+  // origin at its sole); in double support the feet as the model has them (together).
+  eps_ = SwitchingCondition::edge_distance(cop_.x, foot_.heel, foot_.toe);
+  margin_ = condition_.margin(eps_, v_cop_max_, cfg_.max_switch_delay);
+}
+
+void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r) {
+  // The voltage jump a switch causes: both controllers on the same frame and reference.
+  active().compute(frame_, r, other_);
+  const Vec6 before = other_.unsaturated;
+  phase_ = to;
+  hal_.on_phase(to);
+  active().compute(frame_, r, other_);
+  last_jump_ = (other_.unsaturated - before).cwiseAbs().maxCoeff();
+  jump_this_tick_ = last_jump_;
+  // Bumpless transfer: the new controller starts from the old one's output; the offset
+  // decays with a 50 ms time constant (docs/daemon.md).
+  bump_ += before - other_.unsaturated;
+  max_jump_ = std::max(max_jump_, last_jump_);
+  ++switch_count_;
+  // eq. (26)-(27) with the actual switching-time error.
+  const double t_s = std::abs(t - t_d);
+  const double m = condition_.margin(eps_, v_cop_max_, t_s);
+  if (m < 0.0) {
+    ++violations_;
+    faults_ |= kFaultSwitchCondition;
+  } else {
+    faults_ &= ~kFaultSwitchCondition;
+  }
+}
+
+JointReference ControlLoop::walk_reference(std::int64_t now_us) {
+  if (!traj_) return stream_ref_;
+  const double t = 1e-6 * static_cast<double>(now_us - walk_t0_us_);
+  if (t > traj_->duration()) {
+    walk_done_ = true;
+    return JointReference::setpoint(traj_->at(traj_->duration()).ref.q);
+  }
+  const TrajectorySample& s = traj_->at(t);
+  const auto& sws = traj_->switches();
+  if (pending_switch_ < sws.size()) {
+    const PhaseSwitch& sw = sws[pending_switch_];
+    if (t >= sw.t_d - cfg_.early_window) {
+      bool go = false;
+      if (cfg_.switch_on == "schedule") {
+        go = t >= sw.t_d;
+      } else {
+        // DS -> SS when the foot that lifts is unloaded; SS -> DS when the swing foot loads.
+        const double fl = cop_.fz_left, fr = cop_.fz_right;
+        if (sw.from == Phase::DS)
+          go = (sw.to == Phase::LSS ? fr : fl) < cfg_.unload_fraction * weight_;
+        else
+          go = (sw.from == Phase::LSS ? fr : fl) > cfg_.load_fraction * weight_;
+        go = go || t > sw.t_d + cfg_.max_switch_delay;   // forced: the t_s bound is reached
+      }
+      if (go) {
+        switch_phase(sw.to, t, sw.t_d, s.ref);
+        ++pending_switch_;
+      }
+    }
+  }
+  support_sole_x_ = phase_ == Phase::RSS ? s.right_sole_x : s.left_sole_x;
+  com_x_d_ = s.com_x;
+  return s.ref;
+}
+
+Vec6 ControlLoop::hold_posture() const {
+  Vec6 q = frame_.all_finite() ? frame_.q : Vec6::Zero();
+  if (phase_ == Phase::DS)
+    for (int i = 0; i < 3; ++i) q[i] = q[5 - i] = 0.5 * (q[i] + q[5 - i]);
+  return q;
+}
+
+void ControlLoop::set_mode_local(Mode m, std::int64_t now_us) { enter(m, now_us, false); }
+
+void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
+  // Only CMD_RESET leaves e-stop and safe (both latch).
+  if ((mode_ == Mode::Estop || mode_ == Mode::Safe) && m != Mode::Estop) return;
+  if (m == Mode::Hold) hold_q_ = hold_posture();
+  if (m == Mode::Walk) {
+    if (!traj_ && !have_stream_ref_) stream_ref_ = JointReference::setpoint(hold_posture());
+    walk_t0_us_ = now_us;
+    walk_done_ = false;
+    pending_switch_ = 0;
+    if (traj_) remote = false;   // playing a local file: the playback is the reference stream
+  }
+  mode_ = m;
+  remote_ = remote;
+  mode_since_us_ = now_us;
+  last_command_us_ = now_us;
+  if (m != Mode::Hold) watchdog_hold_ = false;
+}
+
+void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
+  last_command_us_ = now_us;
+  if (watchdog_hold_ && m.kind != InboundMsg::kGains) {
+    // A command after a watchdog hold: the operator is back; stay in hold until told.
+    watchdog_hold_ = false;
+  }
+  switch (m.kind) {
+    case InboundMsg::kOperator:
+      switch (m.command) {
+        case kCmdHeartbeat: break;
+        case kCmdSetMode: enter(static_cast<Mode>(m.mode), now_us, true); break;
+        case kCmdSetSetpoint:
+          balance_q_ = m.setpoint;
+          break;
+        case kCmdSetController:
+          ctrl_type_ = static_cast<ControllerType>(m.controller);
+          tracking_ = m.tracking;
+          for (auto& row : controllers_)
+            for (auto& c : row) c->set_tracking(tracking_);
+          break;
+        case kCmdEstop:
+          enter(Mode::Estop, now_us, true);
+          faults_ |= kFaultEstop;
+          break;
+        case kCmdReset:
+          faults_ = 0;
+          mode_ = Mode::Idle;   // leave the latch, then hold the present posture
+          enter(Mode::Hold, now_us, true);
+          break;
+        default: break;       // the I/O thread rejects unknown codes
+      }
+      break;
+    case InboundMsg::kReference:
+      stream_ref_ = m.reference;
+      have_stream_ref_ = true;
+      break;
+    case InboundMsg::kGains: {
+      AckRecord a;
+      a.utime = now_us;
+      a.request_seq = m.seq;
+      auto& c = *controllers_[m.gains_phase][m.gains_controller];
+      c.set_gains(m.gains);
+      a.accepted = true;
+      if (!q_.acks.push(a)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
+      break;
+    }
+  }
+}
+
+void ControlLoop::tick(std::int64_t now_us) {
+  ++tick_;
+  jump_this_tick_ = 0.0;
+  const std::uint8_t rs = hal_.read(frame_, now_us);
+  // Operator inbox: a bounded number of messages per tick.
+  InboundMsg m;
+  for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
+
+  // Sensor faults: safe mode within this tick, latched until reset.
+  if (rs & (hal::kReadNonFinite | hal::kReadOutOfRange)) faults_ |= kFaultSensorNonFinite;
+  if (rs & (hal::kReadStale | hal::kReadNoData)) faults_ |= kFaultSensorStale;
+  const bool sensor_bad = rs & (hal::kReadNonFinite | hal::kReadOutOfRange | hal::kReadStale | hal::kReadNoData);
+  if (sensor_bad && mode_ != Mode::Estop && mode_ != Mode::Idle) {
+    mode_ = Mode::Safe;
+    mode_since_us_ = now_us;
+  }
+  // Command watchdog for modes the operator drives over LCM.
+  const double silent = 1e-6 * static_cast<double>(now_us - last_command_us_);
+  if (remote_ && (mode_ == Mode::Balance || mode_ == Mode::Walk) && silent > cfg_.command_timeout) {
+    enter(Mode::Hold, now_us, true);
+    last_command_us_ = now_us - static_cast<std::int64_t>(cfg_.command_timeout * 1e6);
+    watchdog_hold_ = true;
+    faults_ |= kFaultWatchdog;
+  } else if (watchdog_hold_ && mode_ == Mode::Hold && silent > cfg_.command_timeout + cfg_.damp_after) {
+    mode_ = Mode::Damp;
+    mode_since_us_ = now_us;
+    watchdog_hold_ = false;
+  }
+
+  estimate_cop(1.0 / cfg_.rate_hz);
+  Vec6 desired = Vec6::Zero();
+  if (shutdown_) {
+    desired.setZero();
+  } else {
+    switch (mode_) {
+      case Mode::Idle:
+      case Mode::Estop:
+        desired.setZero();
+        break;
+      case Mode::Safe:
+      case Mode::Damp:
+        // Motor damping, no net drive (with safe_damping = 0: 0 V, the back-EMF damps).
+        for (int i = 0; i < kNumDrives; ++i)
+          desired[i] = std::isfinite(frame_.theta_dot[i]) ? -cfg_.safe_damping * frame_.theta_dot[i] : 0.0;
+        break;
+      case Mode::Hold:
+      case Mode::Balance:
+      case Mode::Walk: {
+        const JointReference r = mode_ == Mode::Hold      ? JointReference::setpoint(hold_q_)
+                                 : mode_ == Mode::Balance ? JointReference::setpoint(balance_q_)
+                                                          : walk_reference(now_us);
+        if (mode_ != Mode::Walk) {
+          support_sole_x_ = 0.0;
+          const FlexibleJointModel& fm = models_->model(phase_);
+          com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(phase_)], to_model_coordinates(fm, r.q))[0];
+        }
+        used_ref_ = r;
+        active().compute(frame_, r, out_);
+        if (out_.fault != kFaultNone) faults_ |= kFaultController;
+        desired = out_.volts + bump_;
+        bump_ *= std::exp(-1.0 / (0.05 * cfg_.rate_hz));
+        break;
+      }
+    }
+  }
+  std::uint8_t sat = 0, slew = 0;
+  bool soft = false;
+  const Vec6 cmd = safety_.apply(desired, frame_, last_volts_, sat, slew, soft);
+  if (soft) faults_ |= kFaultJointLimit;
+  else faults_ &= ~kFaultJointLimit;
+  if (!hal_.write(cmd)) faults_ |= kFaultHalWrite;
+  last_volts_ = cmd;
+  last_sat_ = sat;
+
+  TickRecord rec;
+  rec.utime = now_us;
+  rec.seq = tick_;
+  rec.frame = frame_;
+  rec.volts = cmd;
+  rec.saturated = sat;
+  rec.slew_limited = slew;
+  rec.mode = static_cast<std::int8_t>(mode_);
+  rec.phase = static_cast<std::int8_t>(phase_);
+  rec.q_d = used_ref_.q;
+  rec.qd_d = used_ref_.qd;
+  rec.com_x_d = com_x_d_;
+  if (frame_.all_finite()) {
+    const FlexibleJointModel& fm = models_->model(phase_);
+    const Vec2 c = com_position(fm.rigid, *data_[static_cast<int>(phase_)], to_model_coordinates(fm, frame_.q));
+    rec.com_x = support_sole_x_ + c[0];
+    rec.com_z = c[1];
+  }
+  rec.cop_valid = cop_.valid;
+  rec.cop_x = cop_.valid ? support_sole_x_ + cop_.x : 0.0;
+  rec.support_sole_x = support_sole_x_;
+  rec.margin = margin_;
+  rec.jump = jump_this_tick_;
+  if (!q_.ticks.push(rec)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
+  if (mode_ == Mode::Walk && walk_done_) {
+    // End of the trajectory: hold its final posture in double support.
+    if (phase_ != Phase::DS) switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(hold_q_));
+    enter(Mode::Hold, now_us, false);
+  }
+  if (tick_ % status_every_ == 0) publish_status(now_us);
+}
+
+void ControlLoop::record_timing(double period_us, double compute_us, bool missed) {
+  stats_.period.add(period_us);
+  stats_.jitter.add(std::abs(period_us - 1e6 / cfg_.rate_hz));
+  stats_.compute.add(compute_us);
+  ++stats_.ticks;
+  if (missed) ++stats_.misses;
+}
+
+void ControlLoop::publish_status(std::int64_t now_us) {
+  StatusRecord s;
+  s.utime = now_us;
+  s.seq = ++status_seq_;
+  s.phase = static_cast<std::int8_t>(phase_);
+  s.controller = static_cast<std::int8_t>(ctrl_type_);
+  s.mode = static_cast<std::int8_t>(mode_);
+  s.tracking = tracking_;
+  s.cop_x = cop_.valid ? cop_.x : 0.0;
+  s.cop_valid = cop_.valid;
+  s.switching_margin = margin_;
+  s.switch_count = switch_count_;
+  s.last_switch_voltage_jump = last_jump_;
+  s.period_p50_us = stats_.period.quantile(0.5);
+  s.period_p99_us = stats_.period.quantile(0.99);
+  s.period_max_us = stats_.period.max();
+  s.jitter_p99_us = stats_.jitter.quantile(0.99);
+  s.compute_p50_us = stats_.compute.quantile(0.5);
+  s.compute_p99_us = stats_.compute.quantile(0.99);
+  s.compute_max_us = stats_.compute.max();
+  s.deadline_misses = stats_.misses;
+  s.ticks = tick_;
+  s.fault_flags = faults_;
+  s.rejected_messages = q_.rejected.load(std::memory_order_relaxed);
+  s.sensor_gaps = hal_.counters().seq_gaps;
+  s.saturated_mask = last_sat_;
+  if (!q_.status.push(s)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
+  stats_.clear_interval();
+}
+
+}  // namespace coman::daemon

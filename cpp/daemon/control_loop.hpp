@@ -1,0 +1,125 @@
+// One tick of coman_daemon (shared/architecture.md): read the HAL, check the frame, apply
+// the operator's inbox, pick the reference of the mode, run the phase's controller, pass
+// the safety chain (joint-limit soft stop, saturation, per-tick slew limit), write the
+// HAL and queue the records for the I/O thread.  No allocation, lock or I/O here (the
+// HAL's own I/O aside): everything it needs is sized at construction.
+#pragma once
+
+#include <array>
+#include <memory>
+
+#include "coman/core/coman_models.hpp"
+#include "coman/core/cop.hpp"
+#include "coman/core/gains.hpp"
+#include "coman/hal/hal.hpp"
+#include "daemon_config.hpp"
+#include "loop_stats.hpp"
+#include "messages.hpp"
+#include "trajectory_file.hpp"
+
+namespace coman::daemon {
+
+// Safety stages after the controller, in order: soft stop, saturation, slew limit.
+struct SafetyChain {
+  Vec6 lower = Vec6::Zero(), upper = Vec6::Zero();   // joint limits, drive order (rad)
+  double margin = 0.05, gain = 100.0, voltage = 24.0, slew = 1.0;
+  // Returns the command to send; fills the masks.  `prev` is the last command sent.
+  Vec6 apply(const Vec6& desired, const SensorFrame& s, const Vec6& prev, std::uint8_t& saturated,
+             std::uint8_t& slewed, bool& soft_stop_active) const;
+};
+
+class ControlLoop {
+ public:
+  ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
+              const GainSet& gains, hal::Hal& hal, Queues& queues);
+
+  // One control period at time now_us (microseconds).
+  void tick(std::int64_t now_us);
+  // Timing of the tick that just ran (the runner measures it).
+  void record_timing(double period_us, double compute_us, bool missed);
+
+  // Ramp every drive to 0 V (slew-limited) and then report finished().
+  void request_shutdown() { shutdown_ = true; }
+  bool finished() const { return shutdown_ && last_volts_.cwiseAbs().maxCoeff() == 0.0; }
+
+  Mode mode() const { return mode_; }
+  Phase phase() const { return phase_; }
+  ControllerType controller() const { return ctrl_type_; }
+  std::int32_t faults() const { return faults_; }
+  const Vec6& last_volts() const { return last_volts_; }
+  const SensorFrame& last_frame() const { return frame_; }
+  std::int64_t ticks() const { return tick_; }
+  LoopStats& stats() { return stats_; }
+  const hal::Hal& hal() const { return hal_; }
+
+  // Local (command-line) mode changes, before the loop starts.
+  void set_mode_local(Mode m, std::int64_t now_us);
+  void set_balance_setpoint(const Vec6& q) { balance_q_ = q; }
+  // Walking: the trajectory played in walk mode (owned by the caller, outlives the loop).
+  void set_trajectory(const Trajectory* t) { traj_ = t; }
+  const CopEstimate& cop() const { return cop_; }
+  std::int64_t switch_count() const { return switch_count_; }
+  double last_switch_jump() const { return last_jump_; }
+  double max_switch_jump() const { return max_jump_; }
+  double switching_margin() const { return margin_; }
+  std::int64_t switch_violations() const { return violations_; }
+  bool walk_finished() const { return walk_done_; }
+
+ private:
+  void handle(const InboundMsg& m, std::int64_t now_us);
+  void enter(Mode m, std::int64_t now_us, bool remote);
+  Vec6 hold_posture() const;   // current link posture (legs averaged in DS)
+  GravityCompensationController& active() {
+    return *controllers_[static_cast<int>(phase_)][static_cast<int>(ctrl_type_)];
+  }
+  void publish_status(std::int64_t now_us);
+  void estimate_cop(double dt);
+  JointReference walk_reference(std::int64_t now_us);
+  void switch_phase(Phase to, double t, double t_d, const JointReference& r);
+
+  DaemonConfig cfg_;
+  std::shared_ptr<const ComanModels> models_;
+  hal::Hal& hal_;
+  Queues& q_;
+  std::array<std::array<std::unique_ptr<GravityCompensationController>, 3>, 3> controllers_;
+  SafetyChain safety_;
+
+  Mode mode_ = Mode::Idle;
+  Phase phase_ = Phase::DS;
+  ControllerType ctrl_type_ = ControllerType::A;
+  bool tracking_ = true;
+  bool remote_ = false;            // mode entered over LCM (watchdog applies)
+  bool watchdog_hold_ = false;
+  bool shutdown_ = false;
+  std::int64_t last_command_us_ = 0;
+  std::int64_t mode_since_us_ = 0;
+  std::int32_t faults_ = 0;        // latched until CMD_RESET (except joint limit: live)
+  Vec6 hold_q_ = Vec6::Zero(), balance_q_ = Vec6::Zero();
+  JointReference stream_ref_;
+  bool have_stream_ref_ = false;
+  SensorFrame frame_;
+  Vec6 last_volts_ = Vec6::Zero();
+  std::uint8_t last_sat_ = 0;
+  ControlOutput out_;
+  LoopStats stats_;
+  std::int64_t tick_ = 0, status_every_ = 20, status_seq_ = 0;
+
+  // Walking.
+  const Trajectory* traj_ = nullptr;
+  std::int64_t walk_t0_us_ = 0;
+  bool walk_done_ = false;
+  std::array<std::unique_ptr<PlanarData>, 3> data_;
+  CopEstimate cop_;
+  SupportPolygon foot_;
+  SwitchingCondition condition_;
+  double cop_prev_ = std::numeric_limits<double>::quiet_NaN(), v_cop_ = 0.0, v_cop_max_ = 0.0;
+  double eps_ = 0.0, margin_ = 0.0, last_jump_ = 0.0, max_jump_ = 0.0, weight_ = 0.0;
+  std::int64_t switch_count_ = 0, violations_ = 0;
+  ControlOutput other_;
+  JointReference used_ref_;
+  std::size_t pending_switch_ = 0;   // index of the next trajectory switch
+  Vec6 bump_ = Vec6::Zero();         // bumpless-transfer offset, decays after a switch
+  double support_sole_x_ = 0.0, com_x_d_ = 0.0, jump_this_tick_ = 0.0;
+};
+
+}  // namespace coman::daemon

@@ -1,0 +1,236 @@
+#include "daemon_config.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+#include <yaml-cpp/yaml.h>
+
+namespace coman::daemon {
+
+namespace {
+
+struct Ctx {
+  std::string file;
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw std::runtime_error(file + ": " + key + ": " + what);
+  }
+};
+
+YAML::Node need(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key) {
+  const std::string full = parent.empty() ? key : parent + "." + key;
+  if (!n || !n.IsMap()) c.fail(parent.empty() ? "<top level>" : parent, "expected a mapping");
+  const YAML::Node v = n[key];
+  if (!v) c.fail(full, "missing (required)");
+  return v;
+}
+
+std::string str(const Ctx& c, const YAML::Node& v, const std::string& key, bool allow_empty = false) {
+  if (!v.IsScalar()) c.fail(key, "expected a string");
+  const std::string s = v.as<std::string>();
+  if (s.empty() && !allow_empty) c.fail(key, "expected a non-empty string");
+  return s;
+}
+
+double num(const Ctx& c, const YAML::Node& v, const std::string& key) {
+  double x = 0;
+  try {
+    x = v.as<double>();
+  } catch (const YAML::Exception&) {
+    c.fail(key, "expected a number");
+  }
+  if (!std::isfinite(x)) c.fail(key, "expected a finite number");
+  return x;
+}
+
+bool boolean(const Ctx& c, const YAML::Node& v, const std::string& key) {
+  try {
+    return v.as<bool>();
+  } catch (const YAML::Exception&) {
+    c.fail(key, "expected true or false");
+  }
+}
+
+void check_known(const Ctx& c, const YAML::Node& n, const std::string& parent,
+                 std::initializer_list<const char*> keys) {
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    bool ok = false;
+    for (const char* x : keys) ok = ok || k == x;
+    if (!ok) c.fail(parent.empty() ? k : parent + "." + k, "unknown key");
+  }
+}
+
+std::string resolve(const std::string& base_file, const std::string& p) {
+  if (p.empty() || std::filesystem::path(p).is_absolute()) return p;
+  return (std::filesystem::path(base_file).parent_path() / p).lexically_normal().string();
+}
+
+void range(const std::string& key, double v, double lo, double hi, const std::string& src) {
+  if (!(v >= lo && v <= hi))
+    throw std::runtime_error(src + ": " + key + ": expected a value in [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "], got " + std::to_string(v));
+}
+
+void one_of(const std::string& key, const std::string& v, std::initializer_list<const char*> opts,
+            const std::string& src) {
+  std::string list;
+  for (const char* o : opts) {
+    if (v == o) return;
+    list += (list.empty() ? "" : ", ") + std::string(o);
+  }
+  throw std::runtime_error(src + ": " + key + ": expected one of " + list + ", got '" + v + "'");
+}
+
+}  // namespace
+
+DaemonConfig load_daemon_config(const std::string& path) {
+  Ctx c{path};
+  YAML::Node r;
+  try {
+    r = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw std::runtime_error(path + ": cannot open daemon configuration");
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": malformed YAML: " + e.what());
+  }
+  if (!r.IsMap()) c.fail("<top level>", "expected a mapping");
+  check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "tracking",
+                         "initial_mode", "lcm", "limits", "watchdog", "realtime", "log", "walk"});
+  DaemonConfig d;
+  d.source = path;
+  d.robot_config = resolve(path, str(c, need(c, r, "", "robot_config"), "robot_config"));
+  d.gains = resolve(path, str(c, need(c, r, "", "gains"), "gains"));
+  d.hal = str(c, need(c, r, "", "hal"), "hal");
+  const YAML::Node sim = need(c, r, "", "sim");
+  check_known(c, sim, "sim", {"plant", "realtime", "initial_phase"});
+  d.plant = str(c, need(c, sim, "sim", "plant"), "sim.plant");
+  d.realtime = boolean(c, need(c, sim, "sim", "realtime"), "sim.realtime");
+  d.initial_phase = str(c, need(c, sim, "sim", "initial_phase"), "sim.initial_phase");
+  d.rate_hz = num(c, need(c, r, "", "rate_hz"), "rate_hz");
+  d.controller = str(c, need(c, r, "", "controller"), "controller");
+  d.tracking = boolean(c, need(c, r, "", "tracking"), "tracking");
+  d.initial_mode = str(c, need(c, r, "", "initial_mode"), "initial_mode");
+  const YAML::Node lcm = need(c, r, "", "lcm");
+  check_known(c, lcm, "lcm", {"url", "status_rate_hz", "channels"});
+  d.lcm_url = str(c, need(c, lcm, "lcm", "url"), "lcm.url");
+  d.status_rate_hz = num(c, need(c, lcm, "lcm", "status_rate_hz"), "lcm.status_rate_hz");
+  const YAML::Node ch = need(c, lcm, "lcm", "channels");
+  check_known(c, ch, "lcm.channels", {"state", "ft", "command", "status", "operator", "reference", "gains",
+                                      "gains_ack", "robot_sensors", "robot_ft", "robot_command", "walk"});
+  auto chan = [&](const char* k, std::string& out) { out = str(c, need(c, ch, "lcm.channels", k), std::string("lcm.channels.") + k); };
+  chan("state", d.channels.state);
+  chan("ft", d.channels.ft);
+  chan("command", d.channels.command);
+  chan("status", d.channels.status);
+  chan("operator", d.channels.op);
+  chan("reference", d.channels.reference);
+  chan("gains", d.channels.gains);
+  chan("gains_ack", d.channels.gains_ack);
+  chan("robot_sensors", d.channels.robot_sensors);
+  chan("robot_ft", d.channels.robot_ft);
+  chan("robot_command", d.channels.robot_command);
+  chan("walk", d.channels.walk);
+  const YAML::Node lim = need(c, r, "", "limits");
+  check_known(c, lim, "limits", {"voltage", "slew_v_per_tick", "soft_stop_margin", "soft_stop_gain", "max_link_velocity"});
+  d.voltage = num(c, need(c, lim, "limits", "voltage"), "limits.voltage");
+  d.slew_v_per_tick = num(c, need(c, lim, "limits", "slew_v_per_tick"), "limits.slew_v_per_tick");
+  d.soft_stop_margin = num(c, need(c, lim, "limits", "soft_stop_margin"), "limits.soft_stop_margin");
+  d.soft_stop_gain = num(c, need(c, lim, "limits", "soft_stop_gain"), "limits.soft_stop_gain");
+  d.max_link_velocity = num(c, need(c, lim, "limits", "max_link_velocity"), "limits.max_link_velocity");
+  const YAML::Node w = need(c, r, "", "watchdog");
+  check_known(c, w, "watchdog", {"command_timeout", "damp_after", "sensor_timeout", "safe_damping"});
+  d.command_timeout = num(c, need(c, w, "watchdog", "command_timeout"), "watchdog.command_timeout");
+  d.damp_after = num(c, need(c, w, "watchdog", "damp_after"), "watchdog.damp_after");
+  d.sensor_timeout = num(c, need(c, w, "watchdog", "sensor_timeout"), "watchdog.sensor_timeout");
+  d.safe_damping = num(c, need(c, w, "watchdog", "safe_damping"), "watchdog.safe_damping");
+  const YAML::Node rt = need(c, r, "", "realtime");
+  check_known(c, rt, "realtime", {"priority", "cpu", "require"});
+  d.rt_priority = static_cast<int>(num(c, need(c, rt, "realtime", "priority"), "realtime.priority"));
+  d.rt_cpu = static_cast<int>(num(c, need(c, rt, "realtime", "cpu"), "realtime.cpu"));
+  d.require_rt = boolean(c, need(c, rt, "realtime", "require"), "realtime.require");
+  const YAML::Node wk = need(c, r, "", "walk");
+  check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
+                              "max_switch_delay", "alpha_cop"});
+  d.switch_on = str(c, need(c, wk, "walk", "switch_on"), "walk.switch_on");
+  d.unload_fraction = num(c, need(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
+  d.load_fraction = num(c, need(c, wk, "walk", "load_fraction"), "walk.load_fraction");
+  d.early_window = num(c, need(c, wk, "walk", "early_window"), "walk.early_window");
+  d.max_switch_delay = num(c, need(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
+  d.alpha_cop = num(c, need(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
+  const YAML::Node lg = need(c, r, "", "log");
+  check_known(c, lg, "log", {"path"});
+  d.log_path = resolve(path, str(c, need(c, lg, "log", "path"), "log.path", true));
+  validate(d);
+  return d;
+}
+
+void validate(const DaemonConfig& d) {
+  const std::string& s = d.source;
+  one_of("hal", d.hal, {"sim", "robot", "idle"}, s);
+  one_of("sim.plant", d.plant, {"reduced", "contact"}, s);
+  one_of("sim.initial_phase", d.initial_phase, {"DS", "LSS", "RSS"}, s);
+  one_of("controller", d.controller, {"A", "B", "C"}, s);
+  one_of("initial_mode", d.initial_mode, {"idle", "hold", "balance", "walk"}, s);
+  range("rate_hz", d.rate_hz, 100.0, 5000.0, s);
+  range("lcm.status_rate_hz", d.status_rate_hz, 1.0, 500.0, s);
+  if (d.status_rate_hz > d.rate_hz) throw std::runtime_error(s + ": lcm.status_rate_hz: must not exceed rate_hz");
+  range("limits.voltage", d.voltage, 0.1, 48.0, s);
+  range("limits.slew_v_per_tick", d.slew_v_per_tick, 1e-3, 48.0, s);
+  range("limits.soft_stop_margin", d.soft_stop_margin, 0.0, 0.5, s);
+  range("limits.soft_stop_gain", d.soft_stop_gain, 0.0, 1e4, s);
+  range("limits.max_link_velocity", d.max_link_velocity, 0.1, 100.0, s);
+  range("watchdog.command_timeout", d.command_timeout, 1e-3, 3600.0, s);
+  range("watchdog.damp_after", d.damp_after, 0.0, 3600.0, s);
+  range("watchdog.sensor_timeout", d.sensor_timeout, 1e-4, 10.0, s);
+  range("watchdog.safe_damping", d.safe_damping, 0.0, 100.0, s);
+  range("realtime.priority", d.rt_priority, 1, 99, s);
+  range("realtime.cpu", d.rt_cpu, -1, 1023, s);
+  range("duration (--duration)", d.duration, 0.0, 1e6, s);
+  one_of("walk.switch_on", d.switch_on, {"schedule", "forces"}, s);
+  range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
+  range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
+  if (d.load_fraction <= d.unload_fraction)
+    throw std::runtime_error(s + ": walk.load_fraction: must exceed walk.unload_fraction (hysteresis)");
+  range("walk.early_window", d.early_window, 0.0, 1.0, s);
+  range("walk.max_switch_delay", d.max_switch_delay, 0.0, 1.0, s);
+  if (!(d.alpha_cop > 0.0 && d.alpha_cop < 1.0))
+    throw std::runtime_error(s + ": walk.alpha_cop: expected 0 < alpha_CoP < 1 (eq. 27)");
+  if (d.lcm_url.empty()) throw std::runtime_error(s + ": lcm.url: expected a non-empty LCM URL");
+}
+
+std::string to_yaml(const DaemonConfig& d) {
+  std::ostringstream o;
+  o << "# effective configuration (from " << d.source << " and the command line)\n"
+    << "robot_config: " << d.robot_config << "\n"
+    << "gains: " << d.gains << "\n"
+    << "hal: " << d.hal << "\n"
+    << "sim:\n  plant: " << d.plant << "\n  realtime: " << (d.realtime ? "true" : "false")
+    << "\n  initial_phase: " << d.initial_phase << "\n"
+    << "rate_hz: " << d.rate_hz << "\n"
+    << "controller: " << d.controller << "\n"
+    << "tracking: " << (d.tracking ? "true" : "false") << "\n"
+    << "initial_mode: " << d.initial_mode << "\n"
+    << "lcm:\n  url: \"" << d.lcm_url << "\"\n  status_rate_hz: " << d.status_rate_hz << "\n  channels:\n"
+    << "    state: " << d.channels.state << "\n    ft: " << d.channels.ft << "\n    command: "
+    << d.channels.command << "\n    status: " << d.channels.status << "\n    operator: " << d.channels.op
+    << "\n    reference: " << d.channels.reference << "\n    gains: " << d.channels.gains
+    << "\n    gains_ack: " << d.channels.gains_ack << "\n    robot_sensors: " << d.channels.robot_sensors
+    << "\n    robot_ft: " << d.channels.robot_ft << "\n    robot_command: " << d.channels.robot_command
+    << "\n    walk: " << d.channels.walk << "\n"
+    << "limits:\n  voltage: " << d.voltage << "\n  slew_v_per_tick: " << d.slew_v_per_tick
+    << "\n  soft_stop_margin: " << d.soft_stop_margin << "\n  soft_stop_gain: " << d.soft_stop_gain
+    << "\n  max_link_velocity: " << d.max_link_velocity << "\n"
+    << "watchdog:\n  command_timeout: " << d.command_timeout << "\n  damp_after: " << d.damp_after
+    << "\n  sensor_timeout: " << d.sensor_timeout << "\n  safe_damping: " << d.safe_damping << "\n"
+    << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu
+    << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
+    << "walk:\n  switch_on: " << d.switch_on << "\n  unload_fraction: " << d.unload_fraction
+    << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
+    << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop << "\n"
+    << "log:\n  path: \"" << d.log_path << "\"\n"
+    << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
+  return o.str();
+}
+
+}  // namespace coman::daemon

@@ -1,0 +1,58 @@
+// coman_daemon configuration (config/daemon.yaml), parsed once at start and validated key
+// by key; command-line overrides are applied on top and validated the same way.
+#pragma once
+
+#include <string>
+
+namespace coman::daemon {
+
+struct Channels {
+  std::string state = "COMAN_STATE", ft = "COMAN_FT", command = "COMAN_VOLTAGE",
+              status = "COMAN_STATUS", op = "COMAN_COMMAND", reference = "COMAN_REFERENCE",
+              gains = "COMAN_GAINS", gains_ack = "COMAN_GAINS_ACK",
+              robot_sensors = "COMAN_ROBOT_SENSORS", robot_ft = "COMAN_ROBOT_FT",
+              robot_command = "COMAN_ROBOT_VOLTAGE", walk = "COMAN_WALK";
+};
+
+struct DaemonConfig {
+  std::string source;              // the YAML file
+  std::string robot_config;        // resolved paths
+  std::string gains;
+  std::string hal = "sim";         // sim | robot | idle
+  std::string plant = "reduced";   // reduced | contact
+  bool realtime = false;
+  std::string initial_phase = "DS";
+  double rate_hz = 1000.0;
+  std::string controller = "A";
+  bool tracking = true;
+  std::string initial_mode = "hold";
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  double status_rate_hz = 50.0;
+  Channels channels;
+  double voltage = 24.0, slew_v_per_tick = 1.0, soft_stop_margin = 0.05, soft_stop_gain = 100.0,
+         max_link_velocity = 10.0;
+  double command_timeout = 1.0, damp_after = 2.0, sensor_timeout = 0.005, safe_damping = 0.0;
+  int rt_priority = 80, rt_cpu = 1;
+  bool require_rt = false;
+  std::string log_path;
+  // Walking: phase switching (FSM of Fig. 6) and the switching condition (eqs. 24-27).
+  std::string switch_on = "schedule";   // schedule | forces
+  double unload_fraction = 0.2;         // DS -> SS when the lifting foot carries less
+  double load_fraction = 0.3;           // SS -> DS when the swing foot carries more (hysteresis)
+  double early_window = 0.05;           // s before t_d a force-driven switch may happen
+  double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
+  double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
+  // Command line only.
+  double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM
+  std::string trajectory;          // trajectory file for walk mode
+  double setpoint_offset = 0.0;    // not used yet
+};
+
+// Throws std::runtime_error "FILE: KEY: what was expected".
+DaemonConfig load_daemon_config(const std::string& path);
+// Re-checks every value (after overrides); throws with the key (or --flag) named.
+void validate(const DaemonConfig& c);
+// YAML of the effective configuration (--print-config).
+std::string to_yaml(const DaemonConfig& c);
+
+}  // namespace coman::daemon

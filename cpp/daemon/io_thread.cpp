@@ -1,0 +1,330 @@
+#include "io_thread.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <lcm/lcm-cpp.hpp>
+#include <stdexcept>
+
+#include "coman/controller_status_t.hpp"
+#include "coman/force_torque_t.hpp"
+#include "coman/gains_ack_t.hpp"
+#include "coman/gains_update_t.hpp"
+#include "coman/joint_reference_t.hpp"
+#include "coman/joint_state_t.hpp"
+#include "coman/operator_command_t.hpp"
+#include "coman/voltage_command_t.hpp"
+#include "coman/walk_state_t.hpp"
+
+namespace coman::daemon {
+
+namespace {
+
+template <class M>
+bool decode(const lcm::ReceiveBuffer* b, M& m) {
+  return m.decode(b->data, 0, static_cast<int>(b->data_size)) == static_cast<int>(b->data_size);
+}
+
+bool finite(const double* x, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(x[i])) return false;
+  return true;
+}
+
+Vec6 vec6(const double* x) { return Vec6(Eigen::Map<const Vec6>(x)); }
+Vec6 vec6(const std::vector<double>& x) { return Vec6(Eigen::Map<const Vec6>(x.data())); }
+
+const char* kJointNames[6] = {"LA", "LK", "LH", "RH", "RK", "RA"};
+
+// Gains validation (shapes are fixed by the type): what a gains file would be checked for.
+std::string check_gains(const gains_update_t& g) {
+  if (g.phase < 0 || g.phase > 2) return "phase must be 0 (DS), 1 (LSS) or 2 (RSS)";
+  if (g.controller < 0 || g.controller > 2) return "controller must be 0 (A), 1 (B) or 2 (C)";
+  if (!finite(g.K_m1, 6) || !finite(g.K_m2, 6) || !finite(g.K_j1, 6) || !finite(g.K_j2, 6))
+    return "gains must be finite";
+  for (int i = 0; i < 6; ++i) {
+    if (!(g.K_m1[i] > 0)) return "K_m1 must be > 0 (positive definite)";
+    if (!(g.K_m2[i] > 0)) return "K_m2 must be > 0 (positive definite)";
+    if (g.controller != 1 && g.K_j1[i] != 0.0) return "K_j1 must be 0 for controllers A and C";
+    if (g.controller == 2 && g.K_j2[i] != 0.0) return "K_j2 must be 0 for controller C";
+  }
+  return "";
+}
+
+}  // namespace
+
+IoThread::IoThread(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models, Queues& q,
+                   hal::SensorMailbox* rs, hal::CommandQueue* rc)
+    : cfg_(cfg), models_(std::move(models)), q_(q), robot_sensors_(rs), robot_commands_(rc) {}
+
+IoThread::~IoThread() {
+  if (thread_.joinable()) stop_and_flush();
+}
+
+void IoThread::start() {
+  lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
+  if (!lcm_->good()) throw std::runtime_error("lcm.url: cannot open LCM with '" + cfg_.lcm_url + "'");
+  if (!cfg_.log_path.empty()) {
+    log_ = std::make_unique<lcm::LogFile>(cfg_.log_path, "w");
+    if (!log_->good()) throw std::runtime_error("log.path: cannot write LCM log '" + cfg_.log_path + "'");
+  }
+  lcm_->subscribeFunction(".*", +[](const lcm::ReceiveBuffer* rb, const std::string& ch, IoThread* self) {
+    self->on_message(rb, ch);
+  }, this);
+  thread_ = std::thread([this] { run(); });
+}
+
+void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
+  if (log_) {
+    lcm::LogEvent ev;
+    ev.eventnum = log_events_++;
+    ev.timestamp = rb->recv_utime;
+    ev.channel = ch;
+    ev.datalen = static_cast<int32_t>(rb->data_size);
+    ev.data = rb->data;
+    log_->writeEvent(&ev);
+    logged_.fetch_add(1, std::memory_order_relaxed);
+  }
+  const Channels& c = cfg_.channels;
+  if (ch == c.op) {
+    operator_command_t m;
+    if (!decode(rb, m) || !finite(m.setpoint, 6) || m.command < 0 || m.command > 5 ||
+        (m.command == kCmdSetMode && (m.mode < 0 || m.mode > 6)) ||
+        (m.command == kCmdSetController && (m.controller < 0 || m.controller > 2)))
+      return reject();
+    if (m.command == kCmdSetSetpoint) {
+      const auto& l = models_->lss.rigid;
+      for (int i = 0; i < 6; ++i)
+        if (m.setpoint[i] < l.lower[i] || m.setpoint[i] > l.upper[i]) return reject();
+    }
+    InboundMsg in;
+    in.kind = InboundMsg::kOperator;
+    in.utime = m.utime;
+    in.seq = m.seq;
+    in.command = m.command;
+    in.mode = m.mode;
+    in.controller = m.controller;
+    in.tracking = m.tracking;
+    in.setpoint = vec6(m.setpoint);
+    if (!q_.inbox.push(in)) reject();
+  } else if (ch == c.reference) {
+    joint_reference_t m;
+    if (!decode(rb, m) || !finite(m.q, 6) || !finite(m.qd, 6) || !finite(m.qdd, 6) ||
+        !finite(m.q3, 6) || !finite(m.q4, 6) || m.phase < 0 || m.phase > 2)
+      return reject();
+    InboundMsg in;
+    in.kind = InboundMsg::kReference;
+    in.utime = m.utime;
+    in.seq = m.seq;
+    in.reference.q = vec6(m.q);
+    in.reference.qd = vec6(m.qd);
+    in.reference.qdd = vec6(m.qdd);
+    in.reference.q3 = vec6(m.q3);
+    in.reference.q4 = vec6(m.q4);
+    in.phase = m.phase;
+    if (!q_.inbox.push(in)) reject();
+  } else if (ch == c.gains) {
+    gains_update_t m;
+    if (!decode(rb, m)) return reject();
+    const std::string why = check_gains(m);
+    if (!why.empty()) {
+      reject();
+      gains_ack_t a;
+      a.utime = m.utime;
+      a.request_seq = m.seq;
+      a.accepted = false;
+      a.reason = why;
+      lcm_->publish(c.gains_ack, &a);
+      return;
+    }
+    InboundMsg in;
+    in.kind = InboundMsg::kGains;
+    in.utime = m.utime;
+    in.seq = m.seq;
+    in.gains_phase = m.phase;
+    in.gains_controller = m.controller;
+    in.gains.K_m1 = vec6(m.K_m1);
+    in.gains.K_m2 = vec6(m.K_m2);
+    in.gains.K_j1 = vec6(m.K_j1);
+    in.gains.K_j2 = vec6(m.K_j2);
+    if (!q_.inbox.push(in)) {
+      gains_ack_t a;
+      a.utime = m.utime;
+      a.request_seq = m.seq;
+      a.accepted = false;
+      a.reason = "daemon inbox full, try again";
+      lcm_->publish(c.gains_ack, &a);
+    }
+  } else if (robot_sensors_ && ch == c.robot_sensors) {
+    joint_state_t m;
+    if (!decode(rb, m) || m.num_joints != 6) return reject();
+    robot_frame_.utime = m.utime;
+    robot_frame_.seq = m.seq;
+    robot_frame_.q = vec6(m.q);
+    robot_frame_.qdot = vec6(m.qdot);
+    robot_frame_.theta = vec6(m.theta);
+    robot_frame_.theta_dot = vec6(m.theta_dot);
+    robot_frame_.tau = vec6(m.tau);
+    robot_have_state_ = true;
+    robot_sensors_->write(robot_frame_);   // non-finite values are caught by the Hal wrapper
+  } else if (robot_sensors_ && ch == c.robot_ft) {
+    force_torque_t m;
+    if (!decode(rb, m)) return reject();
+    robot_frame_.ft_left = Eigen::Map<const Wrench>(m.left);
+    robot_frame_.ft_right = Eigen::Map<const Wrench>(m.right);
+    robot_ft_seq_ = m.seq;
+    if (robot_have_state_) robot_sensors_->write(robot_frame_);
+  }
+}
+
+int IoThread::drain() {
+  int n = 0;
+  const Channels& c = cfg_.channels;
+  TickRecord t;
+  joint_state_t js;
+  js.num_joints = 6;
+  js.joint_name.assign(kJointNames, kJointNames + 6);
+  js.q.resize(6);
+  js.qdot.resize(6);
+  js.theta.resize(6);
+  js.theta_dot.resize(6);
+  js.tau.resize(6);
+  voltage_command_t vc;
+  vc.num_drives = 6;
+  vc.volts.resize(6);
+  vc.saturated.resize(6);
+  vc.slew_limited.resize(6);
+  while (q_.ticks.pop(t)) {
+    js.utime = t.utime;
+    js.seq = t.seq;
+    for (int i = 0; i < 6; ++i) {
+      js.q[i] = t.frame.q[i];
+      js.qdot[i] = t.frame.qdot[i];
+      js.theta[i] = t.frame.theta[i];
+      js.theta_dot[i] = t.frame.theta_dot[i];
+      js.tau[i] = t.frame.tau[i];
+    }
+    lcm_->publish(c.state, &js);
+    force_torque_t ft;
+    ft.utime = t.utime;
+    ft.seq = t.seq;
+    for (int i = 0; i < 6; ++i) {
+      ft.left[i] = t.frame.ft_left[i];
+      ft.right[i] = t.frame.ft_right[i];
+    }
+    lcm_->publish(c.ft, &ft);
+    vc.utime = t.utime;
+    vc.seq = t.seq;
+    vc.sensor_seq = t.frame.seq;
+    for (int i = 0; i < 6; ++i) {
+      vc.volts[i] = t.volts[i];
+      vc.saturated[i] = (t.saturated >> i) & 1u;
+      vc.slew_limited[i] = (t.slew_limited >> i) & 1u;
+    }
+    vc.mode = t.mode;
+    lcm_->publish(c.command, &vc);
+    walk_state_t ws;
+    ws.utime = t.utime;
+    ws.seq = t.seq;
+    ws.phase = t.phase;
+    ws.mode = t.mode;
+    for (int i = 0; i < 6; ++i) {
+      ws.q_d[i] = t.q_d[i];
+      ws.qd_d[i] = t.qd_d[i];
+    }
+    ws.com_x_d = t.com_x_d;
+    ws.com_x = t.com_x;
+    ws.com_z = t.com_z;
+    ws.cop_x = t.cop_x;
+    ws.cop_valid = t.cop_valid;
+    ws.support_sole_x = t.support_sole_x;
+    ws.switching_margin = t.margin;
+    ws.volts_jump = t.jump;
+    lcm_->publish(c.walk, &ws);
+    n += 4;
+  }
+  StatusRecord s;
+  while (q_.status.pop(s)) {
+    controller_status_t m;
+    m.utime = s.utime;
+    m.seq = s.seq;
+    m.phase = s.phase;
+    m.controller = s.controller;
+    m.mode = s.mode;
+    m.tracking = s.tracking;
+    m.cop_x = s.cop_x;
+    m.cop_valid = s.cop_valid;
+    m.switching_margin = s.switching_margin;
+    m.switch_count = s.switch_count;
+    m.last_switch_voltage_jump = s.last_switch_voltage_jump;
+    m.period_p50_us = s.period_p50_us;
+    m.period_p99_us = s.period_p99_us;
+    m.period_max_us = s.period_max_us;
+    m.jitter_p99_us = s.jitter_p99_us;
+    m.compute_p50_us = s.compute_p50_us;
+    m.compute_p99_us = s.compute_p99_us;
+    m.compute_max_us = s.compute_max_us;
+    m.deadline_misses = s.deadline_misses;
+    m.ticks = s.ticks;
+    m.fault_flags = s.fault_flags;
+    m.rejected_messages = s.rejected_messages;
+    m.sensor_gaps = s.sensor_gaps;
+    m.saturated_mask = static_cast<int8_t>(s.saturated_mask);
+    lcm_->publish(c.status, &m);
+    ++n;
+  }
+  AckRecord a;
+  while (q_.acks.pop(a)) {
+    gains_ack_t m;
+    m.utime = a.utime;
+    m.request_seq = a.request_seq;
+    m.accepted = a.accepted;
+    m.reason = a.reason;
+    lcm_->publish(c.gains_ack, &m);
+    ++n;
+  }
+  if (robot_commands_) {
+    hal::RobotCommand rc;
+    while (robot_commands_->pop(rc)) {
+      voltage_command_t m;
+      m.utime = std::chrono::duration_cast<std::chrono::microseconds>(
+                    std::chrono::steady_clock::now().time_since_epoch()).count();
+      m.seq = rc.seq;
+      m.sensor_seq = rc.sensor_seq;
+      m.num_drives = 6;
+      m.volts.assign(rc.volts.data(), rc.volts.data() + 6);
+      m.saturated.assign(6, false);
+      m.slew_limited.assign(6, false);
+      m.mode = 0;
+      lcm_->publish(c.robot_command, &m);
+      ++n;
+    }
+  }
+  published_.fetch_add(n, std::memory_order_relaxed);
+  return n;
+}
+
+void IoThread::run() {
+  while (!stop_.load(std::memory_order_acquire)) {
+    lcm_->handleTimeout(1);
+    // Keep handling while messages are pending, then publish what the loop queued.
+    while (lcm_->handleTimeout(0) > 0) {
+    }
+    drain();
+  }
+}
+
+void IoThread::stop_and_flush() {
+  stop_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+  // Publish everything still queued, then receive (and log) until the bus is quiet.
+  drain();
+  auto quiet_since = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - quiet_since < std::chrono::milliseconds(100)) {
+    if (lcm_->handleTimeout(10) > 0) quiet_since = std::chrono::steady_clock::now();
+    if (drain() > 0) quiet_since = std::chrono::steady_clock::now();
+  }
+  if (log_) log_.reset();
+}
+
+}  // namespace coman::daemon

@@ -1,0 +1,56 @@
+// Timing statistics of the loop over a status interval: fixed histograms (1 us bins up
+// to 20 ms, one overflow bin), so recording and the percentiles allocate nothing.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace coman::daemon {
+
+class Histogram {
+ public:
+  static constexpr int kBins = 20000;   // 1 us each
+  void add(double us) {
+    const int b = std::clamp(static_cast<int>(us), 0, kBins);
+    ++bins_[b];
+    ++n_;
+    max_ = std::max(max_, us);
+  }
+  // Upper edge of the bin holding the q-quantile (us); 0 when empty.
+  double quantile(double q) const {
+    if (n_ == 0) return 0.0;
+    const std::int64_t target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n_)));
+    std::int64_t acc = 0;
+    for (int b = 0; b <= kBins; ++b) {
+      acc += bins_[b];
+      if (acc >= target) return std::min(static_cast<double>(b + 1), max_);
+    }
+    return max_;
+  }
+  double max() const { return max_; }
+  std::int64_t count() const { return n_; }
+  void clear() {
+    bins_.fill(0);
+    n_ = 0;
+    max_ = 0.0;
+  }
+
+ private:
+  std::array<std::int32_t, kBins + 1> bins_{};
+  std::int64_t n_ = 0;
+  double max_ = 0.0;
+};
+
+struct LoopStats {
+  Histogram period, jitter, compute;
+  std::int64_t misses = 0, ticks = 0;
+  void clear_interval() {
+    period.clear();
+    jitter.clear();
+    compute.clear();
+  }
+};
+
+}  // namespace coman::daemon

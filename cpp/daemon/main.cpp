@@ -1,0 +1,278 @@
+// coman_daemon: the real-time control loop of the COMAN sagittal controllers.
+//
+//   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
+//                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--mode idle|hold|balance]
+//                [--setpoint q1,..,q6] [--duration S] [--log FILE] [--lcm-url URL]
+//                [--require-rt] [--print-config]
+//
+// Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
+// configuration or argument, 3 when --require-rt is given and real-time set-up fails,
+// 1 for any other failure.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "coman/core/errors.hpp"
+#include "coman/hal/robot_backend.hpp"
+#include "coman/hal/sim_backend.hpp"
+#include "control_loop.hpp"
+#include "daemon_config.hpp"
+#include "io_thread.hpp"
+#include "rt_runner.hpp"
+#include "trajectory_file.hpp"
+
+using namespace coman;
+using namespace coman::daemon;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+[[noreturn]] void usage_error(const std::string& what) {
+  std::fprintf(stderr, "coman_daemon: %s (see --help)\n", what.c_str());
+  std::exit(2);
+}
+
+const char* kHelp =
+    "usage: coman_daemon [options]\n"
+    "  --config FILE        daemon configuration (default: the repo's config/daemon.yaml)\n"
+    "  --hal sim|robot|idle backend (overrides hal)\n"
+    "  --plant reduced|contact   simulated plant (overrides sim.plant)\n"
+    "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
+    "  --rate HZ            control rate, 100..5000\n"
+    "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
+    "  --mode M             initial mode: idle, hold, balance\n"
+    "  --setpoint a,b,c,d,e,f   balance set-point, rad, drive order LA LK LH RH RK RA\n"
+    "  --duration S         run S seconds of loop time, then shut down cleanly\n"
+    "  --trajectory FILE    walking trajectory (coman trajectory) played in walk mode\n"
+    "  --switch-on schedule|forces   phase switching (overrides walk.switch_on)\n"
+    "  --log FILE           record every LCM channel to an event log\n"
+    "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
+    "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
+    "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
+    "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
+    "  --print-config       print the effective configuration and exit\n";
+
+Mode parse_mode(const std::string& s) {
+  if (s == "idle") return Mode::Idle;
+  if (s == "hold") return Mode::Hold;
+  if (s == "balance") return Mode::Balance;
+  if (s == "walk") return Mode::Walk;
+  usage_error("--mode: expected idle, hold, balance or walk, got '" + s + "'");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path = COMAN_SOURCE_DIR "/config/daemon.yaml";
+  for (int i = 1; i < argc; ++i)
+    if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) config_path = argv[i + 1];
+  DaemonConfig cfg;
+  try {
+    cfg = load_daemon_config(config_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
+    return 2;
+  }
+  bool print_config = false;
+  Vec6 setpoint = Vec6::Zero();
+  std::vector<sim::Push> pushes;     // sim HAL only: experiments
+  long long noise_seed = -1;         // sim HAL only: seeded sensor noise
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto val = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(a + ": missing value");
+      return argv[++i];
+    };
+    auto number = [&](const std::string& s) {
+      char* end = nullptr;
+      const double x = std::strtod(s.c_str(), &end);
+      if (s.empty() || *end != '\0') usage_error(a + ": expected a number, got '" + s + "'");
+      return x;
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    } else if (a == "--config") {
+      ++i;
+    } else if (a == "--hal") {
+      cfg.hal = val();
+    } else if (a == "--plant") {
+      cfg.plant = val();
+    } else if (a == "--realtime") {
+      const std::string v = val();
+      if (v != "on" && v != "off") usage_error("--realtime: expected on or off, got '" + v + "'");
+      cfg.realtime = v == "on";
+    } else if (a == "--rate") {
+      cfg.rate_hz = number(val());
+    } else if (a == "--controller") {
+      cfg.controller = val();
+    } else if (a == "--mode") {
+      cfg.initial_mode = val();
+    } else if (a == "--setpoint") {
+      std::stringstream ss(val());
+      std::string item;
+      int n = 0;
+      while (std::getline(ss, item, ',')) {
+        if (n >= 6) usage_error("--setpoint: expected 6 comma-separated angles");
+        setpoint[n++] = number(item);
+      }
+      if (n != 6) usage_error("--setpoint: expected 6 comma-separated angles (LA LK LH RH RK RA)");
+    } else if (a == "--duration") {
+      cfg.duration = number(val());
+    } else if (a == "--push") {
+      // MAG,START,DURATION[,DIR_X,DIR_Z]: N, s, s; world direction (default +x, a rear push)
+      std::stringstream ss(val());
+      std::vector<double> f;
+      for (std::string item; std::getline(ss, item, ',');) f.push_back(number(item));
+      if (f.size() != 3 && f.size() != 5) usage_error("--push: expected MAG,START,DURATION[,DIR_X,DIR_Z]");
+      sim::Push p;
+      p.magnitude = f[0];
+      p.start = f[1];
+      p.duration = f[2];
+      if (f.size() == 5) p.direction = Vec2(f[3], f[4]);
+      pushes.push_back(p);
+    } else if (a == "--sensor-noise") {
+      noise_seed = static_cast<long long>(number(val()));
+      if (noise_seed < 0) usage_error("--sensor-noise: expected a seed >= 0");
+    } else if (a == "--trajectory") {
+      cfg.trajectory = val();
+    } else if (a == "--switch-on") {
+      cfg.switch_on = val();
+    } else if (a == "--log") {
+      cfg.log_path = val();
+    } else if (a == "--lcm-url") {
+      cfg.lcm_url = val();
+    } else if (a == "--require-rt") {
+      cfg.require_rt = true;
+    } else if (a == "--print-config") {
+      print_config = true;
+    } else {
+      usage_error("unknown option '" + a + "'");
+    }
+  }
+  try {
+    validate(cfg);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
+    return 2;
+  }
+  if (print_config) {
+    std::fputs(to_yaml(cfg).c_str(), stdout);
+    return 0;
+  }
+
+  std::shared_ptr<const ComanModels> models;
+  GainSet gains;
+  Trajectory trajectory;
+  try {
+    models = load_coman_models(cfg.robot_config);
+    gains = load_gains(cfg.gains);
+    if (!cfg.trajectory.empty()) trajectory = Trajectory::load(cfg.trajectory);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
+    return 2;
+  }
+
+  // The HAL.
+  hal::SensorMailbox robot_sensors;
+  hal::CommandQueue robot_commands;
+  std::unique_ptr<hal::Backend> backend;
+  const bool robot = cfg.hal == "robot";
+  try {
+    if (robot) {
+      backend = std::make_unique<hal::RobotBackend>(robot_sensors, robot_commands);
+    } else {
+      sim::PlantOptions po;
+      po.io_period = 1.0 / cfg.rate_hz;
+      if (noise_seed >= 0) {
+        po.sensors.noise = true;
+        po.sensors.seed = static_cast<std::uint64_t>(noise_seed);
+      }
+      auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
+                                   models, po);
+      sim::InitialState s0;
+      s0.phase = cfg.initial_phase == "LSS" ? Phase::LSS : cfg.initial_phase == "RSS" ? Phase::RSS : Phase::DS;
+      plant->reset(s0);
+      for (const auto& p : pushes) plant->add_push(p);
+      backend = std::make_unique<hal::SimBackend>(std::move(plant));
+    }
+    if (robot && (!pushes.empty() || noise_seed >= 0))
+      usage_error("--push and --sensor-noise need the sim HAL");
+    if (cfg.hal == "idle") backend = std::make_unique<hal::IdleBackend>(std::move(backend));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
+    return 2;
+  }
+  hal::HalLimits lim;
+  lim.voltage = cfg.voltage;
+  lim.max_link_velocity = cfg.max_link_velocity;
+  lim.stale_after_us = static_cast<std::int64_t>(cfg.sensor_timeout * 1e6);
+  hal::Hal hal(std::move(backend), lim);
+
+  // Real time: memory locking now, scheduling on the loop thread.
+  const bool paced = robot || cfg.realtime;
+  std::string why;
+  const bool locked = lock_memory(why);
+
+  auto queues = std::make_unique<Queues>();
+  ControlLoop loop(cfg, models, gains, hal, *queues);
+  loop.set_balance_setpoint(setpoint);
+  if (!trajectory.empty()) loop.set_trajectory(&trajectory);
+  if (cfg.initial_mode == "walk" && trajectory.empty())
+    usage_error("--mode walk needs --trajectory FILE");
+  IoThread io(cfg, models, *queues, robot ? &robot_sensors : nullptr, robot ? &robot_commands : nullptr);
+  try {
+    io.start();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
+    return 2;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  std::atomic<int> rt_status{0};   // 0 ok, 3 refused
+  RunResult rr;
+  std::thread rt([&] {
+    if (paced) {
+      const RtSetup r = setup_thread(cfg.rt_priority, cfg.rt_cpu);
+      std::string problems = r.problems + (locked ? "" : why + "\n");
+      if (!r.complete() || !locked) {
+        if (cfg.require_rt) {
+          std::fprintf(stderr, "coman_daemon: --require-rt: real-time set-up failed:\n%s", problems.c_str());
+          rt_status = 3;
+          return;
+        }
+        std::fprintf(stderr,
+                     "coman_daemon: warning: running without full real-time set-up (timing will "
+                     "jitter):\n%s", problems.c_str());
+      }
+    }
+    loop.set_mode_local(parse_mode(cfg.initial_mode), 0);
+    if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
+    rr = run_loop(loop, *queues, cfg, paced, g_stop);
+  });
+  rt.join();
+  io.stop_and_flush();
+  if (rt_status == 3) return 3;
+  std::fprintf(stderr,
+               "coman_daemon: stopped after %lld ticks (%s HAL, %s), %lld deadline misses, "
+               "%lld messages rejected, %lld records dropped, %lld published, %lld logged; "
+               "%lld phase switches (largest voltage jump %.3f V, %lld switching-condition "
+               "violations)\n",
+               static_cast<long long>(rr.ticks), hal.name(), paced ? "paced" : "unpaced",
+               static_cast<long long>(rr.misses), static_cast<long long>(queues->rejected.load()),
+               static_cast<long long>(queues->dropped_records.load()),
+               static_cast<long long>(io.published()), static_cast<long long>(io.logged()),
+               static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
+               static_cast<long long>(loop.switch_violations()));
+  return 0;
+}

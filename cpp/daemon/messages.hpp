@@ -1,0 +1,88 @@
+// Records that cross between the real-time loop and the I/O thread through the bounded
+// lock-free queues (cpp/hal/lockfree.hpp).  Plain values, no heap.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "coman/core/controller.hpp"
+#include "coman/core/reference.hpp"
+#include "coman/core/sensor_frame.hpp"
+#include "coman/hal/lockfree.hpp"
+
+namespace coman::daemon {
+
+// Values match operator_command_t MODE_* and controller_status_t constants.
+enum class Mode : std::int8_t { Idle = 0, Hold = 1, Balance = 2, Walk = 3, Safe = 4, Estop = 5, Damp = 6 };
+const char* mode_name(Mode m);
+
+enum Command : std::int8_t { kCmdHeartbeat = 0, kCmdSetMode = 1, kCmdSetSetpoint = 2,
+                             kCmdSetController = 3, kCmdEstop = 4, kCmdReset = 5 };
+
+enum Fault : std::int32_t {
+  kFaultSensorNonFinite = 1, kFaultSensorStale = 2, kFaultJointLimit = 4, kFaultWatchdog = 8,
+  kFaultEstop = 16, kFaultHalWrite = 32, kFaultController = 64, kFaultFall = 128,
+  kFaultSwitchCondition = 256,
+};
+
+struct InboundMsg {
+  enum Kind : std::int8_t { kOperator = 0, kReference = 1, kGains = 2 } kind = kOperator;
+  std::int64_t utime = 0, seq = 0;
+  // operator command
+  std::int8_t command = 0, mode = 0, controller = 0;
+  bool tracking = true;
+  Vec6 setpoint = Vec6::Zero();
+  // streamed reference
+  JointReference reference;
+  std::int8_t phase = 0;
+  // gains update
+  std::int8_t gains_phase = 0, gains_controller = 0;
+  PhaseGains gains;
+};
+
+struct TickRecord {
+  std::int64_t utime = 0, seq = 0;
+  SensorFrame frame;
+  Vec6 volts = Vec6::Zero();
+  std::uint8_t saturated = 0, slew_limited = 0;
+  std::int8_t mode = 0;
+  // What the controller used (walk_state_t).
+  std::int8_t phase = 0;
+  Vec6 q_d = Vec6::Zero(), qd_d = Vec6::Zero();
+  double com_x_d = 0, com_x = 0, com_z = 0, cop_x = 0, support_sole_x = 0, margin = 0, jump = 0;
+  bool cop_valid = false;
+};
+
+struct StatusRecord {
+  std::int64_t utime = 0, seq = 0;
+  std::int8_t phase = 0, controller = 0, mode = 0;
+  bool tracking = false;
+  double cop_x = 0.0;
+  bool cop_valid = false;
+  double switching_margin = 0.0;
+  std::int64_t switch_count = 0;
+  double last_switch_voltage_jump = 0.0;
+  double period_p50_us = 0, period_p99_us = 0, period_max_us = 0, jitter_p99_us = 0;
+  double compute_p50_us = 0, compute_p99_us = 0, compute_max_us = 0;
+  std::int64_t deadline_misses = 0, ticks = 0;
+  std::int32_t fault_flags = 0;
+  std::int64_t rejected_messages = 0, sensor_gaps = 0;
+  std::uint8_t saturated_mask = 0;
+};
+
+struct AckRecord {
+  std::int64_t utime = 0, request_seq = 0;
+  bool accepted = false;
+  char reason[120] = {0};
+};
+
+struct Queues {
+  hal::SpscQueue<InboundMsg, 256> inbox;       // I/O -> loop
+  hal::SpscQueue<TickRecord, 8192> ticks;      // loop -> I/O (state, ft, command)
+  hal::SpscQueue<StatusRecord, 64> status;     // loop -> I/O
+  hal::SpscQueue<AckRecord, 64> acks;          // loop -> I/O
+  std::atomic<std::int64_t> rejected{0};       // messages the I/O thread refused
+  std::atomic<std::int64_t> dropped_records{0};// records the loop could not queue
+};
+
+}  // namespace coman::daemon

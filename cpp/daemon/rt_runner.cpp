@@ -1,0 +1,106 @@
+#include "rt_runner.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <thread>
+
+namespace coman::daemon {
+
+namespace {
+std::int64_t mono_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+timespec to_ts(std::int64_t ns) {
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(ns / 1000000000LL);
+  ts.tv_nsec = static_cast<long>(ns % 1000000000LL);
+  return ts;
+}
+}  // namespace
+
+bool lock_memory(std::string& why) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    why = std::string("mlockall: ") + std::strerror(errno);
+    return false;
+  }
+  return true;
+}
+
+RtSetup setup_thread(int priority, int cpu) {
+  RtSetup r;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  if (e == 0) r.fifo = true;
+  else r.problems += std::string("SCHED_FIFO priority ") + std::to_string(priority) + ": " + std::strerror(e) + "\n";
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    const int a = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+    if (a == 0) r.affinity = true;
+    else r.problems += "CPU affinity " + std::to_string(cpu) + ": " + std::strerror(a) + "\n";
+  }
+  // Touch the stack the loop will use so its pages are resident before the first tick.
+  volatile unsigned char stack[256 * 1024];
+  for (std::size_t i = 0; i < sizeof(stack); i += 4096) stack[i] = 0;
+  r.prefault = true;
+  return r;
+}
+
+RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool paced,
+                   const std::atomic<bool>& stop) {
+  const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / cfg.rate_hz + 0.5);
+  const std::int64_t max_ticks =
+      cfg.duration > 0 ? static_cast<std::int64_t>(cfg.duration * cfg.rate_hz + 0.5) : -1;
+  RunResult rr;
+  std::int64_t next = mono_ns() + period_ns;
+  std::int64_t prev_start = -1;
+  bool shutdown = false;
+  std::int64_t tick = 0;
+  for (;;) {
+    if (!shutdown && (stop.load(std::memory_order_relaxed) || (max_ticks >= 0 && tick >= max_ticks))) {
+      loop.request_shutdown();
+      shutdown = true;
+    }
+    if (shutdown && loop.finished()) break;
+    if (!paced) {
+      // As fast as possible, but never faster than the I/O thread drains the records.
+      while (q.ticks.size() > q.ticks.capacity() / 2 || q.status.size() > q.status.capacity() / 2 ||
+             q.acks.size() > q.acks.capacity() / 2)
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    const std::int64_t t0 = mono_ns();
+    const std::int64_t now_us = paced ? t0 / 1000 : tick * period_ns / 1000;
+    loop.tick(now_us);
+    ++tick;
+    const std::int64_t t1 = mono_ns();
+    bool missed = false;
+    if (paced) {
+      next += period_ns;
+      const std::int64_t after = mono_ns();
+      if (after > next) {   // overrun: count and skip the deadlines already passed
+        const std::int64_t late = (after - next) / period_ns + 1;
+        rr.misses += late;
+        next += late * period_ns;
+        missed = true;
+      }
+      const timespec ts = to_ts(next);
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      }
+    }
+    const double period_us = prev_start < 0 ? 1e6 / cfg.rate_hz : 1e-3 * static_cast<double>(t0 - prev_start);
+    prev_start = t0;
+    loop.record_timing(paced ? period_us : 1e6 / cfg.rate_hz, 1e-3 * static_cast<double>(t1 - t0), missed);
+  }
+  rr.ticks = tick;
+  return rr;
+}
+
+}  // namespace coman::daemon

@@ -1,0 +1,35 @@
+// Runs the control loop at a fixed rate on absolute deadlines (clock_nanosleep with
+// TIMER_ABSTIME): overruns are counted and the schedule skips ahead.  Unpaced (the
+// simulator in lockstep with --realtime off) it runs as fast as the I/O thread keeps up,
+// with simulated time.  Real-time set-up (SCHED_FIFO, mlockall, stack prefault, CPU
+// affinity) is tried and reported; it never silently fails.
+#pragma once
+
+#include <atomic>
+#include <string>
+
+#include "control_loop.hpp"
+
+namespace coman::daemon {
+
+struct RtSetup {
+  bool mlock = false, fifo = false, affinity = false, prefault = false;
+  std::string problems;   // one line per thing that could not be done
+  bool complete() const { return mlock && fifo; }
+};
+
+// Process-wide: mlockall(MCL_CURRENT | MCL_FUTURE).
+bool lock_memory(std::string& why);
+// Calling thread: SCHED_FIFO at `priority`, affinity to `cpu` (-1: none), stack prefault.
+RtSetup setup_thread(int priority, int cpu);
+
+struct RunResult {
+  std::int64_t ticks = 0;
+  std::int64_t misses = 0;
+};
+
+// stop: set by the signal handler; the loop then ramps the voltages to zero and returns.
+RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool paced,
+                   const std::atomic<bool>& stop);
+
+}  // namespace coman::daemon

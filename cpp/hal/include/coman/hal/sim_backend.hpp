@@ -1,0 +1,32 @@
+// The simulated robot as a HAL backend: the plant of cpp/sim in-process, in lockstep
+// (every write advances the plant one I/O period).
+#pragma once
+
+#include <memory>
+
+#include "coman/hal/hal.hpp"
+#include "coman/sim/plant.hpp"
+
+namespace coman::hal {
+
+class SimBackend final : public Backend {
+ public:
+  explicit SimBackend(std::unique_ptr<sim::Plant> plant) : plant_(std::move(plant)) {}
+  const char* name() const override { return "sim"; }
+  bool read(SensorFrame& out) override {
+    out = plant_->sensors();
+    return true;
+  }
+  bool write(const Vec6& volts) override {
+    plant_->step(volts);
+    return true;
+  }
+  bool lockstep() const override { return true; }
+  void on_phase(Phase p) override { plant_->set_phase(p); }
+  sim::Plant& plant() { return *plant_; }
+
+ private:
+  std::unique_ptr<sim::Plant> plant_;
+};
+
+}  // namespace coman::hal

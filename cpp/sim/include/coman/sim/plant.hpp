@@ -1,0 +1,293 @@
+// The simulated SEA robot: one abstract plant interface, two fidelity levels.
+//
+//   ReducedPlant  (reduced_plant.hpp): the paper's own simulation (sec. 5.2), the DS, LSS
+//                 and RSS flexible-joint models of coman_core (eqs. 1-4) switched by phase.
+//   ContactPlant  (contact_plant.hpp): a planar floating-base robot on flat ground with
+//                 compliant heel/toe contacts and Coulomb friction (docs/sim.md).
+//
+// Every plant takes six motor voltages (drive order LA LK LH RH RK RA) per I/O period
+// (default 1 ms), advances by a whole number of fixed internal steps and reports a
+// coman::SensorFrame and a PlantTruth.  step() allocates nothing; the same inputs give
+// bit-identical outputs; save()/restore() copy the full state.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "coman/core/coman_models.hpp"
+#include "coman/core/flexible_joint.hpp"
+#include "coman/core/sensor_frame.hpp"
+#include "coman/core/types.hpp"
+
+namespace coman::sim {
+
+using Vec3 = Eigen::Vector3d;
+constexpr int kMaxPushes = 8;
+constexpr int kMaxStateDof = 9;    // contact plant: x, z, pitch of the upper body + 6 joints
+using VecState = Eigen::Matrix<double, kMaxStateDof, 1>;
+
+// Invalid plant options, initial states, pushes or calls; the message names the field.
+class OptionsError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+enum class PlantKind { Reduced = 0, Contact = 1 };
+const char* plant_kind_name(PlantKind k);
+
+// Fixed-step integrators (docs/sim.md).  Default: the plant's own -- reduced: velocity
+// Verlet (second order, symplectic, one dynamics evaluation per step); contact:
+// semi-implicit Euler with the contact damping implicit.  RK4: classical, explicit, four
+// evaluations per step (the accuracy reference).  Verlet is implemented by the reduced
+// plant only; the contact plant rejects it.
+enum class Integrator { Default = 0, SemiImplicitEuler = 1, RK4 = 2, Verlet = 3 };
+const char* integrator_name(Integrator i);
+
+// --- Sensor model (docs/sim.md): all off by default. --------------------------------------
+// Standard deviations of zero-mean Gaussian noise, per channel.  Typical magnitudes, not
+// COMAN datasheet values.
+struct SensorNoise {
+  double q = 2e-4;           // rad, link encoders
+  double qdot = 5e-3;        // rad/s
+  double theta = 2e-5;       // rad, motor encoders (link side)
+  double theta_dot = 5e-3;   // rad/s
+  double tau = 0.05;         // Nm, joint torque
+  double force = 0.5;        // N, FT forces
+  double torque = 0.02;      // Nm, FT torques
+};
+// Quantisation steps (0 = none for that channel).
+struct SensorQuantisation {
+  double q = 3.835e-4;       // rad: 14-bit absolute link encoder, 2 pi / 2^14
+  double qdot = 0.0;
+  double theta = 1.534e-5;   // rad: 4096-count motor encoder through the 100:1 gear
+  double theta_dot = 0.0;
+  double tau = 0.0;
+  double force = 0.01;       // N
+  double torque = 0.001;     // Nm
+};
+struct SensorOptions {
+  bool noise = false;
+  std::uint64_t seed = 1;    // noise stream: a counter-based generator of (seed, seq, channel)
+  SensorNoise noise_std;
+  bool quantise = false;
+  SensorQuantisation quantisation;
+  // The frame reported at tick k holds the values measured at tick k - 1 (utime and seq
+  // are those of tick k: a latency the consumer cannot see).
+  bool delay_one_tick = false;
+};
+
+// A fall: the upper body's pitch or height (its frame origin, the hip axis, above the
+// ground) outside these bounds.  The plant then stops advancing.
+struct FallBounds {
+  double pitch_min = -0.8, pitch_max = 0.8;    // rad
+  double height_min = 0.30, height_max = 0.80; // m (upright stance: 0.489 m)
+};
+
+// Ground contact of the contact plant (docs/sim.md for the model and the values).
+struct ContactOptions {
+  double heel_x = -0.05;          // m, sole contact points from the ankle axis, foot frame
+  double toe_x = 0.09;            // (the paper's 140 mm DS polygon; CAD sole: -0.07 / +0.13)
+  double stiffness = 2.0e5;       // N/m per point, normal
+  double damping = 44.0;          // s/m, Hunt-Crossley: F_n = k d (1 + damping * d_dot)
+  double friction = 0.9;          // Coulomb coefficient
+  double tangential_stiffness = 2.0e5;  // N/m per point (stick spring)
+  double tangential_damping = 1.9e3;    // N s/m per point
+  bool ground = true;             // false: no ground at all (free flight, for checks)
+  bool lock_joints = false;       // joints (and motors) held rigid at their reset values
+};
+
+struct PlantOptions {
+  double io_period = 1e-3;        // s, one step()
+  // s, must divide io_period; 0 = the largest step up to the plant's default (reduced
+  // 1 ms, contact 0.1 ms) that divides io_period.
+  double internal_step = 0.0;
+  Integrator integrator = Integrator::Default;
+  bool saturate_voltage = true;   // clamp to the config's voltage limit (24 V)
+  SensorOptions sensors;
+  FallBounds fall;
+  ContactOptions contact;         // contact plant only
+};
+
+// Throws OptionsError naming the field.
+void validate(const PlantOptions& o);
+
+// --- Inputs besides the voltages ---------------------------------------------------------
+// An external force on the upper body, fixed in world direction, active for
+// start <= t < start + duration.
+struct Push {
+  double magnitude = 0.0;                 // N
+  Vec2 direction = Vec2(1.0, 0.0);        // world (x, z); normalised by add_push
+  double start = 0.0;                     // s
+  double duration = 0.0;                  // s
+  Vec2 point = Vec2(0.0, 0.14);           // application point, upper-body frame (m)
+};
+
+struct InitialState {
+  // Reduced plant: the model to start in.  Contact plant: which foot is placed flat at the
+  // world origin (DS, LSS: left; RSS: right) and which statics set the motors.
+  Phase phase = Phase::DS;
+  Vec6 q = Vec6::Zero();          // link positions, drive order (DS: left/right averaged)
+  Vec6 qdot = Vec6::Zero();       // link velocities (contact: the placed foot stays at rest)
+  // true: theta = q minus the spring deflection that holds the posture statically
+  // (equal split between the two drives of a DS joint); false: theta, theta_dot below.
+  bool motors_at_equilibrium = true;
+  Vec6 theta = Vec6::Zero();
+  Vec6 theta_dot = Vec6::Zero();
+  Vec3 base_velocity = Vec3::Zero();   // contact plant: added upper-body (x, z, pitch) rate
+  double time = 0.0;
+};
+
+enum class FallReason { None = 0, PitchBelow, PitchAbove, HeightBelow, HeightAbove, NonFinite };
+const char* fall_reason_name(FallReason r);
+
+// Reduced plant: a support foot is bolted down (contact, 2 points, heel and toe always true).
+struct FootTruth {
+  bool contact = false;
+  int points = 0;                   // contact points loaded (contact plant: heel, toe)
+  bool heel = false, toe = false;
+  Vec2 force = Vec2::Zero();        // ground reaction on the foot, world (x, z), N
+  double cop_x = std::numeric_limits<double>::quiet_NaN();   // this foot's CoP, world
+  Vec2 sole = Vec2::Zero();         // world position of the sole point under the ankle
+  double pitch = 0.0;               // foot pitch, world
+};
+
+struct PlantTruth {
+  double time = 0.0;
+  std::int64_t tick = 0;
+  Phase phase = Phase::DS;          // reduced: the model; contact: from the contacts
+  bool airborne = false;            // contact plant: no foot on the ground
+  FootTruth left, right;
+  double cop_x = std::numeric_limits<double>::quiet_NaN();   // world, on the ground plane
+  bool cop_in_support = false;      // inside [heel, toe] of the loaded feet
+  Vec2 com = Vec2::Zero(), com_vel = Vec2::Zero();
+  Vec2 upper_body_pos = Vec2::Zero();   // upper-body frame origin (hip axis), world
+  double upper_body_pitch = 0.0;
+  Vec6 volts = Vec6::Zero();        // applied in the last step (after saturation)
+  bool fallen = false;
+  FallReason fall_reason = FallReason::None;
+  double fall_time = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The full state, copyable; save() then restore() reproduces a trajectory bit for bit.
+struct PlantState {
+  PlantKind kind = PlantKind::Reduced;
+  double t0 = 0.0;                  // time at reset
+  std::int64_t tick = 0;            // I/O periods since reset
+  Phase phase = Phase::DS;
+  VecState q = VecState::Zero();    // reduced: model coordinates; contact: x z pitch + drive order
+  VecState v = VecState::Zero();
+  Vec6 theta = Vec6::Zero(), theta_dot = Vec6::Zero();
+  std::array<double, 4> anchor{};   // contact plant: friction anchor x per point (LH LT RH RT)
+  std::array<bool, 4> anchored{};
+  VecState locked_q = VecState::Zero();   // contact plant, lock_joints
+  VecState qdd = VecState::Zero();        // reduced plant: the integrator's carried link
+                                          // accelerations (velocity Verlet: at the predicted
+                                          // velocities), so a restore continues bit for bit
+  std::array<Push, kMaxPushes> pushes{};
+  int num_pushes = 0;
+  Vec6 volts = Vec6::Zero();
+  SensorFrame measured;             // this tick's measurement (after noise/quantisation)
+  SensorFrame reported;             // what sensors() returns (delay applied)
+  bool fallen = false;
+  FallReason fall_reason = FallReason::None;
+  double fall_time = std::numeric_limits<double>::quiet_NaN();
+};
+
+// --- The interface ----------------------------------------------------------------------
+class Plant {
+ public:
+  virtual ~Plant() = default;
+  Plant(const Plant&) = delete;
+  Plant& operator=(const Plant&) = delete;
+
+  virtual PlantKind kind() const = 0;
+  const char* kind_name() const { return plant_kind_name(kind()); }
+
+  // Sets the state (time, links, motors); clears pushes and the fall flag.
+  virtual void reset(const InitialState& s) = 0;
+  // Advances one I/O period with the voltages held (saturated unless disabled); a no-op
+  // once the plant has fallen.  Non-finite volts throw OptionsError (an error path: the
+  // only one that allocates).
+  void step(const Vec6& volts);
+  // Reduced plant: switches the model (state map in docs/sim.md).  Contact plant: no-op
+  // (its support phase comes out of the contacts), so a runner may call it uniformly.
+  virtual void set_phase(Phase p) = 0;
+  // Adds to the current link velocities (drive order) and, contact plant only, to the
+  // upper-body (x, z, pitch) velocity.  The reduced plant rejects a base perturbation.
+  virtual void perturb_velocity(const Vec6& dqdot, const Vec3& dbase = Vec3::Zero()) = 0;
+
+  void add_push(const Push& p);
+  void clear_pushes();
+  int num_pushes() const { return st_.num_pushes; }
+
+  // Total stored energy of the current state, J (see each plant for what it includes).
+  virtual double energy() = 0;
+
+  const SensorFrame& sensors() const { return st_.reported; }
+  const PlantTruth& truth() const { return truth_; }
+  PlantState save() const { return st_; }
+  void restore(const PlantState& s);
+
+  const PlantOptions& options() const { return opt_; }
+  const ComanModels& models() const { return *models_; }
+  const std::shared_ptr<const ComanModels>& models_ptr() const { return models_; }
+  double time() const { return st_.t0 + static_cast<double>(st_.tick) * opt_.io_period; }
+  double io_period() const { return opt_.io_period; }
+  double internal_step() const { return h_; }
+  int substeps() const { return substeps_; }
+  Integrator integrator() const { return integrator_; }
+  bool fallen() const { return st_.fallen; }
+  Phase phase() const { return truth_.phase; }   // reduced: the model; contact: the contacts'
+
+ protected:
+  Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, PlantKind kind,
+        double default_step, Integrator default_integrator);
+
+  // Advance st_ by one I/O period with voltages V (already saturated).
+  virtual void advance(const Vec6& V) = 0;
+  // Called by restore() after st_ is replaced, before synthesise().
+  virtual void on_restore() {}
+  // Recompute the derived quantities of the current state: truth_ and the ideal
+  // measurement (no noise); called after reset, step, restore, set_phase, perturbation.
+  virtual void synthesise(SensorFrame& ideal, PlantTruth& truth) = 0;
+
+  // Calls f(force_world, point_in_upper_body_frame) for every push active at time t.
+  template <class F>
+  void for_each_push(double t, F&& f) const {
+    for (int i = 0; i < st_.num_pushes; ++i) {
+      const Push& p = st_.pushes[i];
+      if (t >= p.start && t < p.start + p.duration) f(Vec2(p.magnitude * p.direction), p.point);
+    }
+  }
+  // Called by the derived reset(): zero time, pushes, fall flag.
+  void begin_reset(const InitialState& s);
+  // Fills st_.measured / st_.reported from the ideal frame and truth_ (sensor model,
+  // delay, fall check).  new_tick: a new sample (false: the same tick re-synthesised
+  // after set_phase / perturbation).
+  void finish_tick(bool new_tick);
+
+  std::shared_ptr<const ComanModels> models_;
+  PlantOptions opt_;
+  PlantState st_;
+  PlantTruth truth_;
+  double h_ = 1e-3;
+  int substeps_ = 1;
+  Integrator integrator_ = Integrator::SemiImplicitEuler;
+
+ private:
+  void check_fall();
+};
+
+// Factory: the plant named by kind, from models (see load_coman_models).
+std::unique_ptr<Plant> make_plant(PlantKind kind, std::shared_ptr<const ComanModels> models,
+                                  const PlantOptions& options = {});
+
+// Static motor positions that hold link posture q_model of model fm against gravity:
+// theta = S q - P^-1 (S^T)^+ tau_g(q)  (the DS load split equally between the two drives).
+Vec6 static_motor_positions(const FlexibleJointModel& fm, PlanarData& data, const VecN& q_model);
+
+}  // namespace coman::sim

@@ -1,0 +1,350 @@
+// Contact plant: floating-base SEA robot on compliant heel/toe contacts (docs/sim.md).
+#include "coman/sim/contact_plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coman/sim/ft.hpp"
+
+namespace coman::sim {
+
+namespace {
+
+inline double clamp(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
+
+// Per-drive spring torques u = P (S q - theta) that hold link posture q (drive order)
+// statically, from the phase's model: u = (S^T)^+ tau_g(q_model).
+Vec6 static_spring_torques(const ComanModels& models, Phase phase, const Vec6& q) {
+  const FlexibleJointModel& fm = models.model(phase);
+  PlanarData d(fm.rigid);
+  const VecN qm = fm.St_pinv.transpose() * q;
+  return fm.St_pinv * gravity_torque(fm.rigid, d, qm);
+}
+
+}  // namespace
+
+ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
+    : Plant(std::move(models), o, PlantKind::Contact, 1e-4, Integrator::SemiImplicitEuler),
+      fbm_(build_floating_base_model(*models_)) {
+  if (integrator_ == Integrator::Verlet)
+    throw OptionsError("PlantOptions.integrator = velocity-verlet: the contact plant integrates with "
+                       "semi-implicit Euler (implicit contact damping) or rk4");
+  const SeaParams& sea = models_->config.sea;
+  P_ = sea.P;
+  J_ = sea.J;
+  D_ = sea.D;
+  N_ = sea.N;
+  KVT_ = sea.KVT;
+  const ContactOptions& c = opt_.contact;
+  for (int f = 0; f < 2; ++f) {
+    local_[2 * f] = fbm_.sole[f] + Vec2(c.heel_x, 0.0);
+    local_[2 * f + 1] = fbm_.sole[f] + Vec2(c.toe_x, 0.0);
+  }
+  reset(InitialState{});
+}
+
+namespace {
+
+// Adds c (j . v)^2-type damping of one Jacobian row j (sparse: columns cols, values val).
+inline void add_row_damping(Mat9& B, const int* cols, const double* val, int n, double c) {
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) B(cols[a], cols[b]) += c * val[a] * val[b];
+}
+
+}  // namespace
+
+void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record) {
+  const ContactOptions& c = opt_.contact;
+  for (int i = 0; i < kPoints; ++i) {
+    const int body = fbm_.foot[i / 2];
+    const Vec2 r = fb_point(fbd_, body, local_[i]);
+    const Vec2 rv = fb_point_velocity(fbd_, body, r);
+    const double depth = -r[1];
+    Vec2 F = Vec2::Zero();
+    bool sliding = false;
+    if (c.ground && depth > 0.0) {
+      const double fn = std::max(0.0, c.stiffness * depth * (1.0 - c.damping * rv[1]));
+      if (commit && !st_.anchored[i]) {
+        st_.anchored[i] = true;
+        st_.anchor[i] = r[0];
+      }
+      const double u = st_.anchored[i] ? r[0] - st_.anchor[i] : 0.0;
+      const double cap = c.friction * fn;
+      const double trial = -c.tangential_stiffness * u - c.tangential_damping * rv[0];
+      F = Vec2(clamp(trial, -cap, cap), fn);
+      sliding = std::abs(trial) > cap;
+      if (B) {
+        // Point Jacobian rows: x -> [1 0 | (r - p_j)_z], z -> [0 1 | -(r - p_j)_x].
+        int cols[6];
+        double jx[6], jz[6];
+        int n = 0;
+        cols[n] = 0, jx[n] = 1.0, jz[n] = 0.0, ++n;
+        cols[n] = 1, jx[n] = 0.0, jz[n] = 1.0, ++n;
+        for (int k = 0; k < fbm_.chain_len[body]; ++k) {
+          const int jb = fbm_.chain[body][k];
+          const Vec2 rr = r - fbd_.origin[jb];
+          cols[n] = fbm_.bodies[jb].coord, jx[n] = rr[1], jz[n] = -rr[0], ++n;
+        }
+        const double cn = fn > 0.0 ? c.stiffness * depth * c.damping : 0.0;   // -dF_n/dzdot
+        const double ct = sliding ? 0.0 : c.tangential_damping;                // -dF_t/dxdot
+        if (cn > 0.0) add_row_damping(*B, cols, jz, n, cn);
+        if (ct > 0.0) add_row_damping(*B, cols, jx, n, ct);
+      }
+      if (commit && c.tangential_stiffness * std::abs(u) > cap)   // slip: drag the anchor
+        st_.anchor[i] = r[0] - std::copysign(cap / c.tangential_stiffness, u);
+      if (gen) fb_add_point_force(fbm_, fbd_, body, r, F, *gen);
+    } else if (commit) {
+      st_.anchored[i] = false;
+    }
+    if (record) {
+      ContactPoint& p = cp_[i];
+      p.pos = r;
+      p.vel = rv;
+      p.force = F;
+      p.depth = depth;
+      p.loaded = F[1] > 0.0;
+      p.sliding = sliding;
+    }
+  }
+}
+
+void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& th,
+                            const Vec6& thd, const Vec6& V, bool commit, double implicit_h,
+                            Vec9& vdot, Vec6& thdd) {
+  fb_kinematics(fbm_, fbd_, q, v);
+  Mat9 M = fb_mass_matrix(fbm_, fbd_);
+  Vec9 gen = -fb_bias(fbm_, fbd_);
+  const Vec6 qj = q.segment<6>(3), vj = v.segment<6>(3);
+  const Vec6 spring = P_.cwiseProduct(th - qj);      // SEA torque on each joint
+  gen.segment<6>(3) += spring - N_.cwiseProduct(vj);
+  if (implicit_h > 0.0) {
+    Mat9 B = Mat9::Zero();
+    B.diagonal().segment<6>(3) = N_;
+    contacts(commit, &gen, &B, false);
+    M += implicit_h * B;
+  } else {
+    contacts(commit, &gen, nullptr, false);
+  }
+  for_each_push(t, [&](const Vec2& F, const Vec2& point) {
+    fb_add_point_force(fbm_, fbd_, 0, fb_point(fbd_, 0, point), F, gen);
+  });
+  if (opt_.contact.lock_joints) {
+    vdot.setZero();
+    vdot.head<3>() = M.topLeftCorner<3, 3>().llt().solve(gen.head<3>());
+    thdd.setZero();
+    return;
+  }
+  fbd_.llt.compute(M);
+  vdot = fbd_.llt.solve(gen);
+  // Motor equation (2): J thdd + D thd + P (theta - q) = K_VT V.
+  thdd = (KVT_.cwiseProduct(V) - D_.cwiseProduct(thd) - spring).cwiseQuotient(J_);
+}
+
+void ContactPlant::accelerations(const Vec6& V, Vec9& vdot, Vec6& thdd) {
+  const auto anchors = st_.anchor;
+  const auto anchored = st_.anchored;
+  dynamics(time(), st_.q, st_.v, st_.theta, st_.theta_dot, V, false, 0.0, vdot, thdd);
+  st_.anchor = anchors;
+  st_.anchored = anchored;
+}
+
+void ContactPlant::advance(const Vec6& V) {
+  Vec9 q = st_.q, v = st_.v;
+  Vec6 th = st_.theta, thd = st_.theta_dot;
+  const double h = h_;
+  const double t_begin = time();
+  Vec9 a1, a2, a3, a4;
+  Vec6 b1, b2, b3, b4;
+  for (int s = 0; s < substeps_; ++s) {
+    const double t = t_begin + s * h;
+    if (integrator_ == Integrator::RK4) {
+      dynamics(t, q, v, th, thd, V, true, 0.0, a1, b1);
+      const Vec9 q2 = q + 0.5 * h * v, v2 = v + 0.5 * h * a1;
+      const Vec6 th2 = th + 0.5 * h * thd, thd2 = thd + 0.5 * h * b1;
+      dynamics(t + 0.5 * h, q2, v2, th2, thd2, V, false, 0.0, a2, b2);
+      const Vec9 q3 = q + 0.5 * h * v2, v3 = v + 0.5 * h * a2;
+      const Vec6 th3 = th + 0.5 * h * thd2, thd3 = thd + 0.5 * h * b2;
+      dynamics(t + 0.5 * h, q3, v3, th3, thd3, V, false, 0.0, a3, b3);
+      const Vec9 q4 = q + h * v3, v4 = v + h * a3;
+      const Vec6 th4 = th + h * thd3, thd4 = thd + h * b3;
+      dynamics(t + h, q4, v4, th4, thd4, V, false, 0.0, a4, b4);
+      q += (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
+      v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+      th += (h / 6.0) * (thd + 2.0 * thd2 + 2.0 * thd3 + thd4);
+      thd += (h / 6.0) * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+    } else {
+      dynamics(t, q, v, th, thd, V, true, h, a1, b1);
+      v += h * a1;
+      thd += h * b1;
+      q += h * v;
+      th += h * thd;
+    }
+    if (opt_.contact.lock_joints) {   // exact: no drift of the held coordinates
+      q.segment<6>(3) = st_.locked_q.segment<6>(3);
+      v.segment<6>(3).setZero();
+    }
+  }
+  st_.q = q;
+  st_.v = v;
+  st_.theta = th;
+  st_.theta_dot = thd;
+}
+
+void ContactPlant::reset(const InitialState& s) {
+  begin_reset(s);
+  const ContactOptions& c = opt_.contact;
+  const int foot = s.phase == Phase::RSS ? 1 : 0;
+  if (s.motors_at_equilibrium) {
+    st_.theta = s.q - static_spring_torques(*models_, s.phase, s.q).cwiseQuotient(P_);
+    st_.theta_dot.setZero();
+  } else {
+    st_.theta = s.theta;
+    st_.theta_dot = s.theta_dot;
+  }
+  Vec9 q = Vec9::Zero(), v = Vec9::Zero();
+  q.segment<6>(3) = s.q;
+  v.segment<6>(3) = c.lock_joints ? Vec6::Zero() : s.qdot;
+  // Foot flat: its pitch phi_b + (hip + knee + ankle) = 0.
+  const int fb = fbm_.foot[foot];
+  double sum_q = 0.0, sum_v = 0.0;
+  for (int i = 1; i < fbm_.chain_len[fb]; ++i) {
+    sum_q += q[fbm_.bodies[fbm_.chain[fb][i]].coord];
+    sum_v += v[fbm_.bodies[fbm_.chain[fb][i]].coord];
+  }
+  q[2] = -sum_q;
+  v[2] = -sum_v;
+  fb_kinematics(fbm_, fbd_, q, v);
+  // Static contact: the weight (DS: half per foot) on the placed foot's heel and toe by
+  // the lever rule about the CoM (clamped to the sole), each point sunk by F / k, the foot
+  // pitched by the difference (a few fixed-point passes: the pitch moves the CoM).  Exact
+  // at rest for a CoM inside the sole, so a standing robot starts without a transient.
+  const double pitch0 = q[2];
+  double z_sole = 0.0;
+  if (c.ground) {
+    const double w = fbm_.total_mass * fbm_.gravity / (s.phase == Phase::DS ? 2.0 : 1.0);
+    for (int it = 0; it < 4; ++it) {
+      const Vec2 sole0 = fb_point(fbd_, fb, fbm_.sole[foot]);
+      const double cxw = fb_com(fbm_, fbd_)[0] - sole0[0];
+      const double lam = clamp((cxw - c.heel_x) / (c.toe_x - c.heel_x), 0.0, 1.0);
+      const double d_heel = (1.0 - lam) * w / c.stiffness, d_toe = lam * w / c.stiffness;
+      const double beta = (d_toe - d_heel) / (c.toe_x - c.heel_x);
+      z_sole = -d_heel + beta * c.heel_x;
+      q[2] = pitch0 + beta;
+      fb_kinematics(fbm_, fbd_, q, v);
+    }
+  }
+  const Vec2 sole = fb_point(fbd_, fb, fbm_.sole[foot]);
+  q[0] = -sole[0];
+  q[1] = -sole[1] + z_sole;
+  // Base velocity that keeps the placed foot at rest, plus the requested perturbation.
+  v[0] = -fbd_.origin_vel[fb][0];
+  v[1] = -fbd_.origin_vel[fb][1];
+  v.head<3>() += s.base_velocity;
+  st_.q = q;
+  st_.v = v;
+  st_.locked_q = q;
+  finish_tick(true);
+}
+
+void ContactPlant::set_state(const Vec9& q, const Vec9& v, const Vec6& theta,
+                             const Vec6& theta_dot) {
+  if (!q.allFinite() || !v.allFinite() || !theta.allFinite() || !theta_dot.allFinite())
+    throw OptionsError("set_state: state must be finite");
+  st_.q = q;
+  st_.v = v;
+  st_.theta = theta;
+  st_.theta_dot = theta_dot;
+  st_.locked_q = q;
+  st_.anchored.fill(false);
+  st_.fallen = false;
+  st_.fall_reason = FallReason::None;
+  st_.fall_time = std::numeric_limits<double>::quiet_NaN();
+  finish_tick(false);
+}
+
+void ContactPlant::perturb_velocity(const Vec6& dqdot, const Vec3& dbase) {
+  if (!dqdot.allFinite() || !dbase.allFinite())
+    throw OptionsError("perturb_velocity: values must be finite");
+  if (!opt_.contact.lock_joints) st_.v.segment<6>(3) += dqdot;
+  st_.v.head<3>() += dbase;
+  finish_tick(false);
+}
+
+double ContactPlant::energy() {
+  fb_kinematics(fbm_, fbd_, st_.q, st_.v);
+  const Vec6 defl = st_.theta - st_.q.segment<6>(3);
+  double e = fb_kinetic_energy(fbm_, fbd_) + fb_potential_energy(fbm_, fbd_) +
+             0.5 * st_.theta_dot.dot(J_.cwiseProduct(st_.theta_dot)) +
+             0.5 * defl.dot(P_.cwiseProduct(defl));
+  const ContactOptions& c = opt_.contact;
+  if (c.ground)
+    for (int i = 0; i < kPoints; ++i) {
+      const Vec2 r = fb_point(fbd_, fbm_.foot[i / 2], local_[i]);
+      if (-r[1] > 0.0) {
+        e += 0.5 * c.stiffness * r[1] * r[1];
+        if (st_.anchored[i]) {
+          const double u = r[0] - st_.anchor[i];
+          e += 0.5 * c.tangential_stiffness * u * u;
+        }
+      }
+    }
+  return e;
+}
+
+void ContactPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
+  fb_kinematics(fbm_, fbd_, st_.q, st_.v);
+  contacts(false, nullptr, nullptr, true);
+  tr = PlantTruth{};
+  tr.time = time();
+  tr.tick = st_.tick;
+  tr.com = fb_com(fbm_, fbd_);
+  tr.com_vel = fb_com_velocity(fbm_, fbd_);
+  tr.upper_body_pos = fbd_.origin[0];
+  tr.upper_body_pitch = fbd_.phi[0];
+
+  double num = 0.0, den = 0.0, lo = 1e300, hi = -1e300;
+  f.q = st_.q.segment<6>(3);
+  f.qdot = st_.v.segment<6>(3);
+  f.theta = st_.theta;
+  f.theta_dot = st_.theta_dot;
+  f.tau = P_.cwiseProduct(st_.theta - f.q);
+  for (int side = 0; side < 2; ++side) {
+    FootTruth& ft = side == 0 ? tr.left : tr.right;
+    const int body = fbm_.foot[side];
+    const Vec2 S = fb_point(fbd_, body, fbm_.ft_sensor[side]);
+    Vec2 F = Vec2::Zero();
+    double tau_S = 0.0, fnum = 0.0;
+    for (int k = 0; k < 2; ++k) {
+      const ContactPoint& p = cp_[2 * side + k];
+      if (!p.loaded) continue;
+      F += p.force;
+      tau_S += moment_at(p.force, 0.0, p.pos, S);
+      // Moment-free point on z = 0: x F_z - z F_x.
+      fnum += p.pos[0] * p.force[1] - p.pos[1] * p.force[0];
+      lo = std::min(lo, p.pos[0]);
+      hi = std::max(hi, p.pos[0]);
+      ++ft.points;
+    }
+    ft.heel = cp_[2 * side].loaded;
+    ft.toe = cp_[2 * side + 1].loaded;
+    ft.contact = ft.points > 0;
+    ft.force = F;
+    ft.sole = fb_point(fbd_, body, fbm_.sole[side]);
+    ft.pitch = fbd_.phi[body];
+    if (F[1] > 0.0) ft.cop_x = fnum / F[1];
+    num += fnum;
+    den += F[1];
+    (side == 0 ? f.ft_left : f.ft_right) = wrench_at(F, tau_S, S, S, fbd_.phi[body]);
+  }
+  tr.airborne = !tr.left.contact && !tr.right.contact;
+  tr.phase = tr.left.contact && tr.right.contact ? Phase::DS
+             : tr.left.contact                  ? Phase::LSS
+             : tr.right.contact                 ? Phase::RSS
+                                                : st_.phase;
+  if (den > 0.0) {
+    tr.cop_x = num / den;
+    tr.cop_in_support = tr.cop_x >= lo - 1e-12 && tr.cop_x <= hi + 1e-12;
+  }
+}
+
+}  // namespace coman::sim

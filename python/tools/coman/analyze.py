@@ -1,0 +1,89 @@
+"""Metrics of daemon runs from their LCM logs: per-joint average tracking error (Table 9),
+X-CoM mean, final and gradient errors (Table 10), CoM height, voltage peaks and saturation
+(Fig. 12), phase switches and their voltage jumps, CoP against the support polygon, loop
+statistics."""
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from . import logs
+
+HELP = "metrics of coman_daemon runs from their LCM logs (Tables 9 and 10 quantities)"
+JOINTS = {"ankle": (0, 5), "knee": (1, 4), "hip": (2, 3)}   # drive indices LA LK LH RH RK RA
+WALK = 3
+
+
+def metrics(run: logs.RunLog) -> dict:
+    walking = run.mode == WALK
+    sel = walking if walking.any() else np.ones_like(walking, bool)
+    err = np.abs(run.q - run.q_d)[sel]
+    out = {"log": run.path, "ticks": int(len(run.t)), "duration_s": float(run.t[-1] - run.t[0]),
+           "walk_ticks": int(walking.sum())}
+    out["joint_error_rad"] = {j: float(err[:, list(ix)].mean()) for j, ix in JOINTS.items()}
+    out["joint_error_per_drive_rad"] = err.mean(axis=0).tolist()
+    ex = np.abs(run.com_x - run.com_x_d)[sel]
+    dur = float(run.t[sel][-1] - run.t[sel][0]) if sel.sum() > 1 else 0.0
+    travel = float(run.com_x_d[sel][-1] - run.com_x_d[sel][0])
+    out["xcom_error_mm"] = {"mean": 1e3 * float(ex.mean()), "final": 1e3 * float(ex[-1]),
+                            "gradient_mm_per_s": 1e3 * float(ex[-1]) / dur if dur else float("nan"),
+                            "desired_travel_m": travel,
+                            "final_over_travel_pct": 100 * float(ex[-1]) / travel if travel else float("nan")}
+    out["com_height_m"] = {"mean": float(run.com_z[sel].mean()), "min": float(run.com_z[sel].min()),
+                           "max": float(run.com_z[sel].max())}
+    out["voltage"] = {"peak_per_drive_V": np.abs(run.volts).max(axis=0).tolist(),
+                      "peak_V": float(np.abs(run.volts).max()),
+                      "saturated_fraction": float(run.saturated.any(axis=1).mean())}
+    switches = np.nonzero(np.diff(run.phase) != 0)[0] + 1
+    out["switches"] = {"count": int(len(switches)), "times_s": run.t[switches].tolist(),
+                       "sequence": [int(run.phase[0])] + [int(run.phase[i]) for i in switches],
+                       "max_voltage_jump_V": float(run.jump.max()) if len(run.jump) else 0.0,
+                       "jumps_V": run.jump[switches].tolist(),
+                       # what reached the motors at the switch tick (after the bumpless transfer)
+                       "applied_jumps_V": [float(np.abs(run.volts[i] - run.volts[i - 1]).max()) for i in switches],
+                       "max_applied_jump_V": float(max((np.abs(run.volts[i] - run.volts[i - 1]).max()
+                                                        for i in switches), default=0.0))}
+    # CoP against the polygon of the support sole(s): heel -0.05, toe +0.09 about the ankle.
+    valid = run.cop_valid & sel
+    rel = run.cop_x[valid] - run.support_sole_x[valid]
+    out["cop"] = {"valid_fraction": float(valid.sum() / max(sel.sum(), 1)),
+                  "min_x_rel_support_m": float(rel.min()) if rel.size else float("nan"),
+                  "max_x_rel_support_m": float(rel.max()) if rel.size else float("nan"),
+                  "min_switching_margin": float(run.margin[sel].min())}
+    if run.status:
+        last = run.status[-1]
+        out["loop"] = {"ticks": int(last.ticks), "deadline_misses": int(last.deadline_misses),
+                       "compute_p99_us": float(np.median([s.compute_p99_us for s in run.status])),
+                       "rejected_messages": int(last.rejected_messages),
+                       "fault_flags": int(last.fault_flags)}
+    return out
+
+
+def add_arguments(p):
+    p.add_argument("logs", nargs="+", help="LCM event logs written by coman_daemon --log")
+    p.add_argument("--json", action="store_true")
+
+
+def run(args) -> int:
+    results = []
+    for path in args.logs:
+        try:
+            results.append(metrics(logs.read(path)))
+        except logs.LogError as e:
+            print(f"coman analyze: {e}", file=sys.stderr)
+            return 2
+    if args.json:
+        print(json.dumps(results if len(results) > 1 else results[0], indent=2))
+        return 0
+    for r in results:
+        je, xe = r["joint_error_rad"], r["xcom_error_mm"]
+        print(f"{r['log']}: {r['duration_s']:.2f} s, {r['switches']['count']} switches, "
+              f"peak |V| {r['voltage']['peak_V']:.2f} V")
+        print(f"  joint error (rad)  ankle {je['ankle']:.4f}  knee {je['knee']:.4f}  hip {je['hip']:.4f}")
+        print(f"  X-CoM error (mm)   mean {xe['mean']:.1f}  final {xe['final']:.1f}  "
+              f"gradient {xe['gradient_mm_per_s']:.2f} mm/s")
+        print(f"  phase switches: controller-output jump up to {r['switches']['max_voltage_jump_V']:.3f} V, "
+              f"applied to the motors (bumpless transfer) up to {r['switches']['max_applied_jump_V']:.3f} V")
+    return 0

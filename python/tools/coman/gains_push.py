@@ -1,0 +1,129 @@
+"""Gains for the running daemon.  `coman gains push FILE` loads a gains file (validated by
+the same C++ loader the daemon uses), then for every phase (DS, LSS, RSS) and controller
+(A, B, C) publishes a gains_update_t on the gains channel (lcm.channels.gains of
+config/daemon.yaml) and waits for the daemon's gains_ack_t with the matching request_seq.
+It prints accepted, or rejected with the daemon's reason, per update.  Exit status: 0 all
+accepted, 1 any rejected, 2 no acknowledgement within --timeout (no daemon?) or a bad file."""
+from __future__ import annotations
+
+import sys
+import time
+
+from . import _core, lcm_io
+
+HELP = "send a gains file to the running daemon (gains push FILE)"
+
+PHASES = ("DS", "LSS", "RSS")
+CONTROLLERS = ("A", "B", "C")
+GAIN_NAMES = ("K_m1", "K_m2", "K_j1", "K_j2")
+
+
+def add_arguments(p):
+    sub = p.add_subparsers(dest="gains_action", metavar="ACTION")
+    sub.required = True
+    push = sub.add_parser("push", help="publish every phase/controller of FILE and wait for the acks",
+                          description=__doc__)
+    push.add_argument("file", help="gains file (the format of config/gains.yaml)")
+    push.add_argument("--config", help="daemon configuration for the LCM URL and channels "
+                                       "(default config/daemon.yaml)")
+    push.add_argument("--lcm-url", help="LCM URL (default lcm.url of the configuration)")
+    push.add_argument("--timeout", type=float, default=2.0,
+                      help="seconds to wait for each acknowledgement (default 2)")
+    push.add_argument("--phase", action="append", choices=PHASES,
+                      help="only this phase (repeatable; default all)")
+    push.add_argument("--controller", action="append", choices=CONTROLLERS,
+                      help="only this controller (repeatable; default all)")
+
+
+def phase_code(name: str) -> int:
+    return int(getattr(lcm_io.message_types()["controller_status_t"], f"PHASE_{name}"))
+
+
+def controller_code(name: str) -> int:
+    return int(getattr(lcm_io.message_types()["controller_status_t"], f"CONTROLLER_{name}"))
+
+
+def make_update(phase: str, controller: str, gains: dict, seq: int, utime=None):
+    """The gains_update_t for one phase and controller of a loaded gains dict."""
+    g = gains[phase][controller]
+    return lcm_io.from_numpy(
+        lcm_io.message_types()["gains_update_t"],
+        utime=lcm_io.now_utime() if utime is None else utime, seq=seq,
+        phase=phase_code(phase), controller=controller_code(controller),
+        **{k: g[k] for k in GAIN_NAMES})
+
+
+def fresh_seq() -> int:
+    """A request id unlikely to repeat across runs (microseconds of the wall clock), so an
+    acknowledgement left over from an earlier push is never taken for ours."""
+    return time.time_ns() // 1000
+
+
+def push(lc, gains: dict, *, channel: str, ack_channel: str, timeout: float = 2.0,
+         phases=PHASES, controllers=CONTROLLERS, seq0: int | None = None, out=None) -> int:
+    """Publish each update on ``lc`` (an ``lcm.LCM``) and wait for its acknowledgement,
+    handling ``lc`` meanwhile (so a stand-in daemon on a memq:// LCM answers in-process).
+    Prints one line per update to ``out``; returns the exit status (0, 1, 2)."""
+    out = out or sys.stdout
+    ack_type = lcm_io.message_types()["gains_ack_t"]
+    acks = {}
+    bad = [0]
+
+    def on_ack(_channel, data):
+        d = lcm_io.safe_decode(ack_type, data)
+        if d.ok:
+            acks[d.msg.request_seq] = d.msg
+        else:
+            bad[0] += 1
+
+    sub = lc.subscribe(ack_channel, on_ack)
+    seq = fresh_seq() if seq0 is None else int(seq0)
+    rejected = sent = 0
+    try:
+        for ph in phases:
+            for ctrl in controllers:
+                msg = make_update(ph, ctrl, gains, seq)
+                lc.publish(channel, msg.encode())
+                sent += 1
+                deadline = time.monotonic() + timeout
+                while seq not in acks:
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    try:
+                        lc.handle_timeout(max(1, min(100, int(left * 1000))))
+                    except OSError:      # the provider stopped (file:// at its end)
+                        break
+                ack = acks.pop(seq, None)
+                label = f"{ph:<3} {ctrl}"
+                if ack is None:
+                    print(f"{label}  no acknowledgement on {ack_channel} within {timeout:g} s "
+                          f"(is coman_daemon running?)", file=out)
+                    if bad[0]:
+                        print(f"({bad[0]} malformed message(s) on {ack_channel} ignored)", file=out)
+                    return 2
+                if ack.accepted:
+                    print(f"{label}  accepted", file=out)
+                else:
+                    rejected += 1
+                    print(f"{label}  rejected: {ack.reason or '(no reason given)'}", file=out)
+                seq += 1
+    finally:
+        lc.unsubscribe(sub)
+    if bad[0]:
+        print(f"({bad[0]} malformed message(s) on {ack_channel} ignored)", file=out)
+    print(f"{sent - rejected} of {sent} accepted" if rejected else f"all {sent} accepted", file=out)
+    return 1 if rejected else 0
+
+
+def run(args) -> int:
+    if args.gains_action != "push":
+        raise ValueError(f"unknown gains action {args.gains_action!r}")
+    if not args.timeout > 0:
+        raise ValueError("--timeout must be positive")
+    gains = _core.load_gains(str(args.file))   # validates; ConfigError -> exit 2 in cli
+    cfg = lcm_io.load_config(args.config)
+    lc = lcm_io.open_lcm(args.lcm_url or cfg.url)
+    return push(lc, gains, channel=cfg.channel("gains"), ack_channel=cfg.channel("gains_ack"),
+                timeout=args.timeout, phases=tuple(dict.fromkeys(args.phase or PHASES)),
+                controllers=tuple(dict.fromkeys(args.controller or CONTROLLERS)))

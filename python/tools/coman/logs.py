@@ -1,0 +1,71 @@
+"""Reading coman_daemon's LCM event logs into numpy arrays (the analysis works from logs
+only).  Bad logs (missing, not an LCM log, truncated, wrong channels, undecodable
+messages) raise LogError with the file and what is wrong."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+SYNC = 0xEDA1DA01
+REQUIRED = ("COMAN_STATE", "COMAN_VOLTAGE", "COMAN_WALK")
+
+
+class LogError(ValueError):
+    pass
+
+
+@dataclass
+class RunLog:
+    path: str
+    t: np.ndarray                 # s, from the daemon's utime of COMAN_STATE
+    q: np.ndarray                 # (N, 6) link positions
+    volts: np.ndarray             # (N, 6)
+    saturated: np.ndarray         # (N, 6) bool
+    q_d: np.ndarray               # (N, 6)
+    phase: np.ndarray             # (N,) int8
+    mode: np.ndarray              # (N,) int8
+    com_x: np.ndarray
+    com_x_d: np.ndarray
+    com_z: np.ndarray
+    cop_x: np.ndarray
+    cop_valid: np.ndarray
+    support_sole_x: np.ndarray
+    margin: np.ndarray
+    jump: np.ndarray
+    status: list = field(default_factory=list)   # decoded controller_status_t
+    channels: dict = field(default_factory=dict) # channel -> event count
+
+
+def read(path, required=REQUIRED) -> RunLog:
+    """Reads a daemon log (parsing and decoding in C++: `coman._core.read_daemon_log`)."""
+    from . import _core
+    from .msgs import controller_status_t
+    p = Path(path)
+    if not p.is_file():
+        raise LogError(f"{p}: no such log file")
+    try:
+        d = _core.read_daemon_log(str(p))
+    except ValueError as e:
+        raise LogError(str(e)) from None
+    counts = dict(d["channels"])
+    missing = [c for c in required if counts.get(c, 0) == 0]
+    if missing:
+        raise LogError(f"{p}: missing channel(s) {', '.join(missing)} (found: "
+                       f"{', '.join(sorted(counts)) or 'none'}); is this a coman_daemon log?")
+    # Align by seq (the tick): every tick publishes one of each.
+    seqs = np.intersect1d(np.intersect1d(d["state_seq"], d["volt_seq"]), d["walk_seq"])
+    if seqs.size == 0:
+        raise LogError(f"{p}: no tick has state, command and walk records together")
+    ix = lambda key: np.searchsorted(d[key], seqs) if np.all(np.diff(d[key]) > 0) else \
+        np.array([np.nonzero(d[key] == s)[0][0] for s in seqs])
+    s_i, v_i, w_i = ix("state_seq"), ix("volt_seq"), ix("walk_seq")
+    w = lambda k: d[k][w_i]
+    return RunLog(
+        path=str(p), t=1e-6 * d["state_utime"][s_i].astype(float), q=d["q"][s_i],
+        volts=d["volts"][v_i], saturated=d["saturated"][v_i].astype(bool), q_d=w("q_d"),
+        phase=w("phase"), mode=w("mode"), com_x=w("com_x"), com_x_d=w("com_x_d"), com_z=w("com_z"),
+        cop_x=w("cop_x"), cop_valid=w("cop_valid").astype(bool), support_sole_x=w("support_sole_x"),
+        margin=w("margin"), jump=w("jump"),
+        status=[controller_status_t.decode(b) for b in d["status_raw"]], channels=counts)

@@ -1,0 +1,272 @@
+"""One Markdown (and HTML) report of an experiment folder: our Tables 4 and 6-10 beside the
+paper's, plots of the figures the experiments reproduce, the improvement of controller B
+over A and over C per joint, and where and why the numbers differ."""
+from __future__ import annotations
+
+import html
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import check, gains_io, load_models, logs, paper
+from .bandwidth import bandwidths
+
+HELP = "write the Markdown/HTML report of an experiment folder (coman experiment ... --out DIR)"
+
+TABLE9 = {"A": {"ankle": 0.0634, "knee": 0.0488, "hip": 0.0341},
+          "B": {"ankle": 0.0509, "knee": 0.0414, "hip": 0.0311},
+          "C": {"ankle": 0.0867, "knee": 0.0594, "hip": 0.0353}}
+TABLE10 = {"A": {"mean": 33.0, "final": 57.2, "gradient": 5.7},
+           "B": {"mean": 26.6, "final": 40.3, "gradient": 4.0},
+           "C": {"mean": 53.1, "final": 79.4, "gradient": 7.9}}
+
+
+def add_arguments(p):
+    p.add_argument("folder", help="an experiment folder holding runs.json and logs/")
+
+
+def run(args) -> int:
+    folder = Path(args.folder)
+    try:
+        runs = json.loads((folder / "runs.json").read_text())
+    except FileNotFoundError:
+        print(f"coman report: {folder / 'runs.json'}: not found (run coman experiment first)", file=sys.stderr)
+        return 2
+    write_report(folder, runs)
+    print(f"report: {folder / 'report.md'}")
+    return 0
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def _pct(better, worse):
+    return 100.0 * (worse - better) / worse if worse else float("nan")
+
+
+def write_report(folder: Path, runs: list) -> None:
+    folder = Path(folder)
+    figs = folder / "figures"
+    figs.mkdir(exist_ok=True)
+    plt = _plt()
+    md = [f"# COMAN controllers on the simulated robot: report",
+          "", f"Generated {time.strftime('%Y-%m-%d %H:%M')} by `coman report` from `{folder}` "
+          f"({len(runs)} daemon runs, every number below computed from their LCM logs).", ""]
+    models = load_models()
+    gains = gains_io.load()
+
+    # Table 4.
+    crit = check.criteria(models, gains)
+    md += ["## Table 4: stability criteria", "",
+           _table(["model", "alpha (ours)", "alpha (paper)", "lambda_min(T) (ours)", "(paper)",
+                   "lambda_min(gamma) (ours)", "(paper)", "lambda_min(gamma_LQR) (ours)", "(paper)"],
+                  [[ph, f"{c['alpha']:.4f}", f"{c['paper']['alpha']:.4f}", f"{c['lambda_min_T']:.4f}",
+                    f"{c['paper']['lambda_min_T']:.4f}", f"{c['lambda_min_gamma']:.4f}",
+                    f"{c['paper']['lambda_min_gamma']:.4f}", f"{c['lambda_min_gamma_lqr']:.4g}",
+                    f"{c['paper']['lambda_min_gamma_lqr']:.4g}"] for ph, c in crit.items()]),
+           "", "alpha_SS differs by 2.4x: see docs/model.md; gamma depends on the motor damping "
+           "D (25.52 Nm s/rad here vs the paper's printed 0.1387), docs/controllers.md.", ""]
+    # Tables 6-8.
+    bw = bandwidths(models, gains)
+    for ctrl, r in bw.items():
+        md += [f"## {r['paper_table']}: controller {ctrl} link-side bandwidths (Hz), ours / paper", "",
+               _table(["phase", "LA", "LK", "LH", "RH", "RK", "RA"],
+                      [[ph] + [f"{o:.2f} / {p:.2f}" for o, p in zip(v["ours"], v["paper"])]
+                       for ph, v in r["phases"].items()]), ""]
+
+    # Step (Fig. 2).
+    steps = [r for r in runs if r["experiment"] == "step"]
+    for r in steps:
+        lg = logs.read(r["log"])
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        for i, name in ((0, "ankle"), (1, "knee"), (2, "hip")):
+            ax.plot(lg.t - lg.t[0], lg.q[:, i], label=f"{name} q")
+            ax.plot(lg.t - lg.t[0], lg.q_d[:, i], "k:", lw=0.8)
+        ax.set_xlabel("t (s)"); ax.set_ylabel("rad"); ax.legend(); ax.set_title("0.3 rad steps, DS, controller A")
+        fig.tight_layout(); fig.savefig(figs / "fig2_step.png", dpi=100); plt.close(fig)
+        m = r["metrics"]
+        md += ["## Fig. 2: 0.3 rad set-point steps in double support (controller A, reduced plant)", "",
+               "![step](figures/fig2_step.png)", "",
+               f"Peak |V| {m['voltage']['peak_V']:.2f} V (saturation {100 * m['voltage']['saturated_fraction']:.1f} % "
+               f"of ticks). The simulated response oscillates less than the paper's Fig. 2: our motor "
+               f"damping D includes the back-EMF (25.5 Nm s/rad).", ""]
+
+    # Push (Fig. 5).
+    pushes = [r for r in runs if r["experiment"] == "push"]
+    if pushes:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        rows = []
+        for r in sorted(pushes, key=lambda r: r["force_N"]):
+            lg = logs.read(r["log"])
+            t = lg.t - lg.t[0]
+            cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
+            rest = np.nanmean(cop[t < 0.9])
+            exc = np.nanmax(np.abs(cop[t >= 1.0] - rest))
+            vcom = np.gradient(lg.com_x, t)
+            end = 1.0 + r["push_duration_s"]
+            after = (t > end) & (np.abs(cop - rest) > 0.005)
+            rec = float(t[after].max() - end) if after.any() else 0.0
+            fallen = bool(lg.status and (lg.status[-1].fault_flags & 2))
+            rows.append([f"{r['force_N']:g}", f"{r['push_duration_s']:.2f}", f"{r['v0_target_m_s']:.2f}",
+                         f"{np.abs(vcom[(t > 1.0) & (t < end + 0.3)]).max():.2f}", f"{1e3 * exc:.1f}",
+                         "fell" if fallen else f"{rec:.2f}"])
+            ax.plot(t, 1e3 * (cop - rest), label=f"{r['force_N']:g} N")
+        ax.set_xlabel("t (s)"); ax.set_ylabel("CoP - rest (mm)"); ax.legend(); ax.set_title("rear pushes, controller A")
+        fig.tight_layout(); fig.savefig(figs / "fig5_push_cop.png", dpi=100); plt.close(fig)
+        md += ["## Fig. 5: rear pushes on the standing robot (contact plant, controller A)", "",
+               _table(["force N", "duration s", "target v0 m/s", "peak CoM speed m/s", "CoP excursion mm",
+                       "recovery s"], rows), "", "![push](figures/fig5_push_cop.png)", ""]
+
+    # Walk (Tables 9, 10).
+    walks = [r for r in runs if r["experiment"] == "walk"]
+    for plant in sorted({r["plant"] for r in walks}):
+        ws = [r for r in walks if r["plant"] == plant]
+        ctrls = sorted({r["controller"] for r in ws})
+        agg = {}
+        for c in ctrls:
+            ms = [r["metrics"] for r in ws if r["controller"] == c]
+            agg[c] = {"n": len(ms),
+                      "joint": {j: float(np.mean([m["joint_error_rad"][j] for m in ms])) for j in ("ankle", "knee", "hip")},
+                      "xcom": {k: float(np.mean([m["xcom_error_mm"][k] for m in ms]))
+                               for k in ("mean", "final", "gradient_mm_per_s", "final_over_travel_pct")},
+                      "vpeak": float(np.max([m["voltage"]["peak_V"] for m in ms])),
+                      "jump": float(np.max([m["switches"]["max_voltage_jump_V"] for m in ms])),
+                      "applied": float(np.max([m["switches"]["max_applied_jump_V"] for m in ms])),
+                      "switches": int(np.median([m["switches"]["count"] for m in ms]))}
+        md += [f"## Walking on the {plant} plant ({ws[0].get('preset', '?')} trajectory, "
+               f"{agg[ctrls[0]]['n']} trials per controller, seeded sensor noise)", "",
+               "### Table 9: average joint tracking error (rad), ours / paper", "",
+               _table(["joint"] + ctrls, [[j] + [f"{agg[c]['joint'][j]:.4f} / {TABLE9[c][j]:.4f}" for c in ctrls]
+                                          for j in ("ankle", "knee", "hip")]), "",
+               "### Table 10: X-CoM tracking error (mm), ours / paper", "",
+               _table(["", *ctrls], [
+                   ["mean"] + [f"{agg[c]['xcom']['mean']:.1f} / {TABLE10[c]['mean']}" for c in ctrls],
+                   ["final"] + [f"{agg[c]['xcom']['final']:.1f} / {TABLE10[c]['final']}" for c in ctrls],
+                   ["gradient (mm/s)"] + [f"{agg[c]['xcom']['gradient_mm_per_s']:.2f} / {TABLE10[c]['gradient']}" for c in ctrls],
+                   ["final / travel (%)"] + [f"{agg[c]['xcom']['final_over_travel_pct']:.2f}" for c in ctrls]]), ""]
+        if "B" in agg:
+            rows = []
+            for j in ("ankle", "knee", "hip"):
+                row = [j]
+                for other, ref in (("A", {"ankle": 20, "knee": 15, "hip": 9}), ("C", {"ankle": 41, "knee": 30, "hip": 12})):
+                    if other in agg:
+                        row.append(f"{_pct(agg['B']['joint'][j], agg[other]['joint'][j]):.1f} % / {ref[j]} %")
+                rows.append(row)
+            md += ["### Improvement of B's joint error, ours / paper", "",
+                   _table(["joint"] + [f"B over {o}" for o in ("A", "C") if o in agg], rows), ""]
+        md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) +
+               "; largest controller-output jump at a phase switch: " +
+               ", ".join(f"{c} {agg[c]['jump']:.2f} V" for c in ctrls) +
+               "; largest voltage step applied to the motors at a switch (bumpless transfer): " +
+               ", ".join(f"{c} {agg[c]['applied']:.2f} V" for c in ctrls) +
+               " (the paper keeps the jumps inside the 0.8-1.2 V stiction band)."
+               f" Median switches per run: {agg[ctrls[0]]['switches']}.", ""]
+        # Figures: one trial per controller.
+        fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+        fig2, ax2 = plt.subplots(figsize=(8, 3.5))
+        fig3, ax3 = plt.subplots(figsize=(8, 3.5))
+        for c in ctrls:
+            r = next(r for r in ws if r["controller"] == c)
+            lg = logs.read(r["log"])
+            sel = lg.mode == 3
+            t = lg.t[sel] - lg.t[sel][0]
+            for k, j in enumerate((5, 4, 3)):   # right leg: ankle, knee, hip
+                axs[k].plot(t, lg.q[sel, j], label=f"{c}")
+            ax2.plot(t, 1e3 * np.abs(lg.com_x[sel] - lg.com_x_d[sel]), label=c)
+            ax3.plot(t, lg.volts[sel, 5], label=f"{c} RA")
+        r0 = next(r for r in ws)
+        lg = logs.read(r0["log"]); sel = lg.mode == 3; t = lg.t[sel] - lg.t[sel][0]
+        for k, (j, name) in enumerate(((5, "ankle"), (4, "knee"), (3, "hip"))):
+            axs[k].plot(t, lg.q_d[sel, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
+        axs[0].legend(ncol=4); axs[-1].set_xlabel("t (s)")
+        fig.suptitle(f"Figs. 9/15: right-leg joint tracking, {plant} plant"); fig.tight_layout()
+        fig.savefig(figs / f"fig9_joints_{plant}.png", dpi=100)
+        ax2.set_xlabel("t (s)"); ax2.set_ylabel("|X-CoM error| (mm)"); ax2.legend()
+        ax2.set_title(f"Fig. 14: X-CoM error, {plant} plant"); fig2.tight_layout()
+        fig2.savefig(figs / f"fig14_xcom_{plant}.png", dpi=100)
+        ax3.set_xlabel("t (s)"); ax3.set_ylabel("V"); ax3.legend(); ax3.set_title(f"Fig. 12: right-ankle voltage, {plant} plant")
+        fig3.tight_layout(); fig3.savefig(figs / f"fig12_volts_{plant}.png", dpi=100)
+        for f in (fig, fig2, fig3):
+            plt.close(f)
+        md += [f"![joints](figures/fig9_joints_{plant}.png)", "", f"![xcom](figures/fig14_xcom_{plant}.png)", "",
+               f"![volts](figures/fig12_volts_{plant}.png)", ""]
+    md += ["## Where and why the numbers differ", "",
+           "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
+           "simulations (Tables 4, 6-8); ours come from the simulated robot of `cpp/sim` with the "
+           "actuator values of the public COMAN simulators, which the paper does not print.",
+           "- Motor damping: we use D = 25.52 Nm s/rad (it carries the back-EMF); the paper's Table 3 "
+           "prints 0.1387, which is the motor inertia J. This changes gamma, the bandwidths and how "
+           "much bandwidth 24 V buys (docs/controllers.md).",
+           "- Gains: the paper prints none. A and C are set so the stability theorems hold against our "
+           "alpha; B comes from `coman tune` (docs/controllers.md).",
+           "- The walking trajectory follows `coman trajectory` (docs/trajectory.md); the paper's gait "
+           "numbers do not close (coman-parameters.md).",
+           "- Every controller here gets the exact tracking feed-forward of eqs. (C1)-(C2) computed on "
+           "the same model the simulator integrates, so the feedback laws differ less than on the "
+           "robot, where model error leaves more for the feedback to do. B's single-support and DS "
+           "ankle bandwidths are voltage-limited (docs/controllers.md), which is where it does not "
+           "beat A in Table 9.",
+           "- X-CoM is computed from the link positions relative to the planned footholds, as the "
+           "paper's Fig. 10 is; foot slip on the contact plant is therefore not in it.",
+           "- Walking uses the contact plant: the reduced plant's DS model keeps the feet together and "
+           "cannot represent the double-support phases between steps (docs/experiments.md).", ""]
+    text = "\n".join(md)
+    (folder / "report.md").write_text(text)
+    (folder / "report.html").write_text(_html(text))
+
+
+def _html(md: str) -> str:
+    """A plain HTML rendering of the report (tables, headings, images, lists)."""
+    out, in_table, in_list = ["<!doctype html><meta charset='utf-8'><title>COMAN report</title>",
+                              "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+                              "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}</style>"], False, False
+    for line in md.splitlines():
+        if line.startswith("|"):
+            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            if set("".join(cells)) <= set("-"):
+                continue
+            if not in_table:
+                out.append("<table>")
+                in_table = True
+                out.append("<tr>" + "".join(f"<th>{c}</th>" for c in cells) + "</tr>")
+            else:
+                out.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+            continue
+        if in_table:
+            out.append("</table>")
+            in_table = False
+        if line.startswith("- "):
+            if not in_list:
+                out.append("<ul>")
+                in_list = True
+            out.append(f"<li>{html.escape(line[2:])}</li>")
+            continue
+        if in_list:
+            out.append("</ul>")
+            in_list = False
+        if line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            out.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
+        elif line.startswith("!["):
+            src = line[line.index("(") + 1:line.rindex(")")]
+            out.append(f"<img src='{html.escape(src)}' style='max-width:100%'>")
+        elif line.strip():
+            out.append(f"<p>{html.escape(line)}</p>")
+    if in_table:
+        out.append("</table>")
+    if in_list:
+        out.append("</ul>")
+    return "\n".join(out)

@@ -1,0 +1,49 @@
+"""The simulated SEA robot (C++ ``coman_sim``, bound as ``coman._core.sim``).
+
+Two plants behind one interface (docs/sim.md):
+
+- ``reduced``: the paper's own simulation (sec. 5.2), the DS, LSS and RSS flexible-joint
+  models switched by ``plant.set_phase("LSS")`` etc. (velocity Verlet, 1 ms);
+- ``contact``: a planar floating-base robot on compliant heel/toe contacts with friction
+  (semi-implicit Euler with implicit contact damping, 0.1 ms).
+
+Example::
+
+    from coman import sim
+    plant = sim.make_plant("contact", internal_step=1e-4, sensors={"noise": True})
+    plant.reset(q=[0.0] * 6)                   # standing, motors at the static equilibrium
+    pd = sim.BaselineMotorPd(plant)            # a test/baseline policy, not a paper controller
+    pd.add_setpoint([-0.3, 0.3, 0.3, 0.3, 0.3, -0.3], t=0.5)
+    log = plant.simulate(pd, 3.0)              # dict of numpy arrays, runs in C++
+    log = plant.simulate_open_loop(lambda t: [0.0] * 6, 0.5)
+
+Options are keyword arguments (nested dicts for ``sensors``, ``fall``, ``contact``);
+``default_options()`` lists them all with their defaults.  Unknown or invalid options
+raise ``OptionsError`` (a ``ValueError``) naming the field.
+"""
+from __future__ import annotations
+
+from . import _core, default_config
+
+_sim = _core.sim   # a pybind11 submodule: reached by attribute, not by import machinery
+BaselineMotorPd = _sim.BaselineMotorPd
+ContactPlant = _sim.ContactPlant
+OptionsError = _sim.OptionsError
+Plant = _sim.Plant
+PlantState = _sim.PlantState
+ReducedPlant = _sim.ReducedPlant
+VoltagePolicy = _sim.VoltagePolicy
+cop_from_ft = _sim.cop_from_ft
+default_options = _sim.default_options
+validate_options = _sim.validate_options
+
+__all__ = ["make_plant", "default_options", "validate_options", "cop_from_ft", "Plant",
+           "ReducedPlant", "ContactPlant", "PlantState", "VoltagePolicy", "BaselineMotorPd",
+           "OptionsError", "DRIVES"]
+
+DRIVES = ("LA", "LK", "LH", "RH", "RK", "RA")
+
+
+def make_plant(kind: str = "contact", config=None, damping_variant: str = "", **options) -> Plant:
+    """A ``reduced`` or ``contact`` plant from a config file (default: config/coman.yaml)."""
+    return _sim.make_plant(kind, str(config or default_config()), damping_variant, options)

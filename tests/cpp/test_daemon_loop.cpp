@@ -1,0 +1,285 @@
+// The daemon's tick without LCM: safety checks trip (saturation, slew, soft stop,
+// watchdog, stale and non-finite sensors, e-stop latch), mode changes are bumpless, and
+// the loop body does not allocate.
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "coman/hal/sim_backend.hpp"
+#include "control_loop.hpp"
+#include "daemon_config.hpp"
+#include "test_support.hpp"
+
+using namespace coman;
+using namespace coman::daemon;
+
+namespace {
+
+// A backend the test steers: frames from a simulated plant, with faults injected on demand.
+class ScriptedBackend final : public hal::Backend {
+ public:
+  explicit ScriptedBackend(std::unique_ptr<sim::Plant> p) : plant_(std::move(p)) {}
+  const char* name() const override { return "scripted"; }
+  bool read(SensorFrame& out) override {
+    out = plant_->sensors();
+    if (freeze_seq_) out.seq = frozen_seq_;
+    else frozen_seq_ = out.seq;
+    if (nan_) out.q[2] = std::nan("");
+    return true;
+  }
+  bool write(const Vec6& v) override {
+    last_written = v;
+    plant_->step(v);
+    return true;
+  }
+  bool lockstep() const override { return true; }
+  bool freeze_seq_ = false, nan_ = false;
+  std::int64_t frozen_seq_ = 0;
+  Vec6 last_written = Vec6::Zero();
+  std::unique_ptr<sim::Plant> plant_;
+};
+
+struct Rig {
+  DaemonConfig cfg;
+  std::shared_ptr<const ComanModels> models = coman::test::stock_models();
+  GainSet gains = load_gains(coman::test::source_path("config/gains.yaml"));
+  ScriptedBackend* backend = nullptr;
+  std::unique_ptr<hal::Hal> hal;
+  std::unique_ptr<Queues> q = std::make_unique<Queues>();
+  std::unique_ptr<ControlLoop> loop;
+  std::int64_t now = 0;
+  Vec6 prev = Vec6::Zero();
+  double max_step = 0.0, max_abs = 0.0;
+
+  explicit Rig(const std::string& controller = "A") {
+    cfg = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+    cfg.controller = controller;
+    sim::PlantOptions po;
+    auto plant = sim::make_plant(sim::PlantKind::Reduced, models, po);
+    plant->reset(sim::InitialState{});
+    auto b = std::make_unique<ScriptedBackend>(std::move(plant));
+    backend = b.get();
+    hal::HalLimits lim;
+    lim.stale_after_us = static_cast<std::int64_t>(cfg.sensor_timeout * 1e6);
+    hal = std::make_unique<hal::Hal>(std::move(b), lim);
+    loop = std::make_unique<ControlLoop>(cfg, models, gains, *hal, *q);
+  }
+  void run(double seconds) {
+    const int n = static_cast<int>(seconds * cfg.rate_hz + 0.5);
+    for (int i = 0; i < n; ++i) {
+      loop->tick(now);
+      now += 1000;
+      const Vec6& v = loop->last_volts();
+      max_step = std::max(max_step, (v - prev).cwiseAbs().maxCoeff());
+      max_abs = std::max(max_abs, v.cwiseAbs().maxCoeff());
+      prev = v;
+      drain();
+    }
+  }
+  void drain() {   // what the I/O thread would do
+    TickRecord t;
+    while (q->ticks.pop(t)) {
+    }
+    StatusRecord s;
+    while (q->status.pop(s)) last_status = s;
+  }
+  void send(const InboundMsg& m) { ASSERT_TRUE(q->inbox.push(m)); }
+  InboundMsg op(std::int8_t cmd, Mode mode = Mode::Idle) {
+    InboundMsg m;
+    m.kind = InboundMsg::kOperator;
+    m.command = cmd;
+    m.mode = static_cast<std::int8_t>(mode);
+    return m;
+  }
+  StatusRecord last_status;
+};
+
+TEST(DaemonLoop, HoldsTheRobotAndEveryCommandIsBoundedAndSlewLimited) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(2.0);
+  EXPECT_EQ(r.loop->mode(), Mode::Hold);
+  EXPECT_LT(r.loop->last_frame().q.cwiseAbs().maxCoeff(), 0.01);
+  // A large balance step: saturation and slew engage, never exceeded.
+  Vec6 sp;
+  sp << 0.15, 0.4, -0.25, -0.25, 0.4, 0.15;
+  r.loop->set_balance_setpoint(sp);
+  r.loop->set_mode_local(Mode::Balance, r.now);   // local: no operator watchdog
+  r.run(4.0);
+  EXPECT_LE(r.max_abs, 24.0);
+  EXPECT_LE(r.max_step, r.cfg.slew_v_per_tick + 1e-12);
+  EXPECT_GT(r.max_step, 0.5 * r.cfg.slew_v_per_tick);   // the slew limit was reached
+  EXPECT_LT((r.loop->last_frame().q - sp).cwiseAbs().maxCoeff(), 0.02)
+      << r.loop->last_frame().q.transpose() << " mode " << mode_name(r.loop->mode());
+}
+
+TEST(DaemonLoop, ModeChangesAreBumpless) {
+  Rig r("B");
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(1.0);
+  for (Mode m : {Mode::Balance, Mode::Hold, Mode::Idle, Mode::Hold, Mode::Balance}) {
+    r.send(r.op(kCmdSetMode, m));
+    const Vec6 before = r.loop->last_volts();
+    r.run(0.001);
+    EXPECT_LE((r.loop->last_volts() - before).cwiseAbs().maxCoeff(), r.cfg.slew_v_per_tick + 1e-12);
+    r.run(0.5);
+  }
+  EXPECT_LE(r.max_step, r.cfg.slew_v_per_tick + 1e-12);
+}
+
+TEST(DaemonLoop, NonFiniteSensorGoesSafeWithinOneTick) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.5);
+  r.backend->nan_ = true;
+  r.run(0.001);
+  EXPECT_EQ(r.loop->mode(), Mode::Safe);
+  EXPECT_TRUE(r.loop->faults() & daemon::kFaultSensorNonFinite);
+  EXPECT_TRUE(r.backend->last_written.allFinite());
+  r.run(0.1);   // ramps to zero volts and stays there (latched) ...
+  EXPECT_EQ(r.loop->last_volts().norm(), 0.0);
+  r.backend->nan_ = false;
+  r.run(0.1);
+  EXPECT_EQ(r.loop->mode(), Mode::Safe);
+  r.send(r.op(kCmdSetMode, Mode::Balance));   // ... a mode command does not unlatch it
+  r.run(0.01);
+  EXPECT_EQ(r.loop->mode(), Mode::Safe);
+  r.send(r.op(kCmdReset));                    // a reset does
+  r.run(0.01);
+  EXPECT_EQ(r.loop->mode(), Mode::Hold);
+  EXPECT_EQ(r.loop->faults() & daemon::kFaultSensorNonFinite, 0);
+}
+
+TEST(DaemonLoop, StaleSensorGoesSafe) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.2);
+  r.backend->freeze_seq_ = true;
+  const int limit_ticks = static_cast<int>(r.cfg.sensor_timeout * r.cfg.rate_hz);
+  r.run(0.001 * limit_ticks);
+  EXPECT_EQ(r.loop->mode(), Mode::Hold);      // not yet stale
+  r.run(0.002);
+  EXPECT_EQ(r.loop->mode(), Mode::Safe);
+  EXPECT_TRUE(r.loop->faults() & daemon::kFaultSensorStale);
+}
+
+TEST(DaemonLoop, EstopLatchesUntilReset) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.5);
+  r.send(r.op(kCmdEstop));
+  r.run(0.1);
+  EXPECT_EQ(r.loop->mode(), Mode::Estop);
+  EXPECT_EQ(r.loop->last_volts().norm(), 0.0);
+  r.send(r.op(kCmdSetMode, Mode::Balance));
+  r.run(0.1);
+  EXPECT_EQ(r.loop->mode(), Mode::Estop);
+  r.send(r.op(kCmdReset));
+  r.run(0.01);
+  EXPECT_EQ(r.loop->mode(), Mode::Hold);
+}
+
+TEST(DaemonLoop, WatchdogHoldsThenDamps) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.2);
+  r.send(r.op(kCmdSetMode, Mode::Balance));
+  r.run(r.cfg.command_timeout * 0.5);
+  EXPECT_EQ(r.loop->mode(), Mode::Balance);
+  r.send(r.op(kCmdHeartbeat));                // keeps it alive
+  r.run(r.cfg.command_timeout * 0.9);
+  EXPECT_EQ(r.loop->mode(), Mode::Balance);
+  r.run(r.cfg.command_timeout * 0.2);         // silence beyond the timeout
+  EXPECT_EQ(r.loop->mode(), Mode::Hold);
+  EXPECT_TRUE(r.loop->faults() & daemon::kFaultWatchdog);
+  r.run(r.cfg.damp_after + 0.01);
+  EXPECT_EQ(r.loop->mode(), Mode::Damp);
+}
+
+TEST(DaemonLoop, JointLimitSoftStop) {
+  // A local set-point past the knee's lower limit (-10 deg): the soft stop (a spring from
+  // `soft_stop_margin` inside the limit) holds the knee near the limit; without it the knee
+  // goes to the set-point.
+  double knee[2];
+  for (int on = 0; on < 2; ++on) {
+    Rig r;
+    if (!on) {
+      r.cfg.soft_stop_gain = 0.0;
+      r.loop = std::make_unique<ControlLoop>(r.cfg, r.models, r.gains, *r.hal, *r.q);
+    }
+    r.loop->set_mode_local(Mode::Hold, 0);
+    r.run(0.2);
+    Vec6 sp = Vec6::Zero();
+    sp[kLK] = sp[kRK] = -0.4;
+    r.loop->set_balance_setpoint(sp);
+    r.loop->set_mode_local(Mode::Balance, r.now);
+    r.run(3.0);
+    knee[on] = r.loop->last_frame().q[kLK];
+    EXPECT_TRUE(r.loop->faults() & daemon::kFaultJointLimit);   // the limit zone was entered
+  }
+  const double lower = coman::test::stock_models()->lss.rigid.lower[kLK];
+  EXPECT_GT(knee[1], lower - 0.02);
+  EXPECT_LT(knee[0], lower - 0.15);
+}
+
+TEST(DaemonLoop, GainsUpdateIsAppliedAndAcknowledged) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.1);
+  InboundMsg g;
+  g.kind = InboundMsg::kGains;
+  g.seq = 77;
+  g.gains_phase = static_cast<std::int8_t>(Phase::DS);
+  g.gains_controller = static_cast<std::int8_t>(ControllerType::A);
+  g.gains = r.gains.get(Phase::DS, ControllerType::A);
+  g.gains.K_m1 *= 1.1;
+  r.send(g);
+  r.run(0.01);
+  AckRecord a;
+  ASSERT_TRUE(r.q->acks.pop(a));
+  EXPECT_EQ(a.request_seq, 77);
+  EXPECT_TRUE(a.accepted);
+}
+
+TEST(DaemonLoop, StatusCarriesTimingAndFaults) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  for (int i = 0; i < 100; ++i) {
+    r.loop->record_timing(1000.0 + (i % 7), 20.0 + (i % 3), false);
+    r.run(0.001);
+  }
+  EXPECT_EQ(r.last_status.mode, static_cast<std::int8_t>(Mode::Hold));
+  EXPECT_GT(r.last_status.ticks, 0);
+  EXPECT_GE(r.last_status.period_p50_us, 1000.0);
+  EXPECT_LE(r.last_status.period_p50_us, 1008.0);
+}
+
+TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
+  Rig r("B");
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.1);
+  Vec6 sp;
+  sp << 0.1, 0.2, -0.1, -0.1, 0.2, 0.1;
+  r.loop->set_balance_setpoint(sp);
+  r.loop->set_mode_local(Mode::Balance, r.now);
+  long n = 0;
+  {
+    coman::test::AllocCounter c;
+    for (int i = 0; i < 3000; ++i) {
+      r.loop->tick(r.now);
+      r.loop->record_timing(1000.0, 10.0, false);
+      r.now += 1000;
+      TickRecord t;
+      while (r.q->ticks.pop(t)) {
+      }
+      StatusRecord s;
+      while (r.q->status.pop(s)) {
+      }
+    }
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  // The counter itself works (see test_no_alloc_dynamics); the loop did run the controller.
+  EXPECT_EQ(r.loop->mode(), Mode::Balance);
+}
+
+}  // namespace

@@ -1,0 +1,199 @@
+"""Multi-process daemon scenarios, run by test_daemon.py inside a private network namespace
+(`unshare -n`): loopback up and a multicast route on it, so LCM's UDP multicast never
+leaves the namespace.  Each scenario prints one JSON line with what it measured.
+
+    unshare -n python daemon_scenarios.py rate|fuzz|robot|gains
+"""
+import json
+import os
+import random
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import lcm
+
+from coman.daemon_proc import daemon_binary
+from coman.msgs import (controller_status_t, force_torque_t, gains_ack_t, gains_update_t,
+                        joint_reference_t, joint_state_t, operator_command_t, voltage_command_t)
+
+URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+def netns_setup():
+    subprocess.run(["ip", "link", "set", "lo", "up"], check=True)
+    subprocess.run(["ip", "route", "add", "224.0.0.0/4", "dev", "lo"], check=True)
+    # Let LCM's requested socket buffers take effect (this namespace only).
+    for k in ("rmem_max", "rmem_default"):
+        try:
+            with open(f"/proc/sys/net/core/{k}", "w") as f:
+                f.write("4194304")
+        except OSError:
+            pass
+
+
+def start_daemon(*args):
+    return subprocess.Popen([str(daemon_binary()), "--lcm-url", URL + "&recv_buf_size=4194304", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+class Bus:
+    """An LCM handle serviced on a background thread (a large socket buffer, so a busy
+    Python process does not lose datagrams)."""
+
+    def __init__(self):
+        self.lc = lcm.LCM(URL + "&recv_buf_size=4194304")
+        self.stop = False
+        self.t = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self):
+        while not self.stop:
+            self.lc.handle_timeout(20)
+
+    def __enter__(self):
+        self.t.start()
+        return self
+
+    def __exit__(self, *a):
+        self.stop = True
+        self.t.join()
+
+
+def rate():
+    raw = []
+    with Bus() as bus:
+        bus.lc.subscribe("COMAN_STATE", lambda ch, data: raw.append(data))   # decode later
+        time.sleep(0.3)
+        d = start_daemon("--realtime", "on", "--duration", "10", "--mode", "hold")
+        out, err = d.communicate(timeout=60)
+        time.sleep(0.3)
+    msgs = [joint_state_t.decode(b) for b in raw]
+    seqs, utimes = [m.seq for m in msgs], [m.utime for m in msgs]
+    gaps = sum(1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
+    span = (utimes[-1] - utimes[0]) * 1e-6 if len(utimes) > 1 else 0
+    return {"rc": d.returncode, "n": len(seqs), "gaps": gaps, "first_seq": seqs[0] if seqs else None,
+            "rate_hz": (len(seqs) - 1) / span if span else 0, "stderr": err[-500:]}
+
+
+def fuzz():
+    volts_max, statuses, acks = [0.0], [], []
+    with Bus() as bus:
+        bus.lc.subscribe("COMAN_VOLTAGE", lambda ch, d: volts_max.append(
+            max(abs(v) for v in voltage_command_t.decode(d).volts)))
+        bus.lc.subscribe("COMAN_STATUS", lambda ch, d: statuses.append(controller_status_t.decode(d)))
+        bus.lc.subscribe("COMAN_GAINS_ACK", lambda ch, d: acks.append(gains_ack_t.decode(d)))
+        d = start_daemon("--realtime", "on", "--duration", "6", "--mode", "hold")
+        time.sleep(1.0)
+        rng = random.Random(7)
+        sent = 0
+        for ch in ("COMAN_COMMAND", "COMAN_REFERENCE", "COMAN_GAINS"):
+            for _ in range(100):                       # random bytes (paced: UDP must not drop them)
+                bus.lc.publish(ch, bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 300))))
+                sent += 1
+                time.sleep(0.002)
+        good = operator_command_t()
+        good.command = operator_command_t.CMD_SET_SETPOINT
+        good.setpoint = [float("nan")] * 6             # non-finite field
+        bus.lc.publish("COMAN_COMMAND", good.encode()); sent += 1
+        good.setpoint = [0.0, 0.0, 0.0, 0.0, 0.0, 9.0]   # outside the joint limits
+        bus.lc.publish("COMAN_COMMAND", good.encode()); sent += 1
+        bad_mode = operator_command_t()
+        bad_mode.command = operator_command_t.CMD_SET_MODE
+        bad_mode.mode = 42                             # unknown code
+        bus.lc.publish("COMAN_COMMAND", bad_mode.encode()); sent += 1
+        ref = joint_reference_t()
+        ref.q = [float("inf")] * 6
+        bus.lc.publish("COMAN_REFERENCE", ref.encode()); sent += 1
+        bus.lc.publish("COMAN_COMMAND", force_torque_t().encode()); sent += 1   # wrong fingerprint
+        bus.lc.publish("COMAN_COMMAND", operator_command_t().encode()[:-3]); sent += 1  # truncated
+        g = gains_update_t()
+        g.seq = 5
+        g.K_m1 = [-1.0] * 6
+        g.K_m2 = [1.0] * 6
+        bus.lc.publish("COMAN_GAINS", g.encode()); sent += 1
+        out, err = d.communicate(timeout=60)
+        time.sleep(0.2)
+    last = statuses[-1] if statuses else None
+    return {"rc": d.returncode, "sent_bad": sent, "volts_max": max(volts_max),
+            "rejected": last.rejected_messages if last else -1,
+            "mode": last.mode if last else -1,
+            "acks": [(a.request_seq, a.accepted, a.reason) for a in acks], "stderr": err[-500:]}
+
+
+def robot():
+    got, statuses = [], []
+    state = {"publish": True, "seq": 0}
+    with Bus() as bus:
+        bus.lc.subscribe("COMAN_ROBOT_VOLTAGE", lambda ch, d: got.append(voltage_command_t.decode(d)))
+        bus.lc.subscribe("COMAN_STATUS", lambda ch, d: statuses.append((time.monotonic(), controller_status_t.decode(d))))
+
+        def robot_io():   # the stand-in robot: a still robot at the stance, 1 kHz
+            pub = lcm.LCM(URL)
+            js = joint_state_t()
+            js.num_joints = 6
+            js.joint_name = ["LA", "LK", "LH", "RH", "RK", "RA"]
+            js.q = js.qdot = js.theta = js.theta_dot = js.tau = [0.0] * 6
+            ft = force_torque_t()
+            ft.left = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
+            ft.right = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
+            t_next = time.monotonic()
+            while state["publish"]:
+                state["seq"] += 1
+                js.seq = ft.seq = state["seq"]
+                js.utime = ft.utime = int(time.monotonic() * 1e6)
+                pub.publish("COMAN_ROBOT_SENSORS", js.encode())
+                pub.publish("COMAN_ROBOT_FT", ft.encode())
+                t_next += 0.001
+                time.sleep(max(0.0, t_next - time.monotonic()))
+        t = threading.Thread(target=robot_io, daemon=True)
+        t.start()
+        time.sleep(0.3)
+        # A Python stand-in cannot promise 1 kHz under load: allow 50 ms between frames.
+        import tempfile
+        from coman import repo_root
+        cfgdir = Path(tempfile.mkdtemp())
+        text = (repo_root() / "config" / "daemon.yaml").read_text()
+        text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.05")
+        text = text.replace("robot_config: coman.yaml", f"robot_config: {repo_root()}/config/coman.yaml")
+        text = text.replace("gains: gains.yaml", f"gains: {repo_root()}/config/gains.yaml")
+        (cfgdir / "daemon.yaml").write_text(text)
+        d = start_daemon("--config", cfgdir / "daemon.yaml", "--hal", "robot", "--duration", "4",
+                         "--mode", "hold")
+        time.sleep(2.0)
+        last_seq_published = state["seq"]
+        commands_while_alive = len(got)
+        state["publish"] = False
+        t_stop = time.monotonic()
+        out, err = d.communicate(timeout=60)
+        time.sleep(0.2)
+    before = [s for (ts, s) in statuses if ts < t_stop - 0.2]
+    after = [s for (ts, s) in statuses if ts > t_stop + 0.3]
+    lags = [last_seq_published - c.sensor_seq for c in got if c.sensor_seq > 0][-5:]
+    return {"rc": d.returncode, "commands": commands_while_alive,
+            "max_volts": max((max(abs(v) for v in c.volts) for c in got), default=0.0),
+            "mode_before": before[-1].mode if before else -1,
+            "faults_before": before[-1].fault_flags if before else -1,
+            "mode_after": after[-1].mode if after else -1,
+            "faults_after": after[-1].fault_flags if after else -1,
+            "stderr": err[-500:]}
+
+
+def gains():
+    acks = []
+    with Bus() as bus:
+        bus.lc.subscribe("COMAN_GAINS_ACK", lambda ch, d: acks.append(gains_ack_t.decode(d)))
+        d = start_daemon("--realtime", "on", "--duration", "5", "--mode", "hold")
+        time.sleep(0.8)
+        push = subprocess.run([sys.executable, "-m", "coman.cli", "gains", "push",
+                               os.environ["COMAN_GAINS_FILE"], "--lcm-url", URL],
+                              capture_output=True, text=True, timeout=60)
+        out, err = d.communicate(timeout=60)
+    return {"rc": d.returncode, "push_rc": push.returncode, "push_out": push.stdout[-800:],
+            "push_err": push.stderr[-800:], "acks": sum(1 for a in acks if a.accepted)}
+
+
+if __name__ == "__main__":
+    netns_setup()
+    print(json.dumps(globals()[sys.argv[1]]()))

@@ -1,0 +1,98 @@
+"""The analyser from logs only: exact figures on a synthetic log with known errors, and
+clear errors for bad logs (missing, not a log, truncated, wrong channels, wrong types)."""
+import lcm
+import numpy as np
+import pytest
+
+from coman import analyze, logs
+from coman.msgs import controller_status_t, joint_state_t, voltage_command_t, walk_state_t
+
+N = 1000          # ticks at 1 kHz
+ERR = np.array([0.02, 0.01, 0.005, 0.005, 0.01, 0.02])   # |q - q_d| per drive
+
+
+def synthetic(path, n=N, skip=(), extra=()):
+    log = lcm.EventLog(str(path), "w", overwrite=True)
+    for k in range(1, n + 1):
+        t = k * 1000
+        js = joint_state_t()
+        js.utime, js.seq, js.num_joints = t, k, 6
+        js.joint_name = ["LA", "LK", "LH", "RH", "RK", "RA"]
+        q_d = np.full(6, 0.1 * np.sin(k / 100))
+        js.q = list(q_d + ERR * (1 if k % 2 else -1))
+        js.qdot = js.theta = js.theta_dot = js.tau = [0.0] * 6
+        vc = voltage_command_t()
+        vc.utime, vc.seq, vc.sensor_seq, vc.num_drives = t, k, k, 6
+        vc.volts = [3.0 * np.sin(k / 50)] * 5 + [10.0 if k == 500 else 1.0]
+        vc.saturated = [False] * 6
+        vc.slew_limited = [False] * 6
+        vc.mode = 3
+        ws = walk_state_t()
+        ws.utime, ws.seq, ws.mode = t, k, 3
+        ws.phase = 0 if k < 400 else 1 if k < 700 else 0      # DS -> LSS -> DS
+        ws.q_d, ws.qd_d = list(q_d), [0.0] * 6
+        ws.com_x_d = 0.001 * k                                   # 1 m/s desired
+        ws.com_x = ws.com_x_d - 0.00002 * k                     # error grows 20 mm/s
+        ws.com_z = 0.5
+        ws.cop_x, ws.cop_valid, ws.support_sole_x = 0.01, True, 0.0
+        ws.switching_margin = 0.02
+        ws.volts_jump = 0.5 if k in (400, 700) else 0.0
+        for ch, m in (("COMAN_STATE", js), ("COMAN_VOLTAGE", vc), ("COMAN_WALK", ws)):
+            if ch not in skip:
+                log.write_event(t, ch, m.encode())
+        if k % 20 == 0:
+            s = controller_status_t()
+            s.ticks, s.compute_p99_us = k, 12.0
+            log.write_event(t, "COMAN_STATUS", s.encode())
+    for ch, data in extra:
+        log.write_event(0, ch, data)
+    log.close()
+    return path
+
+
+def test_known_errors_come_out_exactly(tmp_path):
+    m = analyze.metrics(logs.read(synthetic(tmp_path / "s.lcmlog")))
+    assert m["ticks"] == N and m["walk_ticks"] == N
+    assert m["joint_error_rad"]["ankle"] == pytest.approx(0.02, abs=1e-12)
+    assert m["joint_error_rad"]["knee"] == pytest.approx(0.01, abs=1e-12)
+    assert m["joint_error_rad"]["hip"] == pytest.approx(0.005, abs=1e-12)
+    # X-CoM error 0.02 mm per tick: mean over k = 1..N of 0.02 k um, final 20 mm, over 0.999 s
+    assert m["xcom_error_mm"]["mean"] == pytest.approx(0.02 * (N + 1) / 2, rel=1e-9)
+    assert m["xcom_error_mm"]["final"] == pytest.approx(20.0, rel=1e-9)
+    assert m["xcom_error_mm"]["gradient_mm_per_s"] == pytest.approx(20.0 / 0.999, rel=1e-9)
+    assert m["xcom_error_mm"]["desired_travel_m"] == pytest.approx(0.999, rel=1e-9)
+    assert m["voltage"]["peak_V"] == pytest.approx(10.0)
+    assert m["voltage"]["peak_per_drive_V"][5] == pytest.approx(10.0)
+    assert m["switches"]["count"] == 2
+    assert m["switches"]["sequence"] == [0, 1, 0]
+    assert m["switches"]["times_s"] == pytest.approx([0.4, 0.7])
+    assert m["switches"]["max_voltage_jump_V"] == pytest.approx(0.5)
+    assert m["cop"]["valid_fraction"] == 1.0
+    assert m["loop"]["ticks"] == N
+
+
+def test_bad_logs_give_clear_errors(tmp_path):
+    with pytest.raises(logs.LogError, match="no such log file"):
+        logs.read(tmp_path / "nope.lcmlog")
+    junk = tmp_path / "junk.lcmlog"
+    junk.write_bytes(b"this is not an LCM log at all")
+    with pytest.raises(logs.LogError, match="not an LCM event log"):
+        logs.read(junk)
+    good = synthetic(tmp_path / "g.lcmlog")
+    trunc = tmp_path / "t.lcmlog"
+    trunc.write_bytes(good.read_bytes()[:-7])
+    with pytest.raises(logs.LogError, match="truncated at event"):
+        logs.read(trunc)
+    with pytest.raises(logs.LogError, match=r"missing channel\(s\) COMAN_WALK"):
+        logs.read(synthetic(tmp_path / "w.lcmlog", n=50, skip=("COMAN_WALK",)))
+    wrong = synthetic(tmp_path / "x.lcmlog", n=10, extra=[("COMAN_STATE", walk_state_t().encode())])
+    with pytest.raises(logs.LogError, match="is not a joint_state_t"):
+        logs.read(wrong)
+
+
+def test_cli_reports_bad_log_without_traceback(tmp_path):
+    import subprocess, sys
+    junk = tmp_path / "junk.lcmlog"
+    junk.write_bytes(b"\x00" * 40)
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "analyze", str(junk)], capture_output=True, text=True)
+    assert r.returncode == 2 and "not an LCM event log" in r.stderr and "Traceback" not in r.stderr

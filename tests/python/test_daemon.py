@@ -1,0 +1,113 @@
+"""coman_daemon end to end: LCM rate and sequence, fuzzed input, the robot HAL against a
+stand-in robot, gains push, graceful shutdown with a complete log, --require-rt.
+Multi-process LCM runs inside a private network namespace (daemon_scenarios.py)."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import lcm
+import pytest
+
+from coman.daemon_proc import daemon_binary
+from coman.msgs import joint_state_t, voltage_command_t
+
+HERE = Path(__file__).resolve().parent
+
+
+def scenario(name, timeout=120, env=None):
+    r = subprocess.run(["unshare", "-n", sys.executable, str(HERE / "daemon_scenarios.py"), name],
+                       capture_output=True, text=True, timeout=timeout, env={**os.environ, **(env or {})})
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_state_at_configured_rate_without_gaps_for_10s():
+    r = scenario("rate")
+    assert r["rc"] == 0, r["stderr"]
+    assert r["gaps"] == 0
+    assert r["n"] >= 9990            # 10 s at 1 kHz; the subscriber started first
+    assert r["rate_hz"] == pytest.approx(1000.0, rel=0.01)
+
+
+def test_fuzzed_and_malformed_messages_are_rejected_and_counted():
+    r = scenario("fuzz")
+    assert r["rc"] == 0, r["stderr"]
+    assert r["volts_max"] <= 24.0
+    assert r["rejected"] >= r["sent_bad"] - 1   # every bad one counted (random bytes may decode)
+    assert r["mode"] == 1                        # still holding
+    assert (5, False, "K_m1 must be > 0 (positive definite)") in [tuple(a) for a in r["acks"]]
+
+
+def test_robot_hal_against_a_stand_in_robot():
+    r = scenario("robot")
+    assert r["rc"] == 0, r["stderr"]
+    assert r["commands"] > 1000
+    assert r["max_volts"] <= 24.0
+    assert r["mode_before"] == 1 and r["faults_before"] & 2 == 0     # hold, not stale
+    assert r["mode_after"] == 4 and r["faults_after"] & 2            # safe, FAULT_SENSOR_STALE
+
+
+def test_gains_push_to_a_running_daemon(repo):
+    r = scenario("gains", env={"COMAN_GAINS_FILE": str(repo / "config" / "gains.yaml")})
+    assert r["rc"] == 0
+    assert r["push_rc"] == 0, r["push_out"] + r["push_err"]
+    assert r["acks"] == 9                        # 3 phases x 3 controllers
+
+
+def test_sigterm_ramps_to_zero_and_the_log_is_complete(tmp_path):
+    log = tmp_path / "run.lcmlog"
+    d = subprocess.Popen([str(daemon_binary()), "--lcm-url", "memq://", "--realtime", "on",
+                          "--mode", "balance", "--setpoint", "0.1,0.2,-0.1,-0.1,0.2,0.1",
+                          "--log", str(log)], stderr=subprocess.PIPE, text=True)
+    time.sleep(1.5)
+    d.send_signal(signal.SIGTERM)
+    _, err = d.communicate(timeout=30)
+    assert d.returncode == 0, err
+    states, volts = [], []
+    for e in lcm.EventLog(str(log), "r"):
+        if e.channel == "COMAN_STATE":
+            states.append(joint_state_t.decode(e.data).seq)
+        elif e.channel == "COMAN_VOLTAGE":
+            volts.append(voltage_command_t.decode(e.data))
+    assert len(states) == len(volts) > 1000
+    assert states == list(range(1, len(states) + 1))      # no event lost
+    assert max(abs(v) for v in volts[-1].volts) == 0.0    # ramped to zero
+    steps = [max(abs(a - b) for a, b in zip(v1.volts, v0.volts)) for v0, v1 in zip(volts, volts[1:])]
+    assert max(steps) <= 1.0 + 1e-9                        # slew-limited all the way
+    assert "published" in err and "0 records dropped" in err
+
+
+def test_require_rt_refuses_without_realtime_privileges():
+    # An unprivileged user cannot get SCHED_FIFO: --require-rt must refuse to start.
+    r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",
+                        str(daemon_binary()), "--lcm-url", "memq://", "--realtime", "on",
+                        "--duration", "1", "--require-rt"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 3
+    assert "--require-rt" in r.stderr and "SCHED_FIFO" in r.stderr
+    # Without the flag the same run warns once and completes.
+    r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",
+                        str(daemon_binary()), "--lcm-url", "memq://", "--realtime", "on",
+                        "--duration", "0.5"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("warning: running without full real-time set-up") == 1
+
+
+def test_bad_configuration_names_the_key(tmp_path, repo):
+    cfg = tmp_path / "daemon.yaml"
+    cfg.write_text((repo / "config" / "daemon.yaml").read_text()
+                   .replace("rate_hz: 1000", "rate_hz: fast")
+                   .replace("robot_config: coman.yaml", f"robot_config: {repo}/config/coman.yaml")
+                   .replace("gains: gains.yaml", f"gains: {repo}/config/gains.yaml"))
+    r = subprocess.run([str(daemon_binary()), "--config", str(cfg), "--print-config"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert "rate_hz: expected a number" in r.stderr
+    r = subprocess.run([str(daemon_binary()), "--hal", "moon"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "hal: expected one of sim, robot, idle" in r.stderr
+    r = subprocess.run([str(daemon_binary()), "--print-config", "--rate", "2000"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0 and "rate_hz: 2000" in r.stdout

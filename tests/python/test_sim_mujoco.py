@@ -1,0 +1,98 @@
+"""MuJoCo as an independent check of the contact plant (models/coman_sagittal_mujoco.xml,
+generated from the URDF by coman.mujoco_model).
+
+- The rigid-body dynamics: MuJoCo's M(q) and bias C(q, v) v + g(q) equal the contact
+  plant's floating-base ones at random states (to rounding).
+- A passive motion with contacts: both robots locked rigid (MuJoCo: the posture baked into
+  the bodies; ours: lock_joints), tipped onto their toes with the CoM ahead of them, fall
+  forwards pivoting on the toes for 1 s.  The contact models differ (MuJoCo's soft
+  constraint vs our Hunt-Crossley spring with a stick spring; our toe sinks about 0.4 mm,
+  and its stored elastic energy returns into the motion), so the trajectories agree to a
+  stated tolerance, not to rounding: upper-body x, z within 10 mm and pitch within 0.03 rad
+  over the 1 s (observed 5.0 mm, 4.8 mm and 0.014 rad while the pitch goes 0.30 -> 0.89 rad).
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from coman import mujoco_model, sim  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def mj_model(repo):
+    return mujoco.MjModel.from_xml_path(str(repo / "models" / "coman_sagittal_mujoco.xml"))
+
+
+def test_generated_model_is_up_to_date(repo, urdf_path):
+    xml = mujoco_model.generate(urdf_path)
+    assert (repo / "models" / "coman_sagittal_mujoco.xml").read_text() == xml, \
+        "regenerate with: python -m coman.mujoco_model"
+
+
+def test_mass_matrix_and_bias_equal_mujoco(mj_model):
+    m = mj_model
+    d = mujoco.MjData(m)
+    idx = mujoco_model.joint_order_to_drive(m)
+    perm = [0, 1, 2] + idx
+    p = sim.make_plant("contact")
+    rng = np.random.default_rng(0)
+    worst_m = worst_b = 0.0
+    for _ in range(200):
+        q = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-1.2, 1.2, 6)])
+        v = rng.uniform(-2, 2, 9)
+        d.qpos[perm] = q
+        d.qvel[perm] = v
+        mujoco.mj_forward(m, d)
+        M = np.zeros((9, 9))
+        mujoco.mj_fullM(m, d, M)
+        Mm = M[np.ix_(perm, perm)]
+        bm = d.qfrc_bias[perm]
+        worst_m = max(worst_m, np.abs(p.mass_matrix(q) - Mm).max() / np.abs(Mm).max())
+        worst_b = max(worst_b, np.abs(p.bias(q, v) - bm).max() / np.abs(bm).max())
+    print(f"contact plant vs MuJoCo {mujoco.__version__}: max rel |dM| = {worst_m:.2e}, |d bias| = {worst_b:.2e}")
+    assert worst_m < 1e-12 and worst_b < 1e-12
+
+
+def _rotate_about(q, point, beta):
+    c, s = np.cos(beta), np.sin(beta)
+    r = q[:2] - point
+    out = q.copy()
+    out[:2] = point + np.array([c * r[0] + s * r[1], -s * r[0] + c * r[1]])
+    out[2] += beta
+    return out
+
+
+def test_locked_robot_tipping_over_matches_mujoco(urdf_path):
+    q_lock = np.array([-0.2, 0.0, 0.0, 0.0, 0.0, -0.2])   # leaning forwards at the ankles
+    beta = 0.1                                            # and tipped onto the toes
+    p = sim.make_plant("contact", contact={"lock_joints": True},
+                       fall={"pitch_min": -3.0, "pitch_max": 3.0, "height_min": -1.0, "height_max": 2.0})
+    p.reset(q=q_lock)
+    q = p.q
+    q[1] -= p.contact_points()[1]["pos"][1]                # toes touching z = 0, not sunk
+    toe = np.array([p.contact_points()[1]["pos"][0], 0.0])
+    q = _rotate_about(q, toe, beta)
+    s = p.sensors()
+    p.set_state(q, np.zeros(9), s["theta"], s["theta_dot"])
+    assert p.contact_points()[0]["pos"][1] > 0.01          # heels 14 mm up
+    assert p.truth()["com"][0] > toe[0]                    # CoM (5 mm) ahead of the toes
+    ours = p.simulate_open_loop(np.zeros(6), 1.0)["upper_body"]
+
+    m = mujoco.MjModel.from_xml_string(
+        mujoco_model.generate(urdf_path, locked=dict(zip(mujoco_model.DRIVES, q_lock))))
+    assert m.nq == 3 and m.opt.timestep == p.internal_step
+    d = mujoco.MjData(m)
+    d.qpos[:] = q[:3]
+    mj = [d.qpos.copy()]
+    for _ in range(1000):
+        mujoco.mj_step(m, d, nstep=10)
+        mj.append(d.qpos.copy())
+    mj = np.array(mj)
+    err = np.abs(ours - mj).max(axis=0)
+    print(f"locked tipping over 1 s: pitch {ours[0, 2]:.3f} -> {ours[-1, 2]:.3f} rad (MuJoCo {mj[-1, 2]:.3f}); "
+          f"max |dx| = {1e3 * err[0]:.1f} mm, |dz| = {1e3 * err[1]:.1f} mm, |dpitch| = {err[2]:.4f} rad")
+    assert ours[-1, 2] - ours[0, 2] > 0.4                  # it really fell
+    assert err[0] < 0.01 and err[1] < 0.01 and err[2] < 0.03
