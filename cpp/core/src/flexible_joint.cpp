@@ -36,11 +36,12 @@ void flexible_forward_dynamics(const FlexibleJointModel& fm, PlanarData& d, cons
                                const Vec6& V, VecN& qdd, Vec6& theta_dd) {
   const PlanarModel& m = fm.rigid;
   const Vec6 spring = fm.P.cwiseProduct(fm.S * q - theta);   // P (S q - theta)
-  VecN rhs = gravity_torque(m, d, q);
+  kinematics_and_subtree_sums(m, d, q, v);                    // one kinematic pass
+  VecN rhs = gravity_after_kinematics(m, d);
   rhs -= fm.N.cwiseProduct(v);
-  rhs -= coriolis_times_velocity(m, d, q, v);
+  rhs -= coriolis_after_velocities(m, d);
   rhs.noalias() -= fm.S.transpose() * spring;
-  d.llt.compute(mass_matrix(m, d, q));
+  d.llt.compute(mass_matrix_after_kinematics(m, d));
   qdd = d.llt.solve(rhs);
   theta_dd = (fm.KVT.cwiseProduct(V) - fm.D.cwiseProduct(theta_dot) + spring).cwiseQuotient(fm.J);
 }

@@ -86,6 +86,10 @@ void forward_velocities(const PlanarModel& model, PlanarData& d, const VecN& q, 
 const MatN& mass_matrix(const PlanarModel& model, PlanarData& d, const VecN& q) {
   forward_kinematics(model, d, q);
   subtree_sums(model, d);
+  return mass_matrix_after_kinematics(model, d);
+}
+
+const MatN& mass_matrix_after_kinematics(const PlanarModel& model, PlanarData& d) {
   d.M.setZero(model.nq, model.nq);
   for (int i = 0; i < model.nq; ++i) {
     const Vec2& pi = d.joint_pos[i];
@@ -106,6 +110,10 @@ const MatN& mass_matrix(const PlanarModel& model, PlanarData& d, const VecN& q) 
 const VecN& gravity_torque(const PlanarModel& model, PlanarData& d, const VecN& q) {
   forward_kinematics(model, d, q);
   subtree_sums(model, d);
+  return gravity_after_kinematics(model, d);
+}
+
+const VecN& gravity_after_kinematics(const PlanarModel& model, PlanarData& d) {
   d.tau_g.resize(model.nq);
   for (int k = 0; k < model.nq; ++k)
     d.tau_g[k] = model.gravity * model.bodies[k].sign * first_moment(d, k)[0];  // eq. (6) sign
@@ -163,6 +171,10 @@ const MatN& coriolis_matrix(const PlanarModel& model, PlanarData& d, const VecN&
 const VecN& coriolis_times_velocity(const PlanarModel& model, PlanarData& d, const VecN& q,
                                     const VecN& v) {
   forward_velocities(model, d, q, v);
+  return coriolis_after_velocities(model, d);
+}
+
+const VecN& coriolis_after_velocities(const PlanarModel& model, PlanarData& d) {
   // With qddot = 0 every angular acceleration vanishes: a(r) = a(p) - omega^2 (r - p).
   for (int i = 0; i < model.nq; ++i) {
     const PlanarBody& b = model.bodies[i];
@@ -187,6 +199,12 @@ const VecN& coriolis_times_velocity(const PlanarModel& model, PlanarData& d, con
   for (int k = 0; k < model.nq; ++k)
     d.c_qdot[k] = model.bodies[k].sign * (d.sub_n[k] - perp(d.joint_pos[k]).dot(d.sub_f[k]));
   return d.c_qdot;
+}
+
+void kinematics_and_subtree_sums(const PlanarModel& model, PlanarData& d, const VecN& q,
+                                 const VecN& v) {
+  forward_velocities(model, d, q, v);
+  subtree_sums(model, d);
 }
 
 double potential_energy(const PlanarModel& model, PlanarData& d, const VecN& q) {

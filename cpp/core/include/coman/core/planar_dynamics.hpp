@@ -63,6 +63,15 @@ const MatN& coriolis_matrix(const PlanarModel& model, PlanarData& data, const Ve
 const VecN& coriolis_times_velocity(const PlanarModel& model, PlanarData& data, const VecN& q,
                                     const VecN& v);
 
+// One kinematic pass for several quantities at the same (q, v): call this, then any of the
+// *_after_* functions (they read the kinematics and subtree sums it left in `data`).
+void kinematics_and_subtree_sums(const PlanarModel& model, PlanarData& data, const VecN& q,
+                                 const VecN& v);
+const MatN& mass_matrix_after_kinematics(const PlanarModel& model, PlanarData& data);
+const VecN& gravity_after_kinematics(const PlanarModel& model, PlanarData& data);
+// Needs the velocities of kinematics_and_subtree_sums (overwrites the force sums only).
+const VecN& coriolis_after_velocities(const PlanarModel& model, PlanarData& data);
+
 double potential_energy(const PlanarModel& model, PlanarData& data, const VecN& q);
 double kinetic_energy(const PlanarModel& model, PlanarData& data, const VecN& q, const VecN& v);
 Vec2 com_position(const PlanarModel& model, PlanarData& data, const VecN& q);
