@@ -38,7 +38,8 @@ limits:
   slew_v_per_tick: 1.0            # V, largest change of a drive's voltage per tick
   soft_stop_margin: 0.05          # rad, inside the URDF limits where the soft stop acts
   soft_stop_gain: 100.0           # V/rad, pushing back beyond the margin
-  max_link_velocity: 10.0         # rad/s, a faster sensor reading is a fault
+  max_link_velocity: 60.0         # rad/s, a faster reading is implausible (a sensor fault); a
+                                  # freed swing ankle whips to ~15 rad/s in the reduced plant
 
 watchdog:
   command_timeout: 1.0            # s without operator command / reference -> hold

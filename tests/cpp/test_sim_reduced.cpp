@@ -171,7 +171,8 @@ TEST(ReducedPlant, DefaultIntegratorAccuracy) {
 
 // The state map at a switch: DS -> SS keeps every drive-order link and motor value, the
 // upper body and the CoM; SS -> DS keeps the support leg's links, the motors, the upper
-// body; the swing leg takes the support leg's angles.  LSS <-> RSS directly is rejected.
+// body; the swing leg keeps its angles as offsets frozen through DS and takes the support
+// leg's velocities (touchdown).  LSS <-> RSS directly is rejected.
 TEST(ReducedPlant, PhaseSwitchStateMapIsContinuous) {
   auto models = stock_models();
   for (Phase ss : {Phase::LSS, Phase::RSS}) {
@@ -230,8 +231,8 @@ TEST(ReducedPlant, PhaseSwitchStateMapIsContinuous) {
     for (int j = 0; j < 3; ++j) {
       EXPECT_EQ(d.q[sup[j]], c.q[sup[j]]) << phase_name(ss) << "->DS support joint " << j;
       EXPECT_EQ(d.qdot[sup[j]], c.qdot[sup[j]]);
-      EXPECT_EQ(d.q[sw[j]], c.q[sup[j]]);   // the swing leg snaps to the support leg
-      EXPECT_EQ(d.qdot[sw[j]], c.qdot[sup[j]]);
+      EXPECT_EQ(d.q[sw[j]], c.q[sw[j]]);        // the swing leg keeps its angles (offsets)
+      EXPECT_EQ(d.qdot[sw[j]], c.qdot[sup[j]]);  // and lands: the support leg's velocities
     }
     for (int i = 0; i < 6; ++i) {
       EXPECT_EQ(d.theta[i], c.theta[i]);

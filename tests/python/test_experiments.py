@@ -38,12 +38,13 @@ def test_rear_pushes_5_to_25N_are_recovered_and_a_large_one_falls(tmp_path):
     assert lg.mode[-1] == 4                       # safe mode
 
 
-def test_short_walk_on_the_contact_plant(tmp_path):
+@pytest.mark.parametrize("plant", ["reduced", "contact"])
+def test_short_walk_on_both_plants(tmp_path, plant):
     traj = tmp_path / "short.csv"
     cli("trajectory", "--preset", "short", "--output", traj)
     for ctrl in "ABC":
         log = tmp_path / f"walk_{ctrl}.lcmlog"
-        subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
+        subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", plant, "--mode", "walk",
                         "--trajectory", traj, "--controller", ctrl, "--log", log], check=True, capture_output=True)
         m = analyze.metrics(logs.read(log))
         assert m["voltage"]["peak_V"] <= 24.0
@@ -61,5 +62,5 @@ def test_main_job_writes_logs_and_report(tmp_path):
     text = (tmp_path / "report.md").read_text()
     for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5"):
         assert needle in text
-    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2
+    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2 * 2   # 2 plants
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5

@@ -16,8 +16,8 @@ inline Vec2 perp(const Vec2& r) { return Vec2(r[1], -r[0]); }   // E r, as in co
 // The link accelerations do not depend on V, so the plant reuses the link part of one
 // evaluation for a new voltage and recomputes only this.
 inline Vec6 motor_acc(const FlexibleJointModel& fm, const VecN& q, const Vec6& theta,
-                      const Vec6& theta_dot, const Vec6& V) {
-  const Vec6 spring = fm.P.cwiseProduct(fm.S * q - theta);
+                      const Vec6& theta_dot, const Vec6& V, const Vec6& offset) {
+  const Vec6 spring = fm.P.cwiseProduct(fm.S * q - (theta - offset));
   return (fm.KVT.cwiseProduct(V) - fm.D.cwiseProduct(theta_dot) + spring).cwiseQuotient(fm.J);
 }
 
@@ -75,7 +75,8 @@ void ReducedPlant::link_acc(double t, const VecN& q, const VecN& v, const Vec6& 
   const FlexibleJointModel& fm = model();
   PlanarData& d = data();
   Vec6 thdd_unused;
-  flexible_forward_dynamics(fm, d, q, v, th, thd, Vec6::Zero(), qdd, thdd_unused);
+  // Springs act on S q + offset - theta (offset: frozen leg offsets in DS, zero in SS).
+  flexible_forward_dynamics(fm, d, q, v, th - st_.ds_offset, thd, Vec6::Zero(), qdd, thdd_unused);
   bool any = false;
   VecN gen = VecN::Zero(fm.nq());
   const PlanarFrame& ub = fm.rigid.frames[ub_frame_[static_cast<int>(st_.phase)]];
@@ -101,12 +102,13 @@ void ReducedPlant::accelerations(const Vec6& V, VecN& qdd, Vec6& thdd) {
   const int n = model().nq();
   const VecN q = st_.q.head(n), v = st_.v.head(n);
   link_acc(time(), q, v, st_.theta, st_.theta_dot, qdd);
-  thdd = motor_acc(model(), q, st_.theta, st_.theta_dot, V);
+  thdd = motor_acc(model(), q, st_.theta, st_.theta_dot, V, st_.ds_offset);
 }
 
 double ReducedPlant::energy() {
   const int n = model().nq();
-  return flexible_energy(model(), data(), st_.q.head(n), st_.v.head(n), st_.theta, st_.theta_dot);
+  return flexible_energy(model(), data(), st_.q.head(n), st_.v.head(n), st_.theta - st_.ds_offset,
+                         st_.theta_dot);
 }
 
 void ReducedPlant::advance(const Vec6& V) {
@@ -121,19 +123,19 @@ void ReducedPlant::advance(const Vec6& V) {
     if (integrator_ == Integrator::RK4) {
       // Classical RK4; k1's link part is the cached acceleration of the current state.
       const VecN a1 = qdd_;
-      const Vec6 b1 = motor_acc(fm, q, th, thd, V);
+      const Vec6 b1 = motor_acc(fm, q, th, thd, V, st_.ds_offset);
       VecN q2 = q + 0.5 * h * v, v2 = v + 0.5 * h * a1, a2;
       Vec6 th2 = th + 0.5 * h * thd, thd2 = thd + 0.5 * h * b1;
       link_acc(t + 0.5 * h, q2, v2, th2, thd2, a2);
-      const Vec6 b2 = motor_acc(fm, q2, th2, thd2, V);
+      const Vec6 b2 = motor_acc(fm, q2, th2, thd2, V, st_.ds_offset);
       VecN q3 = q + 0.5 * h * v2, v3 = v + 0.5 * h * a2, a3;
       Vec6 th3 = th + 0.5 * h * thd2, thd3 = thd + 0.5 * h * b2;
       link_acc(t + 0.5 * h, q3, v3, th3, thd3, a3);
-      const Vec6 b3 = motor_acc(fm, q3, th3, thd3, V);
+      const Vec6 b3 = motor_acc(fm, q3, th3, thd3, V, st_.ds_offset);
       VecN q4 = q + h * v3, v4 = v + h * a3, a4;
       Vec6 th4 = th + h * thd3, thd4 = thd + h * b3;
       link_acc(t + h, q4, v4, th4, thd4, a4);
-      const Vec6 b4 = motor_acc(fm, q4, th4, thd4, V);
+      const Vec6 b4 = motor_acc(fm, q4, th4, thd4, V, st_.ds_offset);
       q += (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
       v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
       th += (h / 6.0) * (thd + 2.0 * thd2 + 2.0 * thd3 + thd4);
@@ -142,7 +144,7 @@ void ReducedPlant::advance(const Vec6& V) {
       // Velocity Verlet (kick-drift-kick); the accelerations at the new positions take the
       // velocities predicted by a full kick with the old ones (O(h^2) off, so the scheme
       // stays second order with one evaluation per step).
-      const Vec6 b0 = motor_acc(fm, q, th, thd, V);
+      const Vec6 b0 = motor_acc(fm, q, th, thd, V, st_.ds_offset);
       const VecN vh = v + 0.5 * h * qdd_;
       const Vec6 thdh = thd + 0.5 * h * b0;
       q += h * vh;
@@ -151,11 +153,11 @@ void ReducedPlant::advance(const Vec6& V) {
       const Vec6 thdp = thdh + 0.5 * h * b0;
       link_acc(t + h, q, vp, th, thdp, qdd_);
       v = vh + 0.5 * h * qdd_;
-      thd = thdh + 0.5 * h * motor_acc(fm, q, th, thdp, V);
+      thd = thdh + 0.5 * h * motor_acc(fm, q, th, thdp, V, st_.ds_offset);
       continue;
     } else {
       // Semi-implicit (symplectic) Euler: velocities first, positions with the new velocities.
-      const Vec6 b = motor_acc(fm, q, th, thd, V);
+      const Vec6 b = motor_acc(fm, q, th, thd, V, st_.ds_offset);
       v += h * qdd_;
       thd += h * b;
       q += h * v;
@@ -178,6 +180,7 @@ void ReducedPlant::reset(const InitialState& s) {
   // SS: the permutation).  S^+ = (St_pinv)^T.
   st_.q.setZero();
   st_.v.setZero();
+  st_.ds_offset.setZero();
   st_.q.head(n) = fm.St_pinv.transpose() * s.q;
   st_.v.head(n) = fm.St_pinv.transpose() * s.qdot;
   if (s.motors_at_equilibrium) {
@@ -200,21 +203,25 @@ void ReducedPlant::set_phase(Phase p) {
                        "the ground); switch through DS");
   const FlexibleJointModel& from = model_of(old);
   const FlexibleJointModel& to = model_of(p);
-  const Vec6 qd = from.S * st_.q.head(from.nq());
+  const Vec6 qd = from.S * st_.q.head(from.nq()) + st_.ds_offset;
   const Vec6 vd = from.S * st_.v.head(from.nq());
   VecState q = VecState::Zero(), v = VecState::Zero();
   if (p == Phase::DS) {
-    // The support leg's joints (ankle, knee, hip) become the lumped DS joints.
+    // The support leg's joints (ankle, knee, hip) become the lumped DS joints; the swing
+    // leg keeps its angles as frozen offsets (feet apart) and takes the support leg's
+    // velocities: touchdown stops the foot (an inelastic impact).
     const bool left = old == Phase::LSS;
     const int idx[3] = {left ? kLA : kRA, left ? kLK : kRK, left ? kLH : kRH};
     for (int j = 0; j < 3; ++j) {
       q[j] = qd[idx[j]];
       v[j] = vd[idx[j]];
     }
+    st_.ds_offset = qd - to.S * q.head(to.nq());
   } else {
-    // DS -> SS: S_m q0 is the drive-order vector; the SS model order is S^T of it.
+    // DS -> SS: S_m q0 + offsets is the drive-order vector; the SS model order is S^T of it.
     q.head(to.nq()) = to.S.transpose() * qd;
     v.head(to.nq()) = to.S.transpose() * vd;
+    st_.ds_offset.setZero();
   }
   st_.phase = p;
   st_.q = q;
@@ -256,7 +263,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   const double M = m.total_mass;
   const Vec2 F(M * a_com[0] - f_push[0], M * (a_com[1] + g) - f_push[1]);
   // Support-ankle equation: joint 0 torque on the foot (actuators minus link friction).
-  const Vec6 u = fm.P.cwiseProduct(st_.theta - fm.S * q);
+  const Vec6 u = fm.P.cwiseProduct(st_.theta - st_.ds_offset - fm.S * q);
   const double tau_ankle = fm.S.col(0).dot(u) - fm.N[0] * v[0];
   const Vec2 A = d.joint_pos[0];
   const double tau_A = -tau_ankle - m.base_mass * g * (m.base_com_world[0] - A[0]);
@@ -304,7 +311,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   tr.left = right_support ? sw : sup;
   tr.right = right_support ? sup : sw;
 
-  f.q = fm.S * q;
+  f.q = fm.S * q + st_.ds_offset;
   f.qdot = fm.S * v;
   f.theta = st_.theta;
   f.theta_dot = st_.theta_dot;

@@ -108,9 +108,7 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset):
 def run(args) -> int:
     out = Path(args.out or f"out/experiment-{time.strftime('%Y%m%d-%H%M%S')}").resolve()
     (out / "logs").mkdir(parents=True, exist_ok=True)
-    # The reduced plant's feet-together DS model cannot hold the feet apart between steps
-    # (docs/experiments.md): walking defaults to the contact plant.
-    plants = (args.plants or ("reduced,contact" if args.full else "contact")).split(",")
+    plants = (args.plants or "reduced,contact").split(",")
     for p in plants:
         if p not in ("reduced", "contact"):
             print(f"coman experiment: --plants: unknown plant '{p}'", file=sys.stderr)

@@ -184,6 +184,9 @@ struct PlantState {
   std::array<double, 4> anchor{};   // contact plant: friction anchor x per point (LH LT RH RT)
   std::array<bool, 4> anchored{};
   VecState locked_q = VecState::Zero();   // contact plant, lock_joints
+  // Reduced plant, double support: drive-order offsets of each leg from the lumped DS
+  // coordinates, frozen at the SS -> DS switch (feet apart between steps; docs/sim.md).
+  Vec6 ds_offset = Vec6::Zero();
   VecState qdd = VecState::Zero();        // reduced plant: the integrator's carried link
                                           // accelerations (velocity Verlet: at the predicted
                                           // velocities), so a restore continues bit for bit
