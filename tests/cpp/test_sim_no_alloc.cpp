@@ -3,81 +3,15 @@
 // on glibc, the malloc family wrapped (Eigen's dynamic storage calls malloc directly).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cerrno>
-#include <cstdlib>
-#include <new>
-
+#include "alloc_counter.hpp"
 #include "sim_test_support.hpp"
-
-namespace {
-std::atomic<long> g_allocs{0};
-std::atomic<bool> g_counting{false};
-inline void note_alloc() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if defined(__GLIBC__)
-#define COMAN_TEST_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void* malloc(std::size_t n) noexcept {
-  note_alloc();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t k, std::size_t n) noexcept {
-  note_alloc();
-  return __libc_calloc(k, n);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  note_alloc();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
-  note_alloc();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
-  note_alloc();
-  void* p = __libc_memalign(a, n);
-  if (!p) return ENOMEM;
-  *out = p;
-  return 0;
-}
-}
-#else
-#define COMAN_TEST_COUNT_MALLOC 0
-#endif
-
-__attribute__((noinline)) void* operator new(std::size_t n) {
-  if (!COMAN_TEST_COUNT_MALLOC) note_alloc();
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace coman;
 using namespace coman::sim;
 
 namespace {
 
-class AllocCounter {
- public:
-  AllocCounter() {
-    g_allocs = 0;
-    g_counting = true;
-  }
-  ~AllocCounter() { g_counting = false; }
-  long stop() {
-    g_counting = false;
-    return g_allocs.load();
-  }
-};
+using coman::test::AllocCounter;
 
 __attribute__((noinline)) void allocate_something() {
   auto* v = new std::vector<double>(100);
