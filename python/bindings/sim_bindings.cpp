@@ -14,7 +14,9 @@
 #include "coman/sim/ft.hpp"
 #include "coman/sim/plant.hpp"
 #include "coman/sim/reduced_plant.hpp"
+#include "coman/sim/controller_policy.hpp"
 #include "coman/sim/simulate.hpp"
+#include "py_model.hpp"
 #include "py_model.hpp"
 
 namespace py = pybind11;
@@ -516,6 +518,60 @@ void bind_sim(pybind11::module_& parent) {
              p.compute(plant.sensors(), plant.time(), v);
              return Vec(v);
            }, py::arg("plant"), "volts for the plant's current sensor frame and time");
+
+  // The paper's controllers as a plant policy (closed loop entirely in C++).
+  py::class_<ControllerPolicy, VoltagePolicy>(
+      m, "ControllerPolicy",
+      "controller A (PDD), B (PPDD) or C (PD) of coman_core driving a plant; build with "
+      "coman.sim.controller_policy(model, type, gains, reference, ...)");
+  m.def("controller_policy", [](const coman::py_bind::PyModel& model, const std::string& type,
+                                const py::dict& gains, const Eigen::MatrixXd& q,
+                                py::object qd, py::object qdd, py::object q3, py::object q4,
+                                bool tracking, double voltage_limit, double io_period) {
+    ControllerType t;
+    if (type == "A") t = ControllerType::A;
+    else if (type == "B") t = ControllerType::B;
+    else if (type == "C") t = ControllerType::C;
+    else throw OptionsError("controller_policy: type must be 'A', 'B' or 'C', got '" + type + "'");
+    PhaseGains g;
+    for (auto item : gains) {
+      const std::string k = item.first.cast<std::string>();
+      const Eigen::VectorXd v = item.second.cast<Eigen::VectorXd>();
+      if (v.size() != 6 || !v.allFinite()) throw OptionsError("controller_policy: gains." + k + " must be 6 finite values");
+      if (k == "K_m1") g.K_m1 = v;
+      else if (k == "K_m2") g.K_m2 = v;
+      else if (k == "K_j1") g.K_j1 = v;
+      else if (k == "K_j2") g.K_j2 = v;
+      else throw OptionsError("controller_policy: unknown gain '" + k + "'");
+    }
+    if (q.cols() != 6 || q.rows() < 1) throw OptionsError("controller_policy: reference q must be (n, 6)");
+    auto rows = [&](py::object o, const char* name) {
+      if (o.is_none()) return Eigen::MatrixXd(Eigen::MatrixXd::Zero(q.rows(), 6));
+      Eigen::MatrixXd x = o.cast<Eigen::MatrixXd>();
+      if (x.rows() != q.rows() || x.cols() != 6)
+        throw OptionsError(std::string("controller_policy: ") + name + " must have the shape of q");
+      return x;
+    };
+    const Eigen::MatrixXd a = rows(qd, "qd"), b = rows(qdd, "qdd"), c = rows(q3, "q3"), d = rows(q4, "q4");
+    std::vector<JointReference> ref(static_cast<std::size_t>(q.rows()));
+    for (Eigen::Index k = 0; k < q.rows(); ++k) {
+      ref[k].q = q.row(k).transpose();
+      ref[k].qd = a.row(k).transpose();
+      ref[k].qdd = b.row(k).transpose();
+      ref[k].q3 = c.row(k).transpose();
+      ref[k].q4 = d.row(k).transpose();
+    }
+    auto fm = model.shared();
+    // The controller keeps a reference to the model: hold both in the deleter's capture.
+    auto ctrl = std::shared_ptr<JointController>(
+        new GravityCompensationController(*fm, t, g, tracking, Saturation{Vec6::Constant(voltage_limit)}),
+        [fm](JointController* p) { delete p; });
+    return std::make_unique<ControllerPolicy>(ctrl, std::move(ref), io_period);
+  }, py::arg("model"), py::arg("type"), py::arg("gains"), py::arg("q"), py::arg("qd") = py::none(),
+     py::arg("qdd") = py::none(), py::arg("q3") = py::none(), py::arg("q4") = py::none(),
+     py::arg("tracking") = false, py::arg("voltage_limit") = 24.0, py::arg("io_period") = 1e-3,
+     "one of the paper's controllers as a plant policy; q (n, 6): the reference per tick "
+     "(one row: a set-point), drive order");
 
   py::class_<BaselineMotorPd, VoltagePolicy>(
       m, "BaselineMotorPd",

@@ -33,12 +33,15 @@ Plant = _sim.Plant
 PlantState = _sim.PlantState
 ReducedPlant = _sim.ReducedPlant
 VoltagePolicy = _sim.VoltagePolicy
+ControllerPolicy = _sim.ControllerPolicy
+controller_policy = _sim.controller_policy   # the paper's controllers A, B, C as a policy
 cop_from_ft = _sim.cop_from_ft
 default_options = _sim.default_options
 validate_options = _sim.validate_options
 
 __all__ = ["make_plant", "default_options", "validate_options", "cop_from_ft", "Plant",
            "ReducedPlant", "ContactPlant", "PlantState", "VoltagePolicy", "BaselineMotorPd",
+           "ControllerPolicy", "controller_policy",
            "OptionsError", "DRIVES"]
 
 DRIVES = ("LA", "LK", "LH", "RH", "RK", "RA")
