@@ -199,6 +199,9 @@ int main(int argc, char** argv) {
                                    models, po);
       sim::InitialState s0;
       s0.phase = cfg.initial_phase == "LSS" ? Phase::LSS : cfg.initial_phase == "RSS" ? Phase::RSS : Phase::DS;
+      // Walking from the command line: the simulated robot starts at rest in the
+      // trajectory's first posture (the robot itself would be brought there in hold).
+      if (cfg.initial_mode == "walk" && !trajectory.empty()) s0.q = trajectory.at(0.0).ref.q;
       plant->reset(s0);
       for (const auto& p : pushes) plant->add_push(p);
       backend = std::make_unique<hal::SimBackend>(std::move(plant));

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "coman/controller_status_t.hpp"
+#include "coman/force_torque_t.hpp"
 #include "coman/joint_state_t.hpp"
 #include "coman/voltage_command_t.hpp"
 #include "coman/walk_state_t.hpp"
@@ -59,7 +60,7 @@ py::dict read_log(const std::string& path) {
   if (!in) throw py::value_error(path + ": no such log file");
   std::vector<unsigned char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::map<std::string, std::int64_t> counts;
-  Cols st, vc, ws;
+  Cols st, vc, ws, ftc;
   std::vector<py::object> status;
   std::size_t off = 0;
   std::int64_t n = 0;
@@ -103,6 +104,12 @@ py::dict read_log(const std::string& path) {
       const double f[8] = {w.com_x_d, w.com_x, w.com_z, w.cop_x, w.support_sole_x, w.switching_margin, w.volts_jump, 0.0};
       for (int i = 0; i < 7; ++i) ws.f[i].push_back(f[i]);
       ws.flag.push_back(w.cop_valid ? 1 : 0);
+    } else if (ch == "COMAN_FT") {
+      coman::force_torque_t f;
+      decode_or_throw(f, data, dlen, path, n, ch);
+      ftc.seq.push_back(f.seq);
+      ftc.d6a.insert(ftc.d6a.end(), f.left, f.left + 6);
+      ftc.d6b.insert(ftc.d6b.end(), f.right, f.right + 6);
     } else if (ch == "COMAN_STATUS") {
       coman::controller_status_t s;
       decode_or_throw(s, data, dlen, path, n, ch);
@@ -128,6 +135,9 @@ py::dict read_log(const std::string& path) {
   const char* names[7] = {"com_x_d", "com_x", "com_z", "cop_x", "support_sole_x", "margin", "jump"};
   for (int i = 0; i < 7; ++i) out[names[i]] = arr(ws.f[i]);
   out["cop_valid"] = arr(ws.flag);
+  out["ft_seq"] = arr(ftc.seq);
+  out["ft_left"] = arr(ftc.d6a, 6);
+  out["ft_right"] = arr(ftc.d6b, 6);
   py::list sl;
   for (const auto& r : status_raw) sl.append(py::bytes(reinterpret_cast<const char*>(r.data()), r.size()));
   out["status_raw"] = sl;

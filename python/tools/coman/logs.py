@@ -34,6 +34,8 @@ class RunLog:
     support_sole_x: np.ndarray
     margin: np.ndarray
     jump: np.ndarray
+    ft_left: np.ndarray = None    # (N, 6) [fx fy fz tx ty tz], NaN where no FT record
+    ft_right: np.ndarray = None
     status: list = field(default_factory=list)   # decoded controller_status_t
     channels: dict = field(default_factory=dict) # channel -> event count
 
@@ -62,10 +64,16 @@ def read(path, required=REQUIRED) -> RunLog:
         np.array([np.nonzero(d[key] == s)[0][0] for s in seqs])
     s_i, v_i, w_i = ix("state_seq"), ix("volt_seq"), ix("walk_seq")
     w = lambda k: d[k][w_i]
+    ft_l = np.full((len(seqs), 6), np.nan)
+    ft_r = np.full((len(seqs), 6), np.nan)
+    if len(d["ft_seq"]):
+        pos = np.searchsorted(d["ft_seq"], seqs)
+        ok = (pos < len(d["ft_seq"])) & (d["ft_seq"][np.minimum(pos, len(d["ft_seq"]) - 1)] == seqs)
+        ft_l[ok], ft_r[ok] = d["ft_left"][pos[ok]], d["ft_right"][pos[ok]]
     return RunLog(
         path=str(p), t=1e-6 * d["state_utime"][s_i].astype(float), q=d["q"][s_i],
         volts=d["volts"][v_i], saturated=d["saturated"][v_i].astype(bool), q_d=w("q_d"),
         phase=w("phase"), mode=w("mode"), com_x=w("com_x"), com_x_d=w("com_x_d"), com_z=w("com_z"),
         cop_x=w("cop_x"), cop_valid=w("cop_valid").astype(bool), support_sole_x=w("support_sole_x"),
-        margin=w("margin"), jump=w("jump"),
+        margin=w("margin"), jump=w("jump"), ft_left=ft_l, ft_right=ft_r,
         status=[controller_status_t.decode(b) for b in d["status_raw"]], channels=counts)

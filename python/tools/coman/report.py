@@ -178,6 +178,8 @@ def write_report(folder: Path, runs: list) -> None:
         fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         fig2, ax2 = plt.subplots(figsize=(8, 3.5))
         fig3, ax3 = plt.subplots(figsize=(8, 3.5))
+        fig4, ax4 = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+        fig5, ax5 = plt.subplots(figsize=(8, 3.5))
         for c in ctrls:
             r = next(r for r in ws if r["controller"] == c)
             lg = logs.read(r["log"])
@@ -187,8 +189,20 @@ def write_report(folder: Path, runs: list) -> None:
                 axs[k].plot(t, lg.q[sel, j], label=f"{c}")
             ax2.plot(t, 1e3 * np.abs(lg.com_x[sel] - lg.com_x_d[sel]), label=c)
             ax3.plot(t, lg.volts[sel, 5], label=f"{c} RA")
+            ax4[1].plot(t, lg.com_z[sel], label=c)
+            if c == ctrls[0]:
+                ax4[0].plot(t, lg.com_x_d[sel], "k:", label="desired")
+            ax4[0].plot(t, lg.com_x[sel], label=c)
         r0 = next(r for r in ws)
         lg = logs.read(r0["log"]); sel = lg.mode == 3; t = lg.t[sel] - lg.t[sel][0]
+        ax5.plot(t, lg.ft_right[sel, 2], label="fz")
+        ax5.plot(t, lg.ft_right[sel, 0], label="fx")
+        ax5.set_xlabel("t (s)"); ax5.set_ylabel("N"); ax5.legend()
+        ax5.set_title(f"Fig. 11: right-foot force/torque sensor, controller {r0['controller']}, {plant} plant")
+        fig5.tight_layout(); fig5.savefig(figs / f"fig11_grf_{plant}.png", dpi=100)
+        ax4[0].set_ylabel("X-CoM (m)"); ax4[1].set_ylabel("CoM height (m)"); ax4[1].set_xlabel("t (s)")
+        ax4[0].legend(ncol=4); ax4[0].set_title(f"Figs. 10/13: CoM during walking, {plant} plant")
+        fig4.tight_layout(); fig4.savefig(figs / f"fig10_com_{plant}.png", dpi=100)
         for k, (j, name) in enumerate(((5, "ankle"), (4, "knee"), (3, "hip"))):
             axs[k].plot(t, lg.q_d[sel, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
         axs[0].legend(ncol=4); axs[-1].set_xlabel("t (s)")
@@ -199,10 +213,11 @@ def write_report(folder: Path, runs: list) -> None:
         fig2.savefig(figs / f"fig14_xcom_{plant}.png", dpi=100)
         ax3.set_xlabel("t (s)"); ax3.set_ylabel("V"); ax3.legend(); ax3.set_title(f"Fig. 12: right-ankle voltage, {plant} plant")
         fig3.tight_layout(); fig3.savefig(figs / f"fig12_volts_{plant}.png", dpi=100)
-        for f in (fig, fig2, fig3):
+        for f in (fig, fig2, fig3, fig4, fig5):
             plt.close(f)
         md += [f"![joints](figures/fig9_joints_{plant}.png)", "", f"![xcom](figures/fig14_xcom_{plant}.png)", "",
-               f"![volts](figures/fig12_volts_{plant}.png)", ""]
+               f"![volts](figures/fig12_volts_{plant}.png)", "", f"![com](figures/fig10_com_{plant}.png)", "",
+               f"![grf](figures/fig11_grf_{plant}.png)", ""]
     md += ["## Where and why the numbers differ", "",
            "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
            "simulations (Tables 4, 6-8); ours come from the simulated robot of `cpp/sim` with the "
