@@ -64,3 +64,22 @@ def test_main_job_writes_logs_and_report(tmp_path):
         assert needle in text
     assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2 * 2   # 2 plants
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
+
+
+def test_force_driven_phase_switching_on_the_contact_plant(tmp_path):
+    """walk.switch_on = forces: every switch happens inside [t_d - early, t_d + max delay],
+    on the measured foot loads or, at the latest, forced at the bound (reported)."""
+    traj = tmp_path / "short.csv"
+    cli("trajectory", "--preset", "short", "--json", "--output", traj)
+    t_d = [float(x.split("(")[0]) for x in
+           next(l for l in traj.read_text().splitlines() if l.startswith("# switching times t_d:"))
+           .split(":", 1)[1].split()]
+    log = tmp_path / "walk.lcmlog"
+    subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
+                    "--trajectory", traj, "--controller", "B", "--switch-on", "forces", "--log", log],
+                   check=True, capture_output=True)
+    m = analyze.metrics(logs.read(log))
+    assert m["switches"]["sequence"] == [0, 1, 0, 2, 0, 1, 0, 2, 0]
+    for t_sw, td in zip(m["switches"]["times_s"], t_d):
+        assert td - 0.05 - 1e-3 <= t_sw <= td + 0.05 + 2e-3
+    assert m["loop"]["fault_flags"] & (1 | 2) == 0
