@@ -167,6 +167,12 @@ def write_report(folder: Path, runs: list) -> None:
                 rows.append(row)
             md += ["### Improvement of B's joint error, ours / paper", "",
                    _table(["joint"] + [f"B over {o}" for o in ("A", "C") if o in agg], rows), ""]
+            if "A" in agg:
+                better = [j for j in ("ankle", "knee", "hip") if agg["B"]["joint"][j] < agg["A"]["joint"][j]]
+                worse = [j for j in ("ankle", "knee", "hip") if j not in better]
+                md += [f"In these runs B's error is below A's at the {', '.join(better) or 'no joint'}"
+                       + (f" and above it at the {', '.join(worse)}" if worse else "") +
+                       " (the paper: below at every joint).", ""]
         md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) +
                "; largest controller-output jump at a phase switch: " +
                ", ".join(f"{c} {agg[c]['jump']:.2f} V" for c in ctrls) +
@@ -231,9 +237,9 @@ def write_report(folder: Path, runs: list) -> None:
            "numbers do not close (coman-parameters.md).",
            "- Every controller here gets the exact tracking feed-forward of eqs. (C1)-(C2) computed on "
            "the same model the simulator integrates, so the feedback laws differ less than on the "
-           "robot, where model error leaves more for the feedback to do. B's single-support and DS "
-           "ankle bandwidths are voltage-limited (docs/controllers.md), which is where it does not "
-           "beat A in Table 9.",
+           "robot, where model error leaves more for the feedback to do; B's bandwidths are "
+           "voltage-limited (docs/controllers.md), and A's K_m1 is set by the stability condition "
+           "against our alpha, so B's margin over A is not built into the gains as in the paper.",
            "- X-CoM is computed from the link positions relative to the planned footholds, as the "
            "paper's Fig. 10 is; foot slip on the contact plant is therefore not in it.",
            "- Walking uses the contact plant: the reduced plant's DS model keeps the feet together and "
