@@ -170,9 +170,14 @@ def write_report(folder: Path, runs: list) -> None:
             if "A" in agg:
                 better = [j for j in ("ankle", "knee", "hip") if agg["B"]["joint"][j] < agg["A"]["joint"][j]]
                 worse = [j for j in ("ankle", "knee", "hip") if j not in better]
-                md += [f"In these runs B's error is below A's at the {', '.join(better) or 'no joint'}"
-                       + (f" and above it at the {', '.join(worse)}" if worse else "") +
-                       " (the paper: below at every joint).", ""]
+                if not better:
+                    sentence = "In these runs B's error is above A's at every joint"
+                elif not worse:
+                    sentence = "In these runs B's error is below A's at every joint"
+                else:
+                    sentence = (f"In these runs B's error is below A's at the {' and '.join(better)} "
+                                f"and above it at the {' and '.join(worse)}")
+                md += [sentence + " (the paper: below at every joint).", ""]
         md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) +
                "; largest controller-output jump at a phase switch: " +
                ", ".join(f"{c} {agg[c]['jump']:.2f} V" for c in ctrls) +
