@@ -84,6 +84,8 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
 }
 
 void ControlLoop::estimate_cop(double dt) {
+  // The CoP uses the phase model: in double support both sensors at the DS model's common
+  // foot, as the paper's DS model (feet together) assumes and the reduced plant reports.
   const FlexibleJointModel& fm = models_->model(phase_);
   if (!frame_.all_finite()) return;
   cop_ = coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
@@ -246,6 +248,17 @@ void ControlLoop::tick(std::int64_t now_us) {
   InboundMsg m;
   for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
 
+  // Start-up: until the first frame arrives (robot HAL) command 0 V and wait; the mode's
+  // posture is taken from the first frame.
+  if (!have_frame_) {
+    if (rs & hal::kReadNoData) {
+      if (!hal_.write(Vec6::Zero())) faults_ |= kFaultHalWrite;
+      last_volts_.setZero();
+      return;
+    }
+    have_frame_ = true;
+    if (mode_ == Mode::Hold) hold_q_ = hold_posture();
+  }
   // Sensor faults: safe mode within this tick, latched until reset.
   if (rs & (hal::kReadNonFinite | hal::kReadOutOfRange)) faults_ |= kFaultSensorNonFinite;
   if (rs & (hal::kReadStale | hal::kReadNoData)) faults_ |= kFaultSensorStale;
@@ -291,8 +304,9 @@ void ControlLoop::tick(std::int64_t now_us) {
                                                           : walk_reference(now_us);
         if (mode_ != Mode::Walk) {
           support_sole_x_ = 0.0;
-          const FlexibleJointModel& fm = models_->model(phase_);
-          com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(phase_)], to_model_coordinates(fm, r.q))[0];
+          const Phase wp = phase_ == Phase::RSS ? Phase::RSS : Phase::LSS;
+          const FlexibleJointModel& fm = models_->model(wp);
+          com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, r.q))[0];
         }
         used_ref_ = r;
         active().compute(frame_, r, out_);
@@ -325,8 +339,12 @@ void ControlLoop::tick(std::int64_t now_us) {
   rec.qd_d = used_ref_.qd;
   rec.com_x_d = com_x_d_;
   if (frame_.all_finite()) {
-    const FlexibleJointModel& fm = models_->model(phase_);
-    const Vec2 c = com_position(fm.rigid, *data_[static_cast<int>(phase_)], to_model_coordinates(fm, frame_.q));
+    // The CoM uses the single-support model of the foot at the origin with both legs'
+    // measured angles: in double support the feet may be apart, which the lumped DS model
+    // cannot place (with equal legs the two agree, tests/cpp/test_dynamics.cpp).
+    const Phase wp = phase_ == Phase::RSS ? Phase::RSS : Phase::LSS;
+    const FlexibleJointModel& fm = models_->model(wp);
+    const Vec2 c = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, frame_.q));
     rec.com_x = support_sole_x_ + c[0];
     rec.com_z = c[1];
   }

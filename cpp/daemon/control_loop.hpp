@@ -91,6 +91,7 @@ class ControlLoop {
   bool remote_ = false;            // mode entered over LCM (watchdog applies)
   bool watchdog_hold_ = false;
   bool shutdown_ = false;
+  bool have_frame_ = false;        // a sensor frame has arrived (robot HAL start-up)
   std::int64_t last_command_us_ = 0;
   std::int64_t mode_since_us_ = 0;
   std::int32_t faults_ = 0;        // latched until CMD_RESET (except joint limit: live)
