@@ -11,6 +11,7 @@
 # The benchmark builds the Pinocchio model programmatically from our PlanarModel, so no
 # Pinocchio library is linked at all.
 add_executable(bench_dynamics bench_dynamics.cpp)
+target_include_directories(bench_dynamics PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)   # alloc_counter.hpp
 target_link_libraries(bench_dynamics PRIVATE coman_core benchmark::benchmark)
 target_compile_definitions(bench_dynamics PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

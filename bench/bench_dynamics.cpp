@@ -58,77 +58,14 @@
 #include <pinocchio/multibody/model.hpp>
 #endif
 
-// ---------------------------------------------------------------------------------------
-// Heap-allocation counter.  Global operator new is replaced (as in
-// tests/cpp/test_no_alloc_dynamics.cpp); on glibc the malloc family is wrapped as well,
-// because Eigen's dynamic-size storage goes to std::malloc directly, not through new.
-namespace {
-std::atomic<long> g_allocs{0};
-std::atomic<bool> g_counting{false};
-inline void note_alloc() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if defined(__GLIBC__)
-#define COMAN_BENCH_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void* malloc(std::size_t n) noexcept {
-  note_alloc();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t k, std::size_t n) noexcept {
-  note_alloc();
-  return __libc_calloc(k, n);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  note_alloc();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
-  note_alloc();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
-  note_alloc();
-  void* p = __libc_memalign(a, n);
-  if (!p) return ENOMEM;
-  *out = p;
-  return 0;
-}
-}
-#else
-#define COMAN_BENCH_COUNT_MALLOC 0
-#endif
-
-// noinline: GCC would otherwise see malloc/free through the inlined operators and warn
-// (-Wmismatched-new-delete) about the new-expression in check_alloc_counter().
-__attribute__((noinline)) void* operator new(std::size_t n) {
-  if (!COMAN_BENCH_COUNT_MALLOC) note_alloc();   // else counted by the malloc wrapper
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+// Heap-allocation counter shared with the tests (operator new replaced, glibc's malloc
+// family wrapped: Eigen's dynamic-size storage goes to std::malloc directly).
+#include "alloc_counter.hpp"
+#define COMAN_BENCH_COUNT_MALLOC COMAN_TEST_COUNT_MALLOC
 
 namespace {
 
-class AllocCounter {
- public:
-  AllocCounter() {
-    g_allocs = 0;
-    g_counting = true;
-  }
-  ~AllocCounter() { g_counting = false; }
-  long stop() {
-    g_counting = false;
-    return g_allocs.load();
-  }
-};
+using coman::test::AllocCounter;
 
 [[noreturn]] void die(const std::string& msg) {
   std::fprintf(stderr, "bench_dynamics: %s\n", msg.c_str());
