@@ -154,3 +154,14 @@ def test_controller_binding_saturates_and_flags_nan(models, gains):
     q[3] = np.nan
     out = c.compute(q, np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6))
     assert out["fault"] != 0 and np.all(out["volts"] == 0.0)
+
+
+def test_tune_along_a_trajectory_file(tmp_path):
+    traj = tmp_path / "short.csv"
+    r = coman_cli("trajectory", "--preset", "short", "--output", str(traj))
+    assert r.returncode == 0, r.stderr
+    r = coman_cli("tune", "--trajectory", str(traj), "--stride", "400", "--json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["verified"]
+    assert all(rep["phases"][p]["stable"] for p in ("DS", "LSS", "RSS"))

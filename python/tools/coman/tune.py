@@ -25,8 +25,9 @@ def add_arguments(p):
     p.add_argument("--output", help="write the gain set here (nothing is written without it)")
     p.add_argument("--method", choices=["structured", "truncate"], default="structured",
                    help="which decentralisation is written (both are computed and reported)")
-    p.add_argument("--trajectory", help="file of configurations (rows of 6 drive-order angles, "
-                   "CSV or .npy): linearise at each (every --stride-th row) instead of the stance")
+    p.add_argument("--trajectory", help="a `coman trajectory` file (its rows of each phase) or rows "
+                   "of 6 drive-order angles (CSV, .npy): linearise at each (every --stride-th row) "
+                   "instead of the stance")
     p.add_argument("--stride", type=int, default=1)
     p.add_argument("--eig-tol", type=float, default=1e-6,
                    help="closed-loop eigenvalues must have real part < -EIG_TOL (1/s)")
@@ -36,12 +37,29 @@ def add_arguments(p):
 
 
 def _points(args, model):
+    """Linearisation points in the model's link coordinates: the stance, or rows of a
+    trajectory: a `coman trajectory` file (its q_LA..q_RA columns; rows of the phase this
+    model is used in, every --stride-th) or plain rows of six drive-order angles (CSV, .npy)."""
     if not args.trajectory:
         return [np.zeros(model.dof)]
     path = args.trajectory
     try:
-        rows = np.load(path) if path.endswith(".npy") else np.loadtxt(path, delimiter=",", ndmin=2)
-    except (OSError, ValueError) as e:
+        if path.endswith(".npy"):
+            rows = np.atleast_2d(np.load(path))
+        else:
+            with open(path) as f:
+                lines = [l for l in f if not l.startswith("#")]
+            head = lines[0].strip().split(",") if lines else []
+            if "q_LA" in head:          # a coman trajectory file
+                cols = [head.index(f"q_{d}") for d in ("LA", "LK", "LH", "RH", "RK", "RA")]
+                ph = head.index("phase")
+                recs = [l.strip().split(",") for l in lines[1:] if l.strip()]
+                rows = np.array([[float(r[c]) for c in cols] for r in recs if r[ph] == model.name])
+                if rows.size == 0:
+                    raise ValueError(f"no rows in phase {model.name}")
+            else:
+                rows = np.loadtxt(path, delimiter=",", ndmin=2)
+    except (OSError, ValueError, IndexError) as e:
         raise ValueError(f"{path}: cannot read configurations ({e})") from None
     rows = np.atleast_2d(rows)[:: max(args.stride, 1)]
     if rows.shape[1] != 6 or not np.all(np.isfinite(rows)):
