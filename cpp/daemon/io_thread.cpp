@@ -129,12 +129,7 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
     const std::string why = check_gains(m);
     if (!why.empty()) {
       reject();
-      gains_ack_t a;
-      a.utime = m.utime;
-      a.request_seq = m.seq;
-      a.accepted = false;
-      a.reason = why;
-      lcm_->publish(c.gains_ack, &a);
+      publish_ack(m.utime, m.seq, false, why);
       return;
     }
     InboundMsg in;
@@ -148,12 +143,7 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
     in.gains.K_j1 = vec6(m.K_j1);
     in.gains.K_j2 = vec6(m.K_j2);
     if (!q_.inbox.push(in)) {
-      gains_ack_t a;
-      a.utime = m.utime;
-      a.request_seq = m.seq;
-      a.accepted = false;
-      a.reason = "daemon inbox full, try again";
-      lcm_->publish(c.gains_ack, &a);
+      publish_ack(m.utime, m.seq, false, "daemon inbox full, try again");
     }
   } else if (robot_sensors_ && ch == c.robot_sensors) {
     joint_state_t m;
@@ -175,6 +165,16 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
     robot_ft_seq_ = m.seq;
     if (robot_have_state_) robot_sensors_->write(robot_frame_);
   }
+}
+
+void IoThread::publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
+                           const std::string& reason) {
+  gains_ack_t m;
+  m.utime = utime;
+  m.request_seq = request_seq;
+  m.accepted = accepted;
+  m.reason = reason;
+  lcm_->publish(cfg_.channels.gains_ack, &m);
 }
 
 int IoThread::drain() {
@@ -275,12 +275,7 @@ int IoThread::drain() {
   }
   AckRecord a;
   while (q_.acks.pop(a)) {
-    gains_ack_t m;
-    m.utime = a.utime;
-    m.request_seq = a.request_seq;
-    m.accepted = a.accepted;
-    m.reason = a.reason;
-    lcm_->publish(c.gains_ack, &m);
+    publish_ack(a.utime, a.request_seq, a.accepted, a.reason);
     ++n;
   }
   if (robot_commands_) {

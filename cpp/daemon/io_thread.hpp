@@ -41,6 +41,8 @@ class IoThread {
   void run();
   void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   int drain();
+  void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
+                   const std::string& reason);
   void reject() { q_.rejected.fetch_add(1, std::memory_order_relaxed); }
 
   DaemonConfig cfg_;

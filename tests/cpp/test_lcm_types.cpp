@@ -157,7 +157,7 @@ TEST(LcmTypes, OperatorCommand) {
   m.controller = coman::controller_status_t::CONTROLLER_C;
   m.tracking = false;
   for (int i = 0; i < 6; ++i) m.setpoint[i] = 0.05 * i;
-  m.trajectory = "/tmp/walk.csv";
+  m.trajectory = "trajectories/walk.csv";
   const auto d = round_trip(m);
   EXPECT_EQ(d.trajectory, m.trajectory);
   EXPECT_EQ(d.command, coman::operator_command_t::CMD_SET_MODE);

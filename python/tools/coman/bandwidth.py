@@ -11,12 +11,13 @@ import numpy as np
 from . import gains_io, load_models, paper
 from .linear_analysis import DRIVES, frequency_response, link_bandwidths_hz, to_drive_order
 
+from .cli_args import add_model_arguments
+
 HELP = "link-side bandwidths of controllers A, B, C (Tables 6-8) and a Bode plot"
 
 
 def add_arguments(p):
-    p.add_argument("--config", help="robot configuration (default config/coman.yaml)")
-    p.add_argument("--damping-variant", default="")
+    add_model_arguments(p)
     p.add_argument("--gains", help="gains file (default config/gains.yaml)")
     p.add_argument("--plot", help="write a Bode plot PNG here")
     p.add_argument("--json", action="store_true")

@@ -9,13 +9,13 @@ import numpy as np
 
 from . import load_models, paper
 
+from .cli_args import add_model_arguments
+
 HELP = "model summary: DOF, mass, alpha (eq. 6), lambda_min(T_S)/lambda_min(T_D) vs Table 4"
 
 
 def add_arguments(p):
-    p.add_argument("--config", help="robot configuration (default: config/coman.yaml)")
-    p.add_argument("--damping-variant", default="",
-                   help="actuator damping variant (default: the config's damping_variant)")
+    add_model_arguments(p)
     p.add_argument("--km1", type=float, default=paper.IMPLIED_KM1["SS"],
                    help="single-support motor position gain K_m1 in V/rad (default %(default)s)")
     p.add_argument("--km1-ds", type=float, default=paper.IMPLIED_KM1["DS"],

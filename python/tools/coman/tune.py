@@ -14,12 +14,13 @@ from . import _core, gains_io, load_models, paper
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
+from .cli_args import add_model_arguments
+
 HELP = "LQR tuning of controller B (PPDD) with two decentralisations; verified before writing"
 
 
 def add_arguments(p):
-    p.add_argument("--config", help="robot configuration (default config/coman.yaml)")
-    p.add_argument("--damping-variant", default="")
+    add_model_arguments(p)
     p.add_argument("--weights", help="LQR weights file (default config/lqr.yaml)")
     p.add_argument("--gains", help="gains file whose A and C blocks are kept (default config/gains.yaml)")
     p.add_argument("--output", help="write the gain set here (nothing is written without it)")
