@@ -231,7 +231,9 @@ TEST(ReducedPlant, PhaseSwitchStateMapIsContinuous) {
     for (int j = 0; j < 3; ++j) {
       EXPECT_EQ(d.q[sup[j]], c.q[sup[j]]) << phase_name(ss) << "->DS support joint " << j;
       EXPECT_EQ(d.qdot[sup[j]], c.qdot[sup[j]]);
-      EXPECT_EQ(d.q[sw[j]], c.q[sw[j]]);        // the swing leg keeps its angles (offsets)
+      // The swing leg keeps its angles as offsets from the lumped DS joints: (q - x) + x,
+      // exact up to the rounding of that sum (an ulp).
+      EXPECT_NEAR(d.q[sw[j]], c.q[sw[j]], 4 * std::numeric_limits<double>::epsilon());
       EXPECT_EQ(d.qdot[sw[j]], c.qdot[sup[j]]);  // and lands: the support leg's velocities
     }
     for (int i = 0; i < 6; ++i) {

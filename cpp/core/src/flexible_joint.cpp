@@ -28,27 +28,43 @@ FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, con
   fm.KVT = sea.KVT;
   fm.N = (S.transpose() * sea.N.asDiagonal() * S).diagonal();
   fm.voltage_limit = sea.voltage_limit;
+  fm.S_is_selection = true;
+  for (int i = 0; i < kNumDrives; ++i) {
+    int col = -1, nonzero = 0;
+    for (int j = 0; j < S.cols(); ++j)
+      if (S(i, j) != 0.0) {
+        ++nonzero;
+        col = j;
+      }
+    if (nonzero != 1 || S(i, col) != 1.0) fm.S_is_selection = false;
+    fm.drive_joint[i] = col < 0 ? 0 : col;
+  }
   return fm;
+}
+
+void flexible_link_accelerations(const FlexibleJointModel& fm, PlanarData& d, const VecN& q,
+                                 const VecN& v, const Vec6& theta, VecN& qdd) {
+  const PlanarModel& m = fm.rigid;
+  const Vec6 spring = fm.P.cwiseProduct(drive_side(fm, q) - theta);   // P (S q - theta)
+  kinematics_and_subtree_sums(m, d, q, v);                            // one kinematic pass
+  VecN rhs = gravity_after_kinematics(m, d);                          // eq. (1)/(3):
+  rhs -= fm.N.cwiseProduct(v);                                        // M qdd = tau_g - N qd
+  rhs -= coriolis_after_velocities(m, d);                             //   - C qd
+  rhs -= joint_side(fm, spring);                                      //   - S^T P (S q - theta)
+  d.mass_factor.compute(mass_matrix_after_kinematics(m, d));
+  qdd = d.mass_factor.solve(rhs);
 }
 
 void flexible_forward_dynamics(const FlexibleJointModel& fm, PlanarData& d, const VecN& q,
                                const VecN& v, const Vec6& theta, const Vec6& theta_dot,
                                const Vec6& V, VecN& qdd, Vec6& theta_dd) {
-  const PlanarModel& m = fm.rigid;
-  const Vec6 spring = fm.P.cwiseProduct(fm.S * q - theta);   // P (S q - theta)
-  kinematics_and_subtree_sums(m, d, q, v);                    // one kinematic pass
-  VecN rhs = gravity_after_kinematics(m, d);
-  rhs -= fm.N.cwiseProduct(v);
-  rhs -= coriolis_after_velocities(m, d);
-  rhs.noalias() -= fm.S.transpose() * spring;
-  d.llt.compute(mass_matrix_after_kinematics(m, d));
-  qdd = d.llt.solve(rhs);
-  theta_dd = (fm.KVT.cwiseProduct(V) - fm.D.cwiseProduct(theta_dot) + spring).cwiseQuotient(fm.J);
+  flexible_link_accelerations(fm, d, q, v, theta, qdd);
+  theta_dd = flexible_motor_accelerations(fm, q, theta, theta_dot, V);
 }
 
 double flexible_energy(const FlexibleJointModel& fm, PlanarData& d, const VecN& q, const VecN& v,
                        const Vec6& theta, const Vec6& theta_dot) {
-  const Vec6 defl = fm.S * q - theta;
+  const Vec6 defl = drive_side(fm, q) - theta;
   return kinetic_energy(fm.rigid, d, q, v) + 0.5 * theta_dot.dot(fm.J.cwiseProduct(theta_dot)) +
          potential_energy(fm.rigid, d, q) + 0.5 * defl.dot(fm.P.cwiseProduct(defl));
 }

@@ -43,8 +43,7 @@ PlanarData::PlanarData(const PlanarModel& model)
       C(MatN::Zero(model.nq, model.nq)),
       dtau_g(MatN::Zero(model.nq, model.nq)),
       tau_g(VecN::Zero(model.nq)),
-      c_qdot(VecN::Zero(model.nq)),
-      llt(model.nq) {}
+      c_qdot(VecN::Zero(model.nq)) {}
 
 void forward_kinematics(const PlanarModel& model, PlanarData& d, const VecN& q) {
   // One cos/sin per body, reused by its three rotations (and by its children).
@@ -69,6 +68,10 @@ void forward_kinematics(const PlanarModel& model, PlanarData& d, const VecN& q) 
 
 void forward_velocities(const PlanarModel& model, PlanarData& d, const VecN& q, const VecN& v) {
   forward_kinematics(model, d, q);
+  velocities_after_kinematics(model, d, v);
+}
+
+void velocities_after_kinematics(const PlanarModel& model, PlanarData& d, const VecN& v) {
   for (int i = 0; i < model.nq; ++i) {
     const PlanarBody& b = model.bodies[i];
     if (b.parent < 0) {

@@ -11,14 +11,12 @@ namespace {
 
 inline Vec2 perp(const Vec2& r) { return Vec2(r[1], -r[0]); }   // E r, as in coman_core
 
-// Motor equation (2)/(4), written exactly as coman_core's flexible_forward_dynamics writes
-// it (same expression, same order: bit-identical; tests/cpp/test_sim_reduced.cpp checks).
-// The link accelerations do not depend on V, so the plant reuses the link part of one
+// Motor equation (2)/(4) of coman_core (the springs act on S q - (theta - offset)).  The
+// link accelerations do not depend on V, so the plant reuses the link part of one
 // evaluation for a new voltage and recomputes only this.
 inline Vec6 motor_acc(const FlexibleJointModel& fm, const VecN& q, const Vec6& theta,
                       const Vec6& theta_dot, const Vec6& V, const Vec6& offset) {
-  const Vec6 spring = fm.P.cwiseProduct(fm.S * q - (theta - offset));
-  return (fm.KVT.cwiseProduct(V) - fm.D.cwiseProduct(theta_dot) + spring).cwiseQuotient(fm.J);
+  return flexible_motor_accelerations(fm, q, theta - offset, theta_dot, V);
 }
 
 int need_frame(const PlanarModel& m, const std::string& name) {
@@ -31,7 +29,13 @@ int need_frame(const PlanarModel& m, const std::string& name) {
 
 Vec2 com_acceleration(const PlanarModel& m, PlanarData& d, const VecN& q, const VecN& v,
                       const VecN& qdd) {
-  forward_velocities(m, d, q, v);
+  forward_kinematics(m, d, q);
+  return com_acceleration_after_kinematics(m, d, v, qdd);
+}
+
+Vec2 com_acceleration_after_kinematics(const PlanarModel& m, PlanarData& d, const VecN& v,
+                                       const VecN& qdd) {
+  velocities_after_kinematics(m, d, v);
   std::array<double, kMaxBodies> alpha{};
   Vec2 f = Vec2::Zero();
   for (int i = 0; i < m.nq; ++i) {
@@ -71,24 +75,23 @@ ReducedPlant::ReducedPlant(std::shared_ptr<const ComanModels> models, const Plan
 }
 
 void ReducedPlant::link_acc(double t, const VecN& q, const VecN& v, const Vec6& th,
-                            const Vec6& thd, VecN& qdd) {
+                            const Vec6& /*thd: the link equation has no motor velocity*/, VecN& qdd) {
   const FlexibleJointModel& fm = model();
   PlanarData& d = data();
-  Vec6 thdd_unused;
   // Springs act on S q + offset - theta (offset: frozen leg offsets in DS, zero in SS).
-  flexible_forward_dynamics(fm, d, q, v, th - st_.ds_offset, thd, Vec6::Zero(), qdd, thdd_unused);
+  flexible_link_accelerations(fm, d, q, v, th - st_.ds_offset, qdd);
   bool any = false;
   VecN gen = VecN::Zero(fm.nq());
   const PlanarFrame& ub = fm.rigid.frames[ub_frame_[static_cast<int>(st_.phase)]];
   for_each_push(t, [&](const Vec2& F, const Vec2& point) {
-    if (!any) forward_kinematics(fm.rigid, d, q);   // d.llt (M) is left intact
+    if (!any) forward_kinematics(fm.rigid, d, q);   // d.mass_factor (M) is left intact
     any = true;
     const Vec2 r = d.origin[ub.body] + rotate(d.phi[ub.body], ub.pos + point);
     for (int j = 0; j < fm.nq(); ++j)
       if (fm.rigid.is_ancestor(j, ub.body))
         gen[j] += fm.rigid.bodies[j].sign * perp(r - d.joint_pos[j]).dot(F);
   });
-  if (any) qdd += d.llt.solve(gen);
+  if (any) qdd += d.mass_factor.solve(gen);
 }
 
 void ReducedPlant::refresh_cache() {
@@ -230,6 +233,12 @@ void ReducedPlant::set_phase(Phase p) {
   finish_tick(false);
 }
 
+void ReducedPlant::on_restore() {
+  const int n = model().nq();
+  qdd_ = st_.qdd.head(n);
+  forward_kinematics(model().rigid, data(), st_.q.head(n));   // synthesise reads the positions
+}
+
 void ReducedPlant::perturb_velocity(const Vec6& dqdot, const Vec3& dbase) {
   if (!dqdot.allFinite() || !dbase.allFinite())
     throw OptionsError("perturb_velocity: values must be finite");
@@ -250,7 +259,10 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   const VecN q = st_.q.head(n), v = st_.v.head(n);
   const double g = m.gravity;
 
-  const Vec2 a_com = com_acceleration(m, d, q, v, qdd_);   // also fills the kinematics
+  // The positions in d are those of st_.q: every path that changes the state ends in
+  // link_acc (or forward_kinematics on restore) at the final q; only the velocities (the
+  // integrator evaluated qdd_ at a predicted v) are recomputed.
+  const Vec2 a_com = com_acceleration_after_kinematics(m, d, v, qdd_);
   Vec2 mc = m.base_mass * m.base_com_world, mv = Vec2::Zero();
   for (int i = 0; i < n; ++i) {
     mc += m.bodies[i].mass * d.com[i];
@@ -263,7 +275,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   const double M = m.total_mass;
   const Vec2 F(M * a_com[0] - f_push[0], M * (a_com[1] + g) - f_push[1]);
   // Support-ankle equation: joint 0 torque on the foot (actuators minus link friction).
-  const Vec6 u = fm.P.cwiseProduct(st_.theta - st_.ds_offset - fm.S * q);
+  const Vec6 u = fm.P.cwiseProduct(st_.theta - st_.ds_offset - drive_side(fm, q));
   const double tau_ankle = fm.S.col(0).dot(u) - fm.N[0] * v[0];
   const Vec2 A = d.joint_pos[0];
   const double tau_A = -tau_ankle - m.base_mass * g * (m.base_com_world[0] - A[0]);
@@ -311,8 +323,8 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   tr.left = right_support ? sw : sup;
   tr.right = right_support ? sup : sw;
 
-  f.q = fm.S * q + st_.ds_offset;
-  f.qdot = fm.S * v;
+  f.q = drive_side(fm, q) + st_.ds_offset;
+  f.qdot = drive_side(fm, v);
   f.theta = st_.theta;
   f.theta_dot = st_.theta_dot;
   f.tau = fm.P.cwiseProduct(st_.theta - f.q);

@@ -6,6 +6,8 @@
 // motor vectors are always in the robot's drive order (LA LK LH RH RK RA).
 #pragma once
 
+#include <array>
+
 #include "coman/core/coman_config.hpp"
 #include "coman/core/planar_dynamics.hpp"
 #include "coman/core/planar_model.hpp"
@@ -27,14 +29,46 @@ struct FlexibleJointModel {
   int swing_sole_frame = -1;
   int support_sole_frame = -1;
 
+  // S as an index map when every row has a single entry equal to 1 (true of the DS, LSS
+  // and RSS models): drive i sits on joint drive_joint[i].  Products with S then read
+  // entries instead of multiplying by a 6 x n matrix of mostly zeros.
+  bool S_is_selection = false;
+  std::array<int, kNumDrives> drive_joint{};
+
   int nq() const { return rigid.nq; }
   int nx() const { return rigid.nq + kNumDrives; }   // size of q_F = [q; theta]
 };
 
+// S q: the link angles seen by each drive.
+inline Vec6 drive_side(const FlexibleJointModel& fm, const VecN& q) {
+  if (!fm.S_is_selection) return fm.S * q;
+  Vec6 out;
+  for (int i = 0; i < kNumDrives; ++i) out[i] = q[fm.drive_joint[i]];
+  return out;
+}
+
+// S^T u: drive torques u summed onto the joints they act on.
+inline VecN joint_side(const FlexibleJointModel& fm, const Vec6& u) {
+  if (!fm.S_is_selection) return fm.S.transpose() * u;
+  VecN out = VecN::Zero(fm.nq());
+  for (int i = 0; i < kNumDrives; ++i) out[fm.drive_joint[i]] += u[i];
+  return out;
+}
+
 FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, const MatS& S,
                                              const SeaParams& sea);
 
-// Accelerations of eqs. (1)-(4) for motor voltages V.  No allocation.
+// Link accelerations of eq. (1)/(3) alone (they do not depend on V); data.mass_factor
+// holds the factor of M afterwards.  No allocation.
+void flexible_link_accelerations(const FlexibleJointModel& fm, PlanarData& data, const VecN& q,
+                                 const VecN& v, const Vec6& theta, VecN& qdd);
+// Motor accelerations of eq. (2)/(4).
+inline Vec6 flexible_motor_accelerations(const FlexibleJointModel& fm, const VecN& q,
+                                         const Vec6& theta, const Vec6& theta_dot, const Vec6& V) {
+  const Vec6 spring = fm.P.cwiseProduct(drive_side(fm, q) - theta);   // P (S q - theta)
+  return (fm.KVT.cwiseProduct(V) - fm.D.cwiseProduct(theta_dot) + spring).cwiseQuotient(fm.J);
+}
+// Accelerations of eqs. (1)-(4) for motor voltages V: the two above.  No allocation.
 void flexible_forward_dynamics(const FlexibleJointModel& fm, PlanarData& data, const VecN& q,
                                const VecN& v, const Vec6& theta, const Vec6& theta_dot,
                                const Vec6& V, VecN& qdd, Vec6& theta_dd);

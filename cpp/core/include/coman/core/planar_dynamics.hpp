@@ -10,11 +10,11 @@
 //   C         = sum_b m_b Jc_b^T dJc_b/dt                (Mdot - 2C skew-symmetric)
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <array>
 #include <cmath>
 
 #include "coman/core/planar_model.hpp"
+#include "coman/core/small_ldlt.hpp"
 
 namespace coman {
 
@@ -47,12 +47,15 @@ struct PlanarData {
   MatN dtau_g;     // d tau_g / dq
   VecN tau_g;      // gravity torque, paper sign
   VecN c_qdot;     // C(q, qdot) qdot
-  Eigen::LLT<MatN> llt;
+  SmallLdlt mass_factor;   // L D L^T of M, left by flexible_forward_dynamics
 };
 
 void forward_kinematics(const PlanarModel& model, PlanarData& data, const VecN& q);
 // Also fills joint and CoM velocities; calls forward_kinematics.
 void forward_velocities(const PlanarModel& model, PlanarData& data, const VecN& q, const VecN& v);
+// Joint and CoM velocities for v on the kinematics already in data (forward_kinematics of
+// the same q): what forward_velocities does after its forward_kinematics.
+void velocities_after_kinematics(const PlanarModel& model, PlanarData& data, const VecN& v);
 
 const MatN& mass_matrix(const PlanarModel& model, PlanarData& data, const VecN& q);
 const VecN& gravity_torque(const PlanarModel& model, PlanarData& data, const VecN& q);

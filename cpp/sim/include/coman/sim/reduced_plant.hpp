@@ -48,7 +48,7 @@ class ReducedPlant final : public Plant {
  protected:
   void advance(const Vec6& V) override;
   void synthesise(SensorFrame& ideal, PlantTruth& truth) override;
-  void on_restore() override { qdd_ = st_.qdd.head(model().nq()); }
+  void on_restore() override;
 
  private:
   const FlexibleJointModel& model_of(Phase p) const { return models_->model(p); }
@@ -64,8 +64,12 @@ class ReducedPlant final : public Plant {
 };
 
 // Link acceleration of a planar model's CoM for (q, v, qdd): m a_com = sum_b m_b a_b.
-// Uses data's kinematics; calls forward_velocities.
+// Calls forward_kinematics, then com_acceleration_after_kinematics.
 Vec2 com_acceleration(const PlanarModel& m, PlanarData& d, const VecN& q, const VecN& v,
                       const VecN& qdd);
+// The same on the positions already in d (forward_kinematics of this q); fills the
+// velocities for v.
+Vec2 com_acceleration_after_kinematics(const PlanarModel& m, PlanarData& d, const VecN& v,
+                                       const VecN& qdd);
 
 }  // namespace coman::sim
