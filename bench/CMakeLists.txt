@@ -103,4 +103,9 @@ endif()
 add_executable(bench_plant bench_plant.cpp)
 target_link_libraries(bench_plant PRIVATE coman_sim benchmark::benchmark)
 target_compile_definitions(bench_plant PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The daemon's loop walking the simulated robot (ControlLoop + HAL + plant, no LCM thread).
+add_executable(bench_walk bench_walk.cpp)
+target_link_libraries(bench_walk PRIVATE coman_daemon_lib coman_sim benchmark::benchmark)
+target_compile_definitions(bench_walk PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # end coman_sim

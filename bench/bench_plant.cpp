@@ -69,6 +69,7 @@ void run_ticks(benchmark::State& state, Rig& rig, int ticks) {
   const double per_iter_sim = ticks * rig.plant->io_period();
   state.counters["realtime"] =
       benchmark::Counter(per_iter_sim, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["internal_step_s"] = rig.plant->internal_step();
   state.counters["s_per_internal_step"] = benchmark::Counter(
       static_cast<double>(ticks) * rig.plant->substeps(),
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);

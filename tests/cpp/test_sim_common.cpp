@@ -57,8 +57,8 @@ TEST(PlantOptions, DefaultsAreValidAndErrorsNameTheField) {
   o = PlantOptions{};
   o.io_period = 1.0 / 300.0;
   EXPECT_EQ(ReducedPlant(stock_models(), o).substeps(), 4);
-  EXPECT_EQ(ContactPlant(stock_models(), o).substeps(), 34);
-  EXPECT_NEAR(ContactPlant(stock_models(), o).internal_step() * 34, o.io_period, 1e-15);
+  EXPECT_EQ(ContactPlant(stock_models(), o).substeps(), 17);   // ceil(3.33 ms / 0.2 ms)
+  EXPECT_NEAR(ContactPlant(stock_models(), o).internal_step() * 17, o.io_period, 1e-15);
   o.io_period = 2e-3;
   EXPECT_EQ(ReducedPlant(stock_models(), o).substeps(), 2);
 }

@@ -76,6 +76,47 @@ TEST(FloatingBase, LeftFootFixedIsTheCoreLssModel) {
   EXPECT_LT(worst_g, 1e-12);
 }
 
+// The tree-sparse L^T D L solve equals a dense Cholesky solve, for M and for M plus the
+// implicit contact damping h c J^T J of a sole point (what the contact plant factors); and
+// M is zero across the legs, the pattern the factorisation relies on.
+TEST(FloatingBase, TreeSparseFactorSolvesLikeDenseCholesky) {
+  auto models = stock_models();
+  const FloatingBaseModel m = build_floating_base_model(*models);
+  FloatingBaseData d;
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const Vec9 q = random_q9(rng, models->lss.rigid);
+    fb_kinematics(m, d, q, Vec9::Zero());
+    Mat9 A = fb_mass_matrix(m, d);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        EXPECT_EQ(A(3 + kLA + i, 3 + kRH + j), 0.0);   // left joints x right joints
+        EXPECT_EQ(A(3 + kRH + j, 3 + kLA + i), 0.0);
+      }
+    if (k % 2) {   // a loaded heel or toe of one foot, damped implicitly
+      const int foot = m.foot[k % 4 == 1 ? 0 : 1];
+      const Vec2 r = fb_point(d, foot, m.sole[k % 4 == 1 ? 0 : 1] + Vec2(u(rng) * 0.05, 0.0));
+      Vec9 jx = Vec9::Zero(), jz = Vec9::Zero();
+      fb_add_point_force(m, d, foot, r, Vec2(1.0, 0.0), jx);
+      fb_add_point_force(m, d, foot, r, Vec2(0.0, 1.0), jz);
+      A += 1e-4 * (4e3 * jz * jz.transpose() + 1.9e3 * jx * jx.transpose());
+    }
+    Vec9 b;
+    for (int i = 0; i < 9; ++i) b[i] = u(rng);
+    ASSERT_TRUE(fb_factor(m, A, d));
+    const Vec9 x = fb_solve(m, d, b);
+    const Vec9 ref = A.llt().solve(b);
+    worst = std::max(worst, (x - ref).norm() / ref.norm());
+  }
+  std::printf("tree-sparse L^T D L vs dense LLT: max relative difference %.2e\n", worst);
+  EXPECT_LT(worst, 1e-12);
+  Mat9 bad = Mat9::Identity();
+  bad(4, 4) = -1.0;
+  EXPECT_FALSE(fb_factor(m, bad, d));
+}
+
 // M symmetric positive definite and 1/2 v^T M v equal to the body-wise kinetic energy;
 // the bias is C v + dU/dq: Mdot - 2C skew in the form v^T (Mdot v - 2 C v) = 0, with
 // C v = b(q, v) - b(q, 0) and Mdot by central differences along v.
@@ -272,28 +313,34 @@ TEST(ContactPlant, StepResponseAgreesWithReducedDs) {
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(c.log.q(c.log.rows - 1, i), sp[i], 2e-3);
 }
 
-// The default integrator (semi-implicit Euler, 0.1 ms, contact damping implicit) against
-// RK4 at 25 us on the Fig. 2 step: link positions within 1 mrad (observed 0.23 mrad);
-// a coarser 0.5 ms step is still stable (the implicit damping) but less accurate.
+// The default integrator (semi-implicit Euler, 0.2 ms, contact damping implicit) against
+// RK4 at 25 us on the Fig. 2 step: link positions within 1 mrad (observed 0.46 mrad; the
+// scheme is first order, so 0.1 ms halves it); a coarser 0.5 ms step is still stable (the
+// implicit damping) but less accurate.
 TEST(ContactPlant, DefaultIntegratorAccuracy) {
   const Vec6 sp = coman::test::fig2_setpoint();
   PlantOptions ref_o;
   ref_o.integrator = Integrator::RK4;
   ref_o.internal_step = 2.5e-5;
   const Standing ref = stand_with_pd(sp, 0.2, 1.5, ref_o);
-  for (double h : {1e-4, 5e-4}) {
+  double dq_default = 0.0, dq_fine = 0.0;
+  for (double h : {0.0, 1e-4, 5e-4}) {
     PlantOptions o;
-    o.internal_step = h;
+    o.internal_step = h;   // 0: the default
     const Standing s = stand_with_pd(sp, 0.2, 1.5, o);
     ASSERT_FALSE(s.plant->fallen());
     const double dq = (s.log.q - ref.log.q).cwiseAbs().maxCoeff();
     const double dfz = (s.log.ft_left.col(2) - ref.log.ft_left.col(2)).cwiseAbs().maxCoeff();
     std::printf("[semi-implicit Euler, h = %.1f ms] vs RK4 at 25 us: max |dq| = %.2e rad, max |dF_z| "
-                "= %.2f N (left foot)\n", 1e3 * h, dq, dfz);
-    if (h == 1e-4) {
-      EXPECT_LT(dq, 1e-3);
+                "= %.2f N (left foot)\n", 1e3 * s.plant->internal_step(), dq, dfz);
+    if (h == 0.0) {
+      EXPECT_EQ(s.plant->internal_step(), 2e-4);
+      dq_default = dq;
     }
+    if (h == 1e-4) dq_fine = dq;
   }
+  EXPECT_LT(dq_default, 1e-3);
+  EXPECT_LT(dq_fine, 0.7 * dq_default);   // first order: the error shrinks with the step
 }
 
 // A foot rolls: pushed forwards the robot rocks onto its toes (heels unloaded) and comes

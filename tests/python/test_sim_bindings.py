@@ -20,7 +20,7 @@ def test_make_plant_and_defaults(kind):
     assert p.kind == kind
     assert isinstance(p, sim.ReducedPlant if kind == "reduced" else sim.ContactPlant)
     assert p.io_period == 1e-3
-    assert p.internal_step == (1e-3 if kind == "reduced" else 1e-4)
+    assert p.internal_step == (1e-3 if kind == "reduced" else 2e-4)
     assert p.integrator == ("velocity-verlet" if kind == "reduced" else "semi-implicit-euler")
     d = sim.default_options()
     assert d["sensors"]["noise"] is False and d["sensors"]["quantise"] is False

@@ -49,7 +49,7 @@ class Traj:
 def generated(tmp_path_factory):
     out = {}
     d = tmp_path_factory.mktemp("traj")
-    for preset in ("paper", "short"):
+    for preset in ("paper", "short", "long"):
         path = d / f"{preset}.csv"
         r = coman("trajectory", "--preset", preset, "--output", str(path), "--json")
         assert r.returncode == 0, r.stderr
@@ -57,7 +57,7 @@ def generated(tmp_path_factory):
     return out
 
 
-@pytest.fixture(params=["paper", "short"])
+@pytest.fixture(params=["paper", "short", "long"])
 def traj(request, generated):
     return generated[request.param]
 

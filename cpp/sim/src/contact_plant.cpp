@@ -24,7 +24,7 @@ Vec6 static_spring_torques(const ComanModels& models, Phase phase, const Vec6& q
 }  // namespace
 
 ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
-    : Plant(std::move(models), o, PlantKind::Contact, 1e-4, Integrator::SemiImplicitEuler),
+    : Plant(std::move(models), o, PlantKind::Contact, 2e-4, Integrator::SemiImplicitEuler),
       fbm_(build_floating_base_model(*models_)) {
   if (integrator_ == Integrator::Verlet)
     throw OptionsError("PlantOptions.integrator = velocity-verlet: the contact plant integrates with "
@@ -53,7 +53,7 @@ inline void add_row_damping(Mat9& B, const int* cols, const double* val, int n, 
 
 }  // namespace
 
-void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record) {
+void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double b_scale) {
   const ContactOptions& c = opt_.contact;
   for (int i = 0; i < kPoints; ++i) {
     const int body = fbm_.foot[i / 2];
@@ -85,8 +85,8 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record) {
           const Vec2 rr = r - fbd_.origin[jb];
           cols[n] = fbm_.bodies[jb].coord, jx[n] = rr[1], jz[n] = -rr[0], ++n;
         }
-        const double cn = fn > 0.0 ? c.stiffness * depth * c.damping : 0.0;   // -dF_n/dzdot
-        const double ct = sliding ? 0.0 : c.tangential_damping;                // -dF_t/dxdot
+        const double cn = fn > 0.0 ? b_scale * c.stiffness * depth * c.damping : 0.0;   // -dF_n/dzdot
+        const double ct = sliding ? 0.0 : b_scale * c.tangential_damping;                // -dF_t/dxdot
         if (cn > 0.0) add_row_damping(*B, cols, jz, n, cn);
         if (ct > 0.0) add_row_damping(*B, cols, jx, n, ct);
       }
@@ -118,10 +118,10 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
   const Vec6 spring = P_.cwiseProduct(th - qj);      // SEA torque on each joint
   gen.segment<6>(3) += spring - N_.cwiseProduct(vj);
   if (implicit_h > 0.0) {
-    Mat9 B = Mat9::Zero();
-    B.diagonal().segment<6>(3) = N_;
-    contacts(commit, &gen, &B, false);
-    M += implicit_h * B;
+    // Implicit damping: M + h B, B = -d(force)/d(velocity) of link friction and contacts
+    // (accumulated straight into M, scaled by h).
+    M.diagonal().segment<6>(3) += implicit_h * N_;
+    contacts(commit, &gen, &M, false, implicit_h);
   } else {
     contacts(commit, &gen, nullptr, false);
   }
@@ -134,8 +134,8 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
     thdd.setZero();
     return;
   }
-  fbd_.llt.compute(M);
-  vdot = fbd_.llt.solve(gen);
+  fb_factor(fbm_, M, fbd_);   // tree-sparse L^T D L (M + h B keeps M's pattern)
+  vdot = fb_solve(fbm_, fbd_, gen);
   // Motor equation (2): J thdd + D thd + P (theta - q) = K_VT V.
   thdd = (KVT_.cwiseProduct(V) - D_.cwiseProduct(thd) - spring).cwiseQuotient(J_);
 }

@@ -1,6 +1,7 @@
 // Planar floating-base dynamics of the whole robot (see floating_base.hpp).
 #include "coman/sim/floating_base.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -108,7 +109,49 @@ FloatingBaseModel build_floating_base_model(const ComanModels& models) {
     m.chain_len[b] = n;
     for (int i = 0; i < n; ++i) m.chain[b][i] = tmp[n - 1 - i];
   }
+  // Coordinate tree: x <- z <- pitch (the upper body), each joint below its parent body's.
+  m.coord_parent[0] = -1;
+  m.coord_parent[1] = 0;
+  m.coord_parent[2] = 1;
+  for (int b = 1; b < kFloatBodies; ++b)
+    m.coord_parent[m.bodies[b].coord] = m.bodies[m.bodies[b].parent].coord;
+  std::array<int, kFloatDof> depth{};
+  for (int i = 0; i < kFloatDof; ++i)
+    for (int j = m.coord_parent[i]; j >= 0; j = m.coord_parent[j]) ++depth[i];
+  for (int i = 0; i < kFloatDof; ++i) m.leaf_first[i] = i;
+  std::stable_sort(m.leaf_first.begin(), m.leaf_first.end(),
+                   [&](int a, int b) { return depth[a] > depth[b]; });
   return m;
+}
+
+bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d) {
+  Mat9& H = d.factor;
+  H = A;
+  bool ok = true;
+  for (int k : m.leaf_first) {   // eliminate k from its ancestors (its descendants are done)
+    const double hkk = H(k, k);
+    if (!(hkk > 0.0) || !std::isfinite(hkk)) ok = false;
+    const double inv = 1.0 / hkk;
+    for (int i = m.coord_parent[k]; i >= 0; i = m.coord_parent[i]) {
+      const double a = H(k, i) * inv;
+      for (int j = i; j >= 0; j = m.coord_parent[j]) H(i, j) -= a * H(k, j);
+      H(k, i) = a;   // L_ki
+    }
+  }
+  return ok;
+}
+
+Vec9 fb_solve(const FloatingBaseModel& m, const FloatingBaseData& d, const Vec9& b) {
+  const Mat9& H = d.factor;
+  Vec9 x = b;
+  for (int k : m.leaf_first)   // L^T y = b: y_k is final once its descendants are subtracted
+    for (int i = m.coord_parent[k]; i >= 0; i = m.coord_parent[i]) x[i] -= H(k, i) * x[k];
+  for (int k = 0; k < kFloatDof; ++k) x[k] /= H(k, k);   // D
+  for (int n = kFloatDof - 1; n >= 0; --n) {   // L x = z, root first
+    const int k = m.leaf_first[n];
+    for (int i = m.coord_parent[k]; i >= 0; i = m.coord_parent[i]) x[k] -= H(k, i) * x[i];
+  }
+  return x;
 }
 
 void fb_kinematics(const FloatingBaseModel& m, FloatingBaseData& d, const Vec9& q, const Vec9& v) {
@@ -121,12 +164,16 @@ void fb_kinematics(const FloatingBaseModel& m, FloatingBaseData& d, const Vec9& 
       d.omega[b] = v[2];
     } else {
       const int p = fb.parent;
-      d.origin[b] = d.origin[p] + rotate(d.phi[p], fb.joint_in_parent);
+      d.origin[b] = d.origin[p] + fb_rotate(d, p, fb.joint_in_parent);
       d.origin_vel[b] = d.origin_vel[p] + d.omega[p] * perp(d.origin[b] - d.origin[p]);
       d.phi[b] = d.phi[p] + q[fb.coord];
       d.omega[b] = d.omega[p] + v[fb.coord];
     }
-    d.com[b] = d.origin[b] + rotate(d.phi[b], fb.com);
+    const double phi = d.phi[b];   // one cos/sin per body (parents come first)
+    const double c = std::cos(phi), s = std::sin(phi);
+    d.cos_phi[b] = c;
+    d.sin_phi[b] = s;
+    d.com[b] = d.origin[b] + fb_rotate(d, b, fb.com);
     d.com_vel[b] = d.origin_vel[b] + d.omega[b] * perp(d.com[b] - d.origin[b]);
   }
 }

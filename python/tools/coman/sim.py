@@ -5,12 +5,12 @@ Two plants behind one interface (docs/sim.md):
 - ``reduced``: the paper's own simulation (sec. 5.2), the DS, LSS and RSS flexible-joint
   models switched by ``plant.set_phase("LSS")`` etc. (velocity Verlet, 1 ms);
 - ``contact``: a planar floating-base robot on compliant heel/toe contacts with friction
-  (semi-implicit Euler with implicit contact damping, 0.1 ms).
+  (semi-implicit Euler with implicit contact damping, 0.2 ms).
 
 Example::
 
     from coman import sim
-    plant = sim.make_plant("contact", internal_step=1e-4, sensors={"noise": True})
+    plant = sim.make_plant("contact", internal_step=1e-4, sensors={"noise": True})   # finer than the 0.2 ms default
     plant.reset(q=[0.0] * 6)                   # standing, motors at the static equilibrium
     pd = sim.BaselineMotorPd(plant)            # a test/baseline policy, not a paper controller
     pd.add_setpoint([-0.3, 0.3, 0.3, 0.3, 0.3, -0.3], t=0.5)

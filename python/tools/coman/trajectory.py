@@ -43,6 +43,11 @@ PRESETS = {
     # step (0.2 m of CoM travel); 0.8 s + 4 x 0.45 s SS + 3 x 0.15 s DS + 0.8 s = 3.85 s.
     "short": dict(step_length=0.10, steps=4, distance=None, step_period=0.6, ds_fraction=0.25,
                   initial_ds=0.8, final_ds=0.8, clearance=0.025, com_height_drop=0.03),
+    # Ten seconds of walking that the contact plant completes under joint tracking (the
+    # 10 s closed-loop walk of bench/run_plant): 14 swings of 80 mm at the short preset's
+    # pace; 0.8 s + 14 x 0.45 s SS + 13 x 0.15 s DS + 0.8 s = 9.85 s.
+    "long": dict(step_length=0.08, steps=14, distance=None, step_period=0.6, ds_fraction=0.25,
+                 initial_ds=0.8, final_ds=0.8, clearance=0.025, com_height_drop=0.03),
 }
 
 

@@ -56,6 +56,11 @@ struct FloatingBaseModel {
   std::array<Vec2, 2> sole{}, ft_sensor{};  // foot frame (from the URDF's fixed frames)
   double total_mass = 0.0;
   double gravity = 9.81;
+  // The coordinates as a tree for the factorisation of M: coord_parent[i] is the next
+  // coordinate towards the root (x <- z <- pitch <- each hip <- knee <- ankle; -1 for x),
+  // leaf_first lists every coordinate after all the coordinates below it.
+  std::array<int, kFloatDof> coord_parent{};
+  std::array<int, kFloatDof> leaf_first{};
   bool in_subtree(int b, int k) const;      // body b is k or below k
 };
 
@@ -64,6 +69,7 @@ FloatingBaseModel build_floating_base_model(const ComanModels& models);
 
 struct FloatingBaseData {
   std::array<double, kFloatBodies> phi{}, omega{};
+  std::array<double, kFloatBodies> cos_phi{}, sin_phi{};   // of phi, once per fb_kinematics
   std::array<Vec2, kFloatBodies> origin{};      // joint point = body frame origin, world
   std::array<Vec2, kFloatBodies> com{};         // world
   std::array<Vec2, kFloatBodies> origin_vel{}, com_vel{};
@@ -73,7 +79,7 @@ struct FloatingBaseData {
   std::array<double, kFloatBodies> sub_n{};
   Mat9 M = Mat9::Zero();
   Vec9 bias = Vec9::Zero();
-  Eigen::LLT<Mat9> llt;
+  Mat9 factor = Mat9::Zero();   // fb_factor: L (below the diagonal, row = deeper) and D
 };
 
 // Positions and velocities of every body.
@@ -86,13 +92,27 @@ double fb_potential_energy(const FloatingBaseModel& m, const FloatingBaseData& d
 Vec2 fb_com(const FloatingBaseModel& m, const FloatingBaseData& d);
 Vec2 fb_com_velocity(const FloatingBaseModel& m, const FloatingBaseData& d);
 
+// rotate(phi_b, r) with body b's cached cos and sin.
+inline Vec2 fb_rotate(const FloatingBaseData& d, int body, const Vec2& r) {
+  const double c = d.cos_phi[body], s = d.sin_phi[body];
+  return Vec2(c * r[0] + s * r[1], -s * r[0] + c * r[1]);
+}
 inline Vec2 fb_point(const FloatingBaseData& d, int body, const Vec2& local) {
-  return d.origin[body] + rotate(d.phi[body], local);
+  return d.origin[body] + fb_rotate(d, body, local);
 }
 inline Vec2 fb_point_velocity(const FloatingBaseData& d, int body, const Vec2& world_point) {
   const Vec2 r = world_point - d.origin[body];
   return d.origin_vel[body] + d.omega[body] * Vec2(r[1], -r[0]);
 }
+// M = L^T D L with L's sparsity that of the coordinate tree (Featherstone's LTDL, RBDA
+// sec. 6.5): an entry M_ki is nonzero only when one of k, i is above the other, so the
+// factor has no fill-in and costs O(n d^2) for depth d, not O(n^3).  Reads only those
+// entries of A (any matrix with M's pattern: M + h B with B from forces on single bodies'
+// chains); false if a pivot is not positive and finite.
+bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d);
+// A^{-1} b with the factor of the last fb_factor.
+Vec9 fb_solve(const FloatingBaseModel& m, const FloatingBaseData& d, const Vec9& b);
+
 // gen += J^T F for a world force F at world point r of body b.
 void fb_add_point_force(const FloatingBaseModel& m, const FloatingBaseData& d, int body,
                         const Vec2& r, const Vec2& F, Vec9& gen);

@@ -103,7 +103,7 @@ struct ContactOptions {
 struct PlantOptions {
   double io_period = 1e-3;        // s, one step()
   // s, must divide io_period; 0 = the largest step up to the plant's default (reduced
-  // 1 ms, contact 0.1 ms) that divides io_period.
+  // 1 ms, contact 0.2 ms) that divides io_period.
   double internal_step = 0.0;
   Integrator integrator = Integrator::Default;
   bool saturate_voltage = true;   // clamp to the config's voltage limit (24 V)
