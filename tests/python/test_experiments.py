@@ -19,23 +19,49 @@ def cli(*args, timeout=600):
     return r
 
 
-def test_rear_pushes_5_to_25N_are_recovered_and_a_large_one_falls(tmp_path):
+def test_rear_pushes_paper_forces_and_speeds(tmp_path):
+    """Sec. 5.1 under controller A: the paper's 5-25 N as 0.2 s hand pushes are withstood on
+    the contact plant; shoves sized for its 0.2-0.6 m/s initial CoM speeds are withstood on
+    the reduced plant (the paper's own model: feet bolted); on the contact plant the slowest
+    is withstood and the fastest, beyond the capture-point bound of a 0.09 m toe, tips the
+    robot over: the fall is reported and the daemon goes safe."""
     cli("experiment", "push", "--out", tmp_path)
     runs = json.loads((tmp_path / "runs.json").read_text())
-    assert [r["force_N"] for r in runs] == [5, 10, 15, 20, 25]
+    res = {}
     for r in runs:
         lg = logs.read(r["log"])
-        assert lg.status[-1].fault_flags & 2 == 0, f"{r['force_N']} N: fell"   # no stale sensors
-        assert lg.mode[-1] == 2                                                # still balancing
-        t = lg.t - lg.t[0]
-        assert np.ptp(lg.cop_x[(t > 1.0) & lg.cop_valid]) > 0.002              # the push moved it
         assert np.abs(lg.volts).max() <= 24.0
-    big = tmp_path / "big.lcmlog"
-    subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "balance",
-                    "--duration", "4", "--push", "150,1.0,0.3", "--log", big], check=True, capture_output=True)
-    lg = logs.read(big)
-    assert lg.status[-1].fault_flags & 2          # the plant stopped: stale sensors, fall reported
-    assert lg.mode[-1] == 4                       # safe mode
+        pm = analyze.push_metrics(lg, r["push_start_s"], r["push_duration_s"])
+        res[(r["series"], r["plant"], r["v0_target_m_s"] or r["force_N"])] = (r, pm, lg)
+
+    forces = [k for k in res if k[0] == "forces"]
+    assert sorted(k[2] for k in forces) == [5, 10, 15, 20, 25]
+    for k in forces:
+        r, pm, lg = res[k]
+        assert not pm["fell"] and lg.mode[-1] == 2, f"{k}: fell"        # still balancing
+        assert pm["cop_excursion_m"] > 0.002                             # the push moved it
+        assert pm["recovery_s"] < 3.0
+    speeds = [res[("forces", "contact", F)][1]["peak_com_speed_m_s"] for F in (5, 10, 15, 20, 25)]
+    assert all(b > a for a, b in zip(speeds, speeds[1:]))            # harder pushes, faster CoM
+
+    for v in (0.2, 0.3, 0.4, 0.5, 0.6):
+        r, pm, lg = res[("speeds", "reduced", v)]
+        assert pm["peak_com_speed_m_s"] == pytest.approx(v, rel=0.1)      # the shove was sized right
+        assert not pm["fell"] and lg.mode[-1] == 2, f"reduced {v} m/s: fell"
+        assert pm["recovery_s"] < 3.0
+    slow = res[("speeds", "contact", 0.2)]
+    assert not slow[1]["fell"] and slow[2].mode[-1] == 2
+    fast = res[("speeds", "contact", 0.6)]
+    assert fast[1]["fell"]
+    assert fast[2].status[-1].fault_flags & 2     # the plant stopped: stale sensors, fall reported
+    assert fast[2].mode[-1] == 4                  # safe mode
+    # The bound it broke: an ankle strategy stops a CoM at speed v only if its capture point
+    # x + v / omega stays on the sole (toe 0.09 m ahead of the ankle, CoM over the ankle).
+    from coman import sim
+    tr = sim.make_plant("contact").truth()
+    omega = np.sqrt(9.81 / tr["com"][1])
+    bound = omega * (0.09 - (tr["com"][0] - tr["left"]["sole"][0]))
+    assert 0.2 < bound < 0.6
 
 
 @pytest.mark.parametrize("plant", ["reduced", "contact"])
@@ -55,6 +81,18 @@ def test_short_walk_on_both_plants(tmp_path, plant):
         assert max(m["joint_error_rad"].values()) < 0.1
 
 
+def test_ten_second_walk_on_the_contact_plant(tmp_path):
+    """The `long` preset, bench/run_plant's 10 s closed-loop walk, is walked to the end."""
+    traj = tmp_path / "long.csv"
+    cli("trajectory", "--preset", "long", "--output", traj)
+    log = tmp_path / "long.lcmlog"
+    subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
+                    "--trajectory", traj, "--controller", "A", "--log", log], check=True, capture_output=True)
+    m = analyze.metrics(logs.read(log))
+    assert m["loop"]["fault_flags"] == 0
+    assert m["switches"]["count"] == 28 and m["duration_s"] > 9.85
+
+
 def test_main_job_writes_logs_and_report(tmp_path):
     cli("experiment", "all", "--trials", "1", "--controllers", "A,B", "--out", tmp_path)
     assert (tmp_path / "report.md").stat().st_size > 2000
@@ -62,7 +100,8 @@ def test_main_job_writes_logs_and_report(tmp_path):
     text = (tmp_path / "report.md").read_text()
     for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5"):
         assert needle in text
-    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2 * 2   # 2 plants
+    # step, 5 force pushes, 5 speed shoves on each plant, one walk per controller and plant
+    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2 * 5 + 2 * 2
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
 
 

@@ -68,7 +68,7 @@ def _rotate_about(q, point, beta):
 def test_locked_robot_tipping_over_matches_mujoco(urdf_path):
     q_lock = np.array([-0.2, 0.0, 0.0, 0.0, 0.0, -0.2])   # leaning forwards at the ankles
     beta = 0.1                                            # and tipped onto the toes
-    p = sim.make_plant("contact", contact={"lock_joints": True},
+    p = sim.make_plant("contact", internal_step=1e-4, contact={"lock_joints": True},   # MuJoCo's step
                        fall={"pitch_min": -3.0, "pitch_max": 3.0, "height_min": -1.0, "height_max": 2.0})
     p.reset(q=q_lock)
     q = p.q

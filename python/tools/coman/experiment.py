@@ -1,7 +1,9 @@
 """The paper's experiments through coman_daemon on the simulated robot, each run writing
 an LCM log:
   step   0.3 rad set-point steps on all sagittal joints in double support (Fig. 2), controller A
-  push   rear pushes of 5-25 N on the standing robot (Fig. 5), contact plant, controller A
+  push   rear pushes on the standing robot (Fig. 5), controller A: the paper's forces, 5-25 N
+         for 0.2 s on the contact plant; and shoves sized for its initial CoM speeds,
+         0.2-0.6 m/s, on both plants (docs/experiments.md)
   walk   the walking trajectory with controllers A, B, C, trials with seeded sensor noise
          (Tables 9, 10, Figs. 9-15), on the reduced and contact plants
   all    step + push + walk, then `coman report` (the README's main job; short by default,
@@ -28,7 +30,10 @@ MASS = 17.28
 # its trunk pitched 0.3 rad rather than folding backwards (docs/experiments.md).
 STEP = [-0.3, 0.3, -0.3, -0.3, 0.3, -0.3]
 PUSH_FORCES = [5.0, 10.0, 15.0, 20.0, 25.0]
-PUSH_DURATION = 0.1   # s
+PUSH_DURATION = 0.2   # s, a hand push
+PUSH_SPEEDS = [0.2, 0.3, 0.4, 0.5, 0.6]   # m/s, initial CoM speeds of sec. 5.1
+SHOVE_DURATION = 0.1  # s
+PUSH_START = 1.0      # s
 
 
 def add_arguments(p):
@@ -69,18 +74,36 @@ def run_step(out: Path, jobs: int):
     return [{"experiment": "step", "controller": "A", "plant": "reduced", "log": str(log)}]
 
 
+def shove_force_per_speed() -> float:
+    """N per (m/s) of peak CoM speed for a SHOVE_DURATION rear shove on the standing robot:
+    one probe on the reduced plant under controller A (the response is linear in the force
+    there: the feet cannot tip)."""
+    from . import gains_io, load_models, sim
+    models = load_models()
+    plant = sim.make_plant("reduced")
+    plant.reset(q=[0.0] * 6)
+    probe = 50.0
+    plant.add_push(probe, [1.0, 0.0], 0.1, SHOVE_DURATION)
+    pol = sim.controller_policy(models.model("DS"), "A", gains_io.load()["DS"]["A"], np.zeros((1, 6)))
+    log = plant.simulate(pol, 0.1 + SHOVE_DURATION + 0.3)
+    return probe / float(np.abs(np.asarray(log["com_vel"])[:, 0]).max())
+
+
 def run_push(out: Path, jobs: int):
-    def one(F):
-        # A 0.1 s shove at the upper body (docs/experiments.md): the paper names forces and
-        # initial velocities, not durations; its 0.2-0.6 m/s are the pushed body's speed.
-        v0 = 0.2 + 0.4 * (F - 5.0) / 20.0
-        dur = PUSH_DURATION
-        log = out / "logs" / f"push_{F:g}N_A_contact.lcmlog"
-        _daemon(["--plant", "contact", "--controller", "A", "--mode", "balance", "--duration", "6",
-                 "--push", f"{F},1.0,{dur}"], log)
-        return {"experiment": "push", "controller": "A", "plant": "contact", "force_N": F,
-                "push_duration_s": dur, "v0_target_m_s": v0, "log": str(log)}
-    return _parallel([lambda F=F: one(F) for F in PUSH_FORCES], jobs, "push")
+    def one(series, plant, F, dur, v0):
+        log = out / "logs" / f"push_{series}_{F:.3g}N_{dur:g}s_A_{plant}.lcmlog"
+        _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--duration", "6",
+                 "--push", f"{F},{PUSH_START},{dur}"], log)
+        return {"experiment": "push", "series": series, "controller": "A", "plant": plant,
+                "force_N": F, "push_start_s": PUSH_START, "push_duration_s": dur,
+                "v0_target_m_s": v0, "log": str(log)}
+    # The paper's forces as hand pushes; then shoves sized for the paper's initial CoM
+    # speeds (the same force on both plants): 5-25 N cannot give 0.6 m/s (docs/experiments.md).
+    todo = [("forces", "contact", F, PUSH_DURATION, None) for F in PUSH_FORCES]
+    k = shove_force_per_speed()
+    todo += [("speeds", p, round(k * v, 1), SHOVE_DURATION, v) for p in ("reduced", "contact")
+             for v in PUSH_SPEEDS]
+    return _parallel([lambda a=a: one(*a) for a in todo], jobs, "push")
 
 
 def make_trajectory(out: Path, preset: str) -> Path:
@@ -123,7 +146,8 @@ def run(args) -> int:
             print("step: 0.3 rad set-point steps, double support, controller A", flush=True)
             runs += run_step(out, args.jobs)
         if args.which in ("push", "all"):
-            print(f"push: rear pushes {PUSH_FORCES} N, contact plant, controller A", flush=True)
+            print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant) and "
+                  f"shoves for CoM speeds {PUSH_SPEEDS} m/s (both plants), controller A", flush=True)
             runs += run_push(out, args.jobs)
         if args.which in ("walk", "all"):
             print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}",

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import check, gains_io, load_models, logs, paper
+from . import analyze, check, gains_io, load_models, logs, paper
 from .bandwidth import bandwidths
 
 HELP = "write the Markdown/HTML report of an experiment folder (coman experiment ... --out DIR)"
@@ -108,27 +108,35 @@ def write_report(folder: Path, runs: list) -> None:
     pushes = [r for r in runs if r["experiment"] == "push"]
     if pushes:
         fig, ax = plt.subplots(figsize=(7, 3.5))
-        rows = []
-        for r in sorted(pushes, key=lambda r: r["force_N"]):
+        tables = {}
+        for r in sorted(pushes, key=lambda r: (r.get("series", "forces"), r["plant"], r["force_N"])):
             lg = logs.read(r["log"])
-            t = lg.t - lg.t[0]
-            cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
-            rest = np.nanmean(cop[t < 0.9])
-            exc = np.nanmax(np.abs(cop[t >= 1.0] - rest))
-            vcom = np.gradient(lg.com_x, t)
-            end = 1.0 + r["push_duration_s"]
-            after = (t > end) & (np.abs(cop - rest) > 0.005)
-            rec = float(t[after].max() - end) if after.any() else 0.0
-            fallen = bool(lg.status and (lg.status[-1].fault_flags & 2))
-            rows.append([f"{r['force_N']:g}", f"{r['push_duration_s']:.2f}", f"{r['v0_target_m_s']:.2f}",
-                         f"{np.abs(vcom[(t > 1.0) & (t < end + 0.3)]).max():.2f}", f"{1e3 * exc:.1f}",
-                         "fell" if fallen else f"{rec:.2f}"])
-            ax.plot(t, 1e3 * (cop - rest), label=f"{r['force_N']:g} N")
-        ax.set_xlabel("t (s)"); ax.set_ylabel("CoP - rest (mm)"); ax.legend(); ax.set_title("rear pushes, controller A")
+            start = r.get("push_start_s", 1.0)
+            pm = analyze.push_metrics(lg, start, r["push_duration_s"])
+            v0 = r.get("v0_target_m_s")
+            tables.setdefault((r.get("series", "forces"), r["plant"]), []).append(
+                [f"{r['force_N']:g}", f"{r['push_duration_s']:.2f}", "" if v0 is None else f"{v0:.2f}",
+                 f"{pm['peak_com_speed_m_s']:.2f}", f"{1e3 * pm['cop_excursion_m']:.1f}",
+                 "fell" if pm["fell"] else f"{pm['recovery_s']:.2f}"])
+            if r.get("series", "forces") == "forces":
+                t = lg.t - lg.t[0]
+                cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
+                ax.plot(t, 1e3 * (cop - np.nanmean(cop[t < start - 0.1])), label=f"{r['force_N']:g} N")
+        ax.set_xlabel("t (s)"); ax.set_ylabel("CoP - rest (mm)"); ax.legend()
+        ax.set_title("rear pushes, controller A, contact plant")
         fig.tight_layout(); fig.savefig(figs / "fig5_push_cop.png", dpi=100); plt.close(fig)
-        md += ["## Fig. 5: rear pushes on the standing robot (contact plant, controller A)", "",
-               _table(["force N", "duration s", "target v0 m/s", "peak CoM speed m/s", "CoP excursion mm",
-                       "recovery s"], rows), "", "![push](figures/fig5_push_cop.png)", ""]
+        head = ["force N", "duration s", "target CoM speed m/s", "peak CoM speed m/s", "CoP excursion mm",
+                "recovery s"]
+        md += ["## Fig. 5: rear pushes on the standing robot (controller A)", "",
+               "The paper: pushes of 5-25 N giving initial CoM speeds of about 0.2-0.6 m/s, withstood. "
+               "Its forces (hand pushes of 0.2 s) give smaller speeds here; shoves sized for its speeds "
+               "need larger forces, and on the contact plant (feet free to tip, 0.09 m of sole ahead of "
+               "the ankle) the faster ones tip the robot over its toes: an ankle strategy cannot stop a "
+               "CoM beyond the capture-point bound (docs/experiments.md).", ""]
+        for (series, plant), rows in sorted(tables.items()):
+            what = "the paper's forces" if series == "forces" else "shoves sized for the paper's CoM speeds"
+            md += [f"{what}, {plant} plant:", "", _table(head, rows), ""]
+        md += ["![push](figures/fig5_push_cop.png)", ""]
 
     # Walk (Tables 9, 10).
     walks = [r for r in runs if r["experiment"] == "walk"]
