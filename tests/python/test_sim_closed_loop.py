@@ -47,3 +47,26 @@ def test_bad_arguments_are_clear_errors():
         sim.controller_policy(models.model("DS"), "D", g, np.zeros((1, 6)))
     with pytest.raises(ValueError, match=r"reference q must be \(n, 6\)"):
         sim.controller_policy(models.model("DS"), "A", g, np.zeros((1, 5)))
+
+
+def test_a_sustained_push_only_leans_the_robot():
+    """Under controller A a rear push held for 1.5 s leans the bolted reduced plant to a
+    static deflection: the CoM speed peaks early and stays far below the paper's 0.2-0.6 m/s
+    for its 5-25 N (docs/experiments.md, "Pushes")."""
+    models = coman.load_models()
+    g = gains_io.load()["DS"]["A"]
+    peaks = {}
+    for F in (5.0, 25.0):
+        plant = sim.make_plant("reduced")
+        plant.reset(q=[0.0] * 6)
+        plant.add_push(F, [1.0, 0.0], 0.5, 1.5)
+        log = plant.simulate(sim.controller_policy(models.model("DS"), "A", g, np.zeros((1, 6))), 2.0)
+        t, com = np.asarray(log["t"]), np.asarray(log["com"])
+        v = np.abs(np.asarray(log["com_vel"])[:, 0])
+        lean = com[-1, 0] - com[0, 0]
+        print(f"{F:g} N held 1.5 s: peak CoM speed {v.max():.3f} m/s, lean {1e3 * lean:.1f} mm")
+        assert abs(v[-1]) < 0.01                   # at rest again while still pushed
+        assert 0.0 < lean < 0.05                   # a lean of centimetres
+        peaks[F] = v.max()
+    assert peaks[5.0] < 0.05 and peaks[25.0] < 0.25
+    assert peaks[25.0] > 3 * peaks[5.0]
