@@ -48,12 +48,14 @@ struct WalkRig {
   std::unique_ptr<ControlLoop> loop;
   int ticks = 0;
 
-  WalkRig(sim::PlantKind kind, const std::string& controller, const Trajectory& traj) {
+  WalkRig(sim::PlantKind kind, const std::string& controller, const Trajectory& traj,
+          double internal_step) {
     cfg = load_daemon_config(source("config/daemon.yaml"));
     cfg.controller = controller;
     gains = load_gains(source("config/gains.yaml"));
     sim::PlantOptions po;
     po.io_period = 1.0 / cfg.rate_hz;
+    po.internal_step = internal_step;   // 0: the plant's default
     auto plant = sim::make_plant(kind, models(), po);
     sim::InitialState s0;
     s0.q = traj.at(0.0).ref.q;   // as coman_daemon --mode walk: start in the first posture
@@ -85,7 +87,8 @@ struct WalkRig {
   }
 };
 
-void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controller) {
+void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controller,
+             double internal_step) {
   const Trajectory* traj = trajectory();
   if (!traj) {
     state.SkipWithError("set COMAN_BENCH_TRAJECTORY to a coman trajectory file (bench/run_plant does)");
@@ -95,7 +98,7 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
   int ticks = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    auto rig = std::make_unique<WalkRig>(kind, controller, *traj);
+    auto rig = std::make_unique<WalkRig>(kind, controller, *traj, internal_step);
     state.ResumeTiming();
     rig->run();
     state.PauseTiming();
@@ -114,13 +117,16 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
   state.counters["s_per_tick"] = benchmark::Counter(
       ticks, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(std::string(sim::plant_kind_name(kind)) + ", controller " + controller + ", " +
-                 std::to_string(sim_s) + " s walk");
+                 std::to_string(sim_s) + " s walk" +
+                 (internal_step > 0.0 ? ", internal step " + std::to_string(internal_step * 1e3) + " ms" : ""));
 }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Walk, contact/A, sim::PlantKind::Contact, "A")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Walk, contact/B, sim::PlantKind::Contact, "B")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Walk, reduced/A, sim::PlantKind::Reduced, "A")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, contact/A, sim::PlantKind::Contact, "A", 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, contact/B, sim::PlantKind::Contact, "B", 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, reduced/A, sim::PlantKind::Reduced, "A", 0.0)->Unit(benchmark::kMillisecond);
+// The contact plant at the finer 0.1 ms step: what the 0.2 ms default buys (same run).
+BENCHMARK_CAPTURE(BM_Walk, contact_h0.1ms/A, sim::PlantKind::Contact, "A", 1e-4)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -17,13 +17,15 @@ class Histogram {
     ++bins_[b];
     ++n_;
     max_ = std::max(max_, us);
+    lo_ = std::min(lo_, b);
+    hi_ = std::max(hi_, b);
   }
   // Upper edge of the bin holding the q-quantile (us); 0 when empty.
   double quantile(double q) const {
     if (n_ == 0) return 0.0;
     const std::int64_t target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n_)));
     std::int64_t acc = 0;
-    for (int b = 0; b <= kBins; ++b) {
+    for (int b = lo_; b <= hi_; ++b) {
       acc += bins_[b];
       if (acc >= target) return std::min(static_cast<double>(b + 1), max_);
     }
@@ -31,16 +33,22 @@ class Histogram {
   }
   double max() const { return max_; }
   std::int64_t count() const { return n_; }
+  // Zeroes only the bins between the lowest and highest used: a status interval's samples
+  // sit in a few hundred bins, and clearing all 80 kB at every status period was a
+  // multi-microsecond stall of the loop.
   void clear() {
-    bins_.fill(0);
+    if (n_ > 0) std::fill(bins_.begin() + lo_, bins_.begin() + hi_ + 1, 0);
     n_ = 0;
     max_ = 0.0;
+    lo_ = kBins + 1;
+    hi_ = -1;
   }
 
  private:
   std::array<std::int32_t, kBins + 1> bins_{};
   std::int64_t n_ = 0;
   double max_ = 0.0;
+  int lo_ = kBins + 1, hi_ = -1;   // range of the bins used since the last clear
 };
 
 struct LoopStats {

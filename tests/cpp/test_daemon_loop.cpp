@@ -283,3 +283,25 @@ TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
 }
 
 }  // namespace
+
+// The loop's timing histogram: percentiles over one status interval, and a clear() that
+// zeroes just the used bins leaves nothing behind for the next interval.
+TEST(LoopStats, HistogramQuantilesSurviveClear) {
+  auto h = std::make_unique<Histogram>();
+  for (int i = 1; i <= 100; ++i) h->add(1000.0 + i);   // 1001..1100 us
+  EXPECT_EQ(h->count(), 100);
+  EXPECT_DOUBLE_EQ(h->quantile(0.5), 1051.0);   // upper edge of the 50th sample's bin
+  EXPECT_DOUBLE_EQ(h->quantile(0.99), 1100.0);
+  EXPECT_DOUBLE_EQ(h->max(), 1100.0);
+  h->clear();
+  EXPECT_EQ(h->quantile(0.5), 0.0);
+  for (int i = 0; i < 10; ++i) h->add(20.5);   // a new interval, far from the old bins
+  h->add(50000.0);                             // overflow bin
+  EXPECT_DOUBLE_EQ(h->quantile(0.5), 21.0);
+  EXPECT_DOUBLE_EQ(h->quantile(0.9), 21.0);
+  EXPECT_DOUBLE_EQ(h->quantile(1.0), 20001.0);   // the overflow bin's edge (below max)
+  h->clear();
+  h->add(1050.0);                              // a bin the first interval had used
+  EXPECT_DOUBLE_EQ(h->quantile(0.5), 1050.0);
+  EXPECT_EQ(h->count(), 1);
+}

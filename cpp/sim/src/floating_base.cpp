@@ -118,6 +118,10 @@ FloatingBaseModel build_floating_base_model(const ComanModels& models) {
   std::array<int, kFloatDof> depth{};
   for (int i = 0; i < kFloatDof; ++i)
     for (int j = m.coord_parent[i]; j >= 0; j = m.coord_parent[j]) ++depth[i];
+  for (int i = 0; i < kFloatDof; ++i) {
+    m.num_above[i] = 0;
+    for (int j = m.coord_parent[i]; j >= 0; j = m.coord_parent[j]) m.above[i][m.num_above[i]++] = j;
+  }
   for (int i = 0; i < kFloatDof; ++i) m.leaf_first[i] = i;
   std::stable_sort(m.leaf_first.begin(), m.leaf_first.end(),
                    [&](int a, int b) { return depth[a] > depth[b]; });
@@ -132,10 +136,13 @@ bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d) {
     const double hkk = H(k, k);
     if (!(hkk > 0.0) || !std::isfinite(hkk)) ok = false;
     const double inv = 1.0 / hkk;
-    for (int i = m.coord_parent[k]; i >= 0; i = m.coord_parent[i]) {
-      const double a = H(k, i) * inv;
-      for (int j = i; j >= 0; j = m.coord_parent[j]) H(i, j) -= a * H(k, j);
-      H(k, i) = a;   // L_ki
+    const auto& up = m.above[k];
+    const int n = m.num_above[k];
+    for (int a = 0; a < n; ++a) {
+      const int i = up[a];
+      const double f = H(k, i) * inv;
+      for (int b = a; b < n; ++b) H(i, up[b]) -= f * H(k, up[b]);   // i and the coordinates above it
+      H(k, i) = f;   // L_ki
     }
   }
   return ok;
@@ -145,11 +152,11 @@ Vec9 fb_solve(const FloatingBaseModel& m, const FloatingBaseData& d, const Vec9&
   const Mat9& H = d.factor;
   Vec9 x = b;
   for (int k : m.leaf_first)   // L^T y = b: y_k is final once its descendants are subtracted
-    for (int i = m.coord_parent[k]; i >= 0; i = m.coord_parent[i]) x[i] -= H(k, i) * x[k];
+    for (int a = 0; a < m.num_above[k]; ++a) x[m.above[k][a]] -= H(k, m.above[k][a]) * x[k];
   for (int k = 0; k < kFloatDof; ++k) x[k] /= H(k, k);   // D
   for (int n = kFloatDof - 1; n >= 0; --n) {   // L x = z, root first
     const int k = m.leaf_first[n];
-    for (int i = m.coord_parent[k]; i >= 0; i = m.coord_parent[i]) x[k] -= H(k, i) * x[i];
+    for (int a = 0; a < m.num_above[k]; ++a) x[k] -= H(k, m.above[k][a]) * x[m.above[k][a]];
   }
   return x;
 }

@@ -61,6 +61,9 @@ struct FloatingBaseModel {
   // leaf_first lists every coordinate after all the coordinates below it.
   std::array<int, kFloatDof> coord_parent{};
   std::array<int, kFloatDof> leaf_first{};
+  // coord_parent unrolled: the coordinates above i, nearest first (num_above[i] of them).
+  std::array<std::array<int, kFloatDof>, kFloatDof> above{};
+  std::array<int, kFloatDof> num_above{};
   bool in_subtree(int b, int k) const;      // body b is k or below k
 };
 
