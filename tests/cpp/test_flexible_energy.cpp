@@ -3,7 +3,10 @@
 // constant.  Integrated with classical RK4 at a fine step for 10 s.
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+#include <algorithm>
 #include <cstdio>
+#include <random>
 
 #include "coman/core/flexible_joint.hpp"
 #include "test_support.hpp"
@@ -101,3 +104,64 @@ INSTANTIATE_TEST_SUITE_P(Phases, Conservative, ::testing::Values(Phase::DS, Phas
                          [](const auto& info) { return std::string(phase_name(info.param)); });
 
 }  // namespace
+
+// The accelerations satisfy eqs. (1)-(4) themselves: the residuals
+//   M qdd + N qd + C qd + S^T P (S q - theta) - tau_g   and   J thdd + D thd - P (S q - theta) - K_VT V
+// vanish at random states and voltages, with M, C, tau_g from the separate closed forms
+// (not the factor flexible_forward_dynamics solves with).
+class EquationsOfMotion : public ::testing::TestWithParam<Phase> {};
+
+TEST_P(EquationsOfMotion, AccelerationsSatisfyThem) {
+  const FlexibleJointModel& fm = coman::test::stock_models()->model(GetParam());
+  PlanarData d(fm.rigid), ref(fm.rigid);
+  std::mt19937_64 rng(13);
+  double worst_link = 0.0, worst_motor = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const VecN q = coman::test::random_q(fm.rigid, rng), v = coman::test::random_v(fm.nq(), rng);
+    const Vec6 th = fm.S * q + 0.1 * Vec6::Random(), thd = Vec6::Random(), V = 24.0 * Vec6::Random();
+    VecN qdd;
+    Vec6 thdd;
+    flexible_forward_dynamics(fm, d, q, v, th, thd, V, qdd, thdd);
+    const Vec6 spring = fm.P.cwiseProduct(fm.S * q - th);
+    const VecN link = mass_matrix(fm.rigid, ref, q) * qdd + fm.N.cwiseProduct(v) +
+                      coriolis_times_velocity(fm.rigid, ref, q, v) + fm.S.transpose() * spring -
+                      gravity_torque(fm.rigid, ref, q);
+    const Vec6 motor = fm.J.cwiseProduct(thdd) + fm.D.cwiseProduct(thd) - spring - fm.KVT.cwiseProduct(V);
+    worst_link = std::max(worst_link, link.cwiseAbs().maxCoeff() / (1.0 + spring.cwiseAbs().maxCoeff()));
+    worst_motor = std::max(worst_motor, motor.cwiseAbs().maxCoeff() / (1.0 + spring.cwiseAbs().maxCoeff()));
+  }
+  std::printf("[%s] eq. (1)/(3) residual %.2e, eq. (2)/(4) residual %.2e (relative)\n",
+              phase_name(GetParam()), worst_link, worst_motor);
+  EXPECT_LT(worst_link, 1e-10);
+  EXPECT_LT(worst_motor, 1e-10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Phases, EquationsOfMotion, ::testing::Values(Phase::DS, Phase::LSS, Phase::RSS),
+                         [](const auto& i) { return std::string(phase_name(i.param)); });
+
+// SmallLdlt against Eigen's LLT on random SPD matrices of every size up to 6 (3 and 6 take
+// the fixed-count loops, the others the run-time ones); a matrix that is not positive
+// definite is flagged.
+TEST(SmallLdlt, SolvesLikeEigenAndFlagsIndefiniteMatrices) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n = 1; n <= kMaxDof; ++n) {
+    for (int trial = 0; trial < 50; ++trial) {
+      MatN B(n, n);
+      VecN b(n);
+      for (int i = 0; i < n; ++i) {
+        b[i] = u(rng);
+        for (int j = 0; j < n; ++j) B(i, j) = u(rng);
+      }
+      const MatN A = B * B.transpose() + 0.1 * MatN::Identity(n, n);
+      SmallLdlt f;
+      ASSERT_TRUE(f.compute(A).ok());
+      EXPECT_EQ(f.size(), n);
+      const VecN x = f.solve(b), ref = A.llt().solve(b);
+      EXPECT_LT((x - ref).norm(), 1e-10 * (1.0 + ref.norm())) << "n = " << n;
+    }
+    MatN I = MatN::Identity(n, n);
+    I(n - 1, n - 1) = -1.0;
+    EXPECT_FALSE(SmallLdlt().compute(I).ok()) << "n = " << n;
+  }
+}
