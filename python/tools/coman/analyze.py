@@ -69,7 +69,8 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
     """A push on the standing robot: the peak CoM speed it gave (the robot's own CoM
     estimate, differentiated; within 0.3 s of the push's end), the CoP excursion from rest,
     whether the robot fell (the daemon lost the plant and went safe) and, if not, when the
-    CoP settled (last time it was more than 5 mm from rest, from the push's end)."""
+    CoP settled (last time it was more than 5 mm from rest, from the push's end).  The rest
+    CoP (mean valid CoP until 0.1 s before the push) is returned as rest_cop_x."""
     t = run.t - run.t[0]
     cop = np.where(run.cop_valid, run.cop_x, np.nan)
     rest = float(np.nanmean(cop[t < start - 0.1]))
@@ -78,7 +79,8 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
     end = start + duration
     fell = bool(run.status and run.status[-1].fault_flags & FAULT_STALE) or int(run.mode[-1]) == SAFE
     after = (t > end) & (np.abs(cop - rest) > 0.005)
-    return {"peak_com_speed_m_s": float(np.abs(v_com[during]).max()),
+    return {"rest_cop_x": rest,
+            "peak_com_speed_m_s": float(np.abs(v_com[during]).max()),
             "cop_excursion_m": float(np.nanmax(np.abs(cop[t >= start] - rest))),
             "fell": fell,
             "recovery_s": None if fell else (float(t[after].max() - end) if after.any() else 0.0)}

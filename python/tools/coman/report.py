@@ -121,7 +121,7 @@ def write_report(folder: Path, runs: list) -> None:
             if r.get("series", "forces") == "forces":
                 t = lg.t - lg.t[0]
                 cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
-                ax.plot(t, 1e3 * (cop - np.nanmean(cop[t < start - 0.1])), label=f"{r['force_N']:g} N")
+                ax.plot(t, 1e3 * (cop - pm["rest_cop_x"]), label=f"{r['force_N']:g} N")
         ax.set_xlabel("t (s)"); ax.set_ylabel("CoP - rest (mm)"); ax.legend()
         ax.set_title("rear pushes, controller A, contact plant")
         fig.tight_layout(); fig.savefig(figs / "fig5_push_cop.png", dpi=100); plt.close(fig)
@@ -199,9 +199,9 @@ def write_report(folder: Path, runs: list) -> None:
         fig3, ax3 = plt.subplots(figsize=(8, 3.5))
         fig4, ax4 = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
         fig5, ax5 = plt.subplots(figsize=(8, 3.5))
+        trial_logs = {c: logs.read(next(r for r in ws if r["controller"] == c)["log"]) for c in ctrls}
         for c in ctrls:
-            r = next(r for r in ws if r["controller"] == c)
-            lg = logs.read(r["log"])
+            lg = trial_logs[c]
             sel = lg.mode == 3
             t = lg.t[sel] - lg.t[sel][0]
             for k, j in enumerate((5, 4, 3)):   # right leg: ankle, knee, hip
@@ -212,18 +212,19 @@ def write_report(folder: Path, runs: list) -> None:
             if c == ctrls[0]:
                 ax4[0].plot(t, lg.com_x_d[sel], "k:", label="desired")
             ax4[0].plot(t, lg.com_x[sel], label=c)
-        r0 = next(r for r in ws)
-        lg = logs.read(r0["log"]); sel = lg.mode == 3; t = lg.t[sel] - lg.t[sel][0]
-        ax5.plot(t, lg.ft_right[sel, 2], label="fz")
-        ax5.plot(t, lg.ft_right[sel, 0], label="fx")
+        # Fig. 11 and the desired joint paths of Figs. 9/15: the first walk run's trial.
+        c0 = ws[0]["controller"]
+        lg0 = trial_logs[c0]; sel0 = lg0.mode == 3; t0 = lg0.t[sel0] - lg0.t[sel0][0]
+        ax5.plot(t0, lg0.ft_right[sel0, 2], label="fz")
+        ax5.plot(t0, lg0.ft_right[sel0, 0], label="fx")
         ax5.set_xlabel("t (s)"); ax5.set_ylabel("N"); ax5.legend()
-        ax5.set_title(f"Fig. 11: right-foot force/torque sensor, controller {r0['controller']}, {plant} plant")
+        ax5.set_title(f"Fig. 11: right-foot force/torque sensor, controller {c0}, {plant} plant")
         fig5.tight_layout(); fig5.savefig(figs / f"fig11_grf_{plant}.png", dpi=100)
         ax4[0].set_ylabel("X-CoM (m)"); ax4[1].set_ylabel("CoM height (m)"); ax4[1].set_xlabel("t (s)")
         ax4[0].legend(ncol=4); ax4[0].set_title(f"Figs. 10/13: CoM during walking, {plant} plant")
         fig4.tight_layout(); fig4.savefig(figs / f"fig10_com_{plant}.png", dpi=100)
         for k, (j, name) in enumerate(((5, "ankle"), (4, "knee"), (3, "hip"))):
-            axs[k].plot(t, lg.q_d[sel, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
+            axs[k].plot(t0, lg0.q_d[sel0, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
         axs[0].legend(ncol=4); axs[-1].set_xlabel("t (s)")
         fig.suptitle(f"Figs. 9/15: right-leg joint tracking, {plant} plant"); fig.tight_layout()
         fig.savefig(figs / f"fig9_joints_{plant}.png", dpi=100)
