@@ -8,7 +8,11 @@ from pathlib import Path
 from ._core import ConfigError, ModelError, Models, load_config, load_urdf_summary  # noqa: F401
 
 __all__ = ["ConfigError", "ModelError", "Models", "load_config", "load_urdf_summary",
-           "default_config", "load_models"]
+           "default_config", "load_models", "DRIVES"]
+
+# The six sagittal drives in drive order (left ankle, knee, hip, right hip, knee, ankle): the
+# order of every per-drive array, LCM message and file column.
+DRIVES = ("LA", "LK", "LH", "RH", "RK", "RA")
 
 
 def repo_root() -> Path:

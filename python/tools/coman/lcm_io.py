@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ConfigError, lcm_schema, repo_root
+from . import DRIVES, ConfigError, lcm_schema, repo_root
 
-DRIVE_NAMES = ("LA", "LK", "LH", "RH", "RK", "RA")
+DRIVE_NAMES = DRIVES
 
 # config/daemon.yaml lcm.channels key -> message type carried
 CHANNEL_TYPES = {

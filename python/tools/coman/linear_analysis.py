@@ -8,10 +8,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from . import _core
+from . import DRIVES, _core  # noqa: F401  (DRIVES re-exported)
 
 PHASES = ("DS", "LSS", "RSS")
-DRIVES = ("LA", "LK", "LH", "RH", "RK", "RA")
 
 
 def stance(model) -> np.ndarray:

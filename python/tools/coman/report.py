@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analyze, check, gains_io, load_models, logs, paper
+from . import DRIVES, analyze, check, gains_io, load_models, logs, paper
 from .bandwidth import bandwidths
 
 HELP = "write the Markdown/HTML report of an experiment folder (coman experiment ... --out DIR)"
@@ -83,7 +83,7 @@ def write_report(folder: Path, runs: list) -> None:
     bw = bandwidths(models, gains)
     for ctrl, r in bw.items():
         md += [f"## {r['paper_table']}: controller {ctrl} link-side bandwidths (Hz), ours / paper", "",
-               _table(["phase", "LA", "LK", "LH", "RH", "RK", "RA"],
+               _table(["phase", *DRIVES],
                       [[ph] + [f"{o:.2f} / {p:.2f}" for o, p in zip(v["ours"], v["paper"])]
                        for ph, v in r["phases"].items()]), ""]
 

@@ -23,7 +23,7 @@ raise ``OptionsError`` (a ``ValueError``) naming the field.
 """
 from __future__ import annotations
 
-from . import _core, default_config
+from . import DRIVES, _core, default_config
 
 _sim = _core.sim   # a pybind11 submodule: reached by attribute, not by import machinery
 BaselineMotorPd = _sim.BaselineMotorPd
@@ -43,8 +43,6 @@ __all__ = ["make_plant", "default_options", "validate_options", "cop_from_ft", "
            "ReducedPlant", "ContactPlant", "PlantState", "VoltagePolicy", "BaselineMotorPd",
            "ControllerPolicy", "controller_policy",
            "OptionsError", "DRIVES"]
-
-DRIVES = ("LA", "LK", "LH", "RH", "RK", "RA")
 
 
 def make_plant(kind: str = "contact", config=None, damping_variant: str = "", **options) -> Plant:

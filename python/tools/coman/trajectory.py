@@ -23,11 +23,10 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.linalg import solve_discrete_are
 
-from . import load_models
+from . import DRIVES, load_models
 
 HELP = "walking pattern generator (ZMP preview control + planar IK): q..q4 at 1 kHz as CSV"
 
-DRIVES = ("LA", "LK", "LH", "RH", "RK", "RA")
 HEEL, TOE = 0.05, 0.09  # sole contact about the ankle axis (paper section 5.1, Fig. 4)
 FORMAT_VERSION = 1
 

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from . import _core, gains_io, load_models, paper
+from . import DRIVES, _core, gains_io, load_models, paper
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -52,7 +52,7 @@ def _points(args, model):
                 lines = [l for l in f if not l.startswith("#")]
             head = lines[0].strip().split(",") if lines else []
             if "q_LA" in head:          # a coman trajectory file
-                cols = [head.index(f"q_{d}") for d in ("LA", "LK", "LH", "RH", "RK", "RA")]
+                cols = [head.index(f"q_{d}") for d in DRIVES]
                 ph = head.index("phase")
                 recs = [l.strip().split(",") for l in lines[1:] if l.strip()]
                 rows = np.array([[float(r[c]) for c in cols] for r in recs if r[ph] == model.name])
@@ -146,6 +146,6 @@ def _print(r):
         print(f"  max Re(eig) {p['max_real_eig']:.4g} 1/s ({'stable' if p['stable'] else 'UNSTABLE'})"
               f"   lambda_min(gamma_LQR) {p['lambda_min_gamma_lqr']:.4g}"
               f"   0.3 rad step peak |V| {p['step_peak_voltage']:.1f} V")
-        print("  bandwidth Hz  " + " ".join(f"{d:>5}" for d in ("LA", "LK", "LH", "RH", "RK", "RA")))
+        print("  bandwidth Hz  " + " ".join(f"{d:>5}" for d in DRIVES))
         print("    ours        " + " ".join(f"{x:5.2f}" for x in p["bandwidth_hz"]))
         print("    Table 7     " + " ".join(f"{x:5.2f}" for x in p["paper_bandwidth_hz"]))
