@@ -10,10 +10,11 @@ import sys
 import numpy as np
 
 from . import logs
+from .msgs import controller_status_t, operator_command_t
 
 HELP = "metrics of coman_daemon runs from their LCM logs (Tables 9 and 10 quantities)"
 JOINTS = {"ankle": (0, 5), "knee": (1, 4), "hip": (2, 3)}   # drive indices LA LK LH RH RK RA
-WALK = 3
+WALK = operator_command_t.MODE_WALK
 
 
 def metrics(run: logs.RunLog) -> dict:
@@ -61,8 +62,9 @@ def metrics(run: logs.RunLog) -> dict:
     return out
 
 
-SAFE = 4
-FAULT_STALE = 2   # the plant stopped sending: on the simulated robot, a reported fall
+SAFE = operator_command_t.MODE_SAFE
+# the plant stopped sending: on the simulated robot, a reported fall
+FAULT_STALE = controller_status_t.FAULT_SENSOR_STALE
 
 
 def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:

@@ -202,7 +202,7 @@ def write_report(folder: Path, runs: list) -> None:
         trial_logs = {c: logs.read(next(r for r in ws if r["controller"] == c)["log"]) for c in ctrls}
         for c in ctrls:
             lg = trial_logs[c]
-            sel = lg.mode == 3
+            sel = lg.mode == analyze.WALK
             t = lg.t[sel] - lg.t[sel][0]
             for k, j in enumerate((5, 4, 3)):   # right leg: ankle, knee, hip
                 axs[k].plot(t, lg.q[sel, j], label=f"{c}")
@@ -214,7 +214,7 @@ def write_report(folder: Path, runs: list) -> None:
             ax4[0].plot(t, lg.com_x[sel], label=c)
         # Fig. 11 and the desired joint paths of Figs. 9/15: the first walk run's trial.
         c0 = ws[0]["controller"]
-        lg0 = trial_logs[c0]; sel0 = lg0.mode == 3; t0 = lg0.t[sel0] - lg0.t[sel0][0]
+        lg0 = trial_logs[c0]; sel0 = lg0.mode == analyze.WALK; t0 = lg0.t[sel0] - lg0.t[sel0][0]
         ax5.plot(t0, lg0.ft_right[sel0, 2], label="fz")
         ax5.plot(t0, lg0.ft_right[sel0, 0], label="fx")
         ax5.set_xlabel("t (s)"); ax5.set_ylabel("N"); ax5.legend()
