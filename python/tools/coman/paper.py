@@ -27,3 +27,15 @@ TABLE8_PD = {"DS": [1.57, 1.53, 3.41, 3.41, 1.53, 1.57],
              "LSS": [1.27, 1.36, 1.61, 1.69, 2.09, 2.38]}
 BANDWIDTH_TABLES = {"A": ("Table 6", TABLE6_PDD), "B": ("Table 7", TABLE7_PPDD),
                     "C": ("Table 8", TABLE8_PD)}
+
+# Walking on the robot (sec. 6.2).  Table 9: average joint tracking error, rad.
+TABLE9 = {"A": {"ankle": 0.0634, "knee": 0.0488, "hip": 0.0341},
+          "B": {"ankle": 0.0509, "knee": 0.0414, "hip": 0.0311},
+          "C": {"ankle": 0.0867, "knee": 0.0594, "hip": 0.0353}}
+# Table 10: X-CoM tracking error, mm (mean, final) and mm/s (gradient).
+TABLE10 = {"A": {"mean": 33.0, "final": 57.2, "gradient": 5.7},
+           "B": {"mean": 26.6, "final": 40.3, "gradient": 4.0},
+           "C": {"mean": 53.1, "final": 79.4, "gradient": 7.9}}
+# Improvement of B's joint error over A and over C, percent (from Table 9).
+B_IMPROVEMENT_PCT = {"A": {"ankle": 20, "knee": 15, "hip": 9},
+                     "C": {"ankle": 41, "knee": 30, "hip": 12}}

@@ -16,13 +16,6 @@ from .bandwidth import bandwidths
 
 HELP = "write the Markdown/HTML report of an experiment folder (coman experiment ... --out DIR)"
 
-TABLE9 = {"A": {"ankle": 0.0634, "knee": 0.0488, "hip": 0.0341},
-          "B": {"ankle": 0.0509, "knee": 0.0414, "hip": 0.0311},
-          "C": {"ankle": 0.0867, "knee": 0.0594, "hip": 0.0353}}
-TABLE10 = {"A": {"mean": 33.0, "final": 57.2, "gradient": 5.7},
-           "B": {"mean": 26.6, "final": 40.3, "gradient": 4.0},
-           "C": {"mean": 53.1, "final": 79.4, "gradient": 7.9}}
-
 
 def add_arguments(p):
     p.add_argument("folder", help="an experiment folder holding runs.json and logs/")
@@ -157,19 +150,19 @@ def write_report(folder: Path, runs: list) -> None:
         md += [f"## Walking on the {plant} plant ({ws[0].get('preset', '?')} trajectory, "
                f"{agg[ctrls[0]]['n']} trials per controller, seeded sensor noise)", "",
                "### Table 9: average joint tracking error (rad), ours / paper", "",
-               _table(["joint"] + ctrls, [[j] + [f"{agg[c]['joint'][j]:.4f} / {TABLE9[c][j]:.4f}" for c in ctrls]
+               _table(["joint"] + ctrls, [[j] + [f"{agg[c]['joint'][j]:.4f} / {paper.TABLE9[c][j]:.4f}" for c in ctrls]
                                           for j in ("ankle", "knee", "hip")]), "",
                "### Table 10: X-CoM tracking error (mm), ours / paper", "",
                _table(["", *ctrls], [
-                   ["mean"] + [f"{agg[c]['xcom']['mean']:.1f} / {TABLE10[c]['mean']}" for c in ctrls],
-                   ["final"] + [f"{agg[c]['xcom']['final']:.1f} / {TABLE10[c]['final']}" for c in ctrls],
-                   ["gradient (mm/s)"] + [f"{agg[c]['xcom']['gradient_mm_per_s']:.2f} / {TABLE10[c]['gradient']}" for c in ctrls],
+                   ["mean"] + [f"{agg[c]['xcom']['mean']:.1f} / {paper.TABLE10[c]['mean']}" for c in ctrls],
+                   ["final"] + [f"{agg[c]['xcom']['final']:.1f} / {paper.TABLE10[c]['final']}" for c in ctrls],
+                   ["gradient (mm/s)"] + [f"{agg[c]['xcom']['gradient_mm_per_s']:.2f} / {paper.TABLE10[c]['gradient']}" for c in ctrls],
                    ["final / travel (%)"] + [f"{agg[c]['xcom']['final_over_travel_pct']:.2f}" for c in ctrls]]), ""]
         if "B" in agg:
             rows = []
             for j in ("ankle", "knee", "hip"):
                 row = [j]
-                for other, ref in (("A", {"ankle": 20, "knee": 15, "hip": 9}), ("C", {"ankle": 41, "knee": 30, "hip": 12})):
+                for other, ref in paper.B_IMPROVEMENT_PCT.items():
                     if other in agg:
                         row.append(f"{_pct(agg['B']['joint'][j], agg[other]['joint'][j]):.1f} % / {ref[j]} %")
                 rows.append(row)
