@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from . import DRIVES, _core, gains_io, load_models, paper
+from . import DRIVES, _core, gains_io, load_models, paper, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -48,14 +48,11 @@ def _points(args, model):
         if path.endswith(".npy"):
             rows = np.atleast_2d(np.load(path))
         else:
-            with open(path) as f:
-                lines = [l for l in f if not l.startswith("#")]
-            head = lines[0].strip().split(",") if lines else []
-            if "q_LA" in head:          # a coman trajectory file
-                cols = [head.index(f"q_{d}") for d in DRIVES]
-                ph = head.index("phase")
-                recs = [l.strip().split(",") for l in lines[1:] if l.strip()]
-                rows = np.array([[float(r[c]) for c in cols] for r in recs if r[ph] == model.name])
+            cols, phase, num = trajectory.read_csv(path)
+            if "q_LA" in cols:          # a coman trajectory file
+                num_cols = [c for c in cols if c != "phase"]   # read_csv drops the phase column
+                ix = [num_cols.index(f"q_{d}") for d in DRIVES]
+                rows = num[phase == model.name][:, ix] if len(phase) else np.empty((0, 6))
                 if rows.size == 0:
                     raise ValueError(f"no rows in phase {model.name}")
             else:
@@ -77,9 +74,16 @@ def run(args) -> int:
     report = {"weights": str(weights), "method": args.method, "phases": {}}
     new = {p: dict(base[p]) for p in ("DS", "LSS", "RSS")}
     ok = True
+    point_cache = {}
+
+    def points(phase):       # each phase's linearisation points, computed on first use
+        if phase not in point_cache:
+            point_cache[phase] = _points(args, models.model(phase))
+        return point_cache[phase]
+
     for phase in ("DS", "RSS"):
         m = models.model(phase)
-        pts = _points(args, m)
+        pts = points(phase)
         try:
             if args.fit_table7:
                 target = np.array(paper.TABLE7_PPDD[phase])
@@ -104,7 +108,7 @@ def run(args) -> int:
     for phase in ("DS", "RSS", "LSS"):
         m = models.model(phase)
         g = new[phase]["B"]
-        worst = max(max_real_eig(_core.closed_loop(m, "B", g, q)[0]) for q in _points(args, m))
+        worst = max(max_real_eig(_core.closed_loop(m, "B", g, q)[0]) for q in points(phase))
         gl = float(_core.gamma_lqr(m, g).min())
         bw = to_drive_order(m, link_bandwidths_hz(m, "B", g))
         vpk = float(step_peak_voltage(m, "B", g).max())
