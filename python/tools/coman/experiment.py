@@ -25,7 +25,6 @@ from . import analyze, logs
 from .daemon_proc import daemon_binary
 
 HELP = "run the paper's experiments (step, push, walk, all) through coman_daemon on the simulator"
-MASS = 17.28
 # Fig. 2: 0.3 rad on every joint; ankle and hip negative so the robot crouches forward with
 # its trunk pitched 0.3 rad rather than folding backwards (docs/experiments.md).
 STEP = [-0.3, 0.3, -0.3, -0.3, 0.3, -0.3]
@@ -67,7 +66,7 @@ def _parallel(jobs, n_workers, label):
     return results
 
 
-def run_step(out: Path, jobs: int):
+def run_step(out: Path):
     log = out / "logs" / "step_A_reduced.lcmlog"
     _daemon(["--plant", "reduced", "--controller", "A", "--mode", "balance", "--setpoint",
              ",".join(map(str, STEP)), "--duration", "4"], log)
@@ -144,7 +143,7 @@ def run(args) -> int:
     try:
         if args.which in ("step", "all"):
             print("step: 0.3 rad set-point steps, double support, controller A", flush=True)
-            runs += run_step(out, args.jobs)
+            runs += run_step(out)
         if args.which in ("push", "all"):
             print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant) and "
                   f"shoves for CoM speeds {PUSH_SPEEDS} m/s (both plants), controller A", flush=True)

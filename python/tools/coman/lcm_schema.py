@@ -56,10 +56,6 @@ class Struct:
                     out.setdefault(d, []).append(f.name)
         return out
 
-    def constants_with_prefix(self, prefix) -> dict:
-        """value -> name without the prefix, e.g. MODE_HOLD = 1 -> {1: 'HOLD'}."""
-        return {v: k[len(prefix):] for k, (_, v) in self.constants.items() if k.startswith(prefix)}
-
 
 class SchemaError(ValueError):
     pass
