@@ -38,14 +38,14 @@ def metrics(run: logs.RunLog) -> dict:
                       "peak_V": float(np.abs(run.volts).max()),
                       "saturated_fraction": float(run.saturated.any(axis=1).mean())}
     switches = np.nonzero(np.diff(run.phase) != 0)[0] + 1
+    # what reached the motors at the switch tick (after the bumpless transfer)
+    applied = [float(np.abs(run.volts[i] - run.volts[i - 1]).max()) for i in switches]
     out["switches"] = {"count": int(len(switches)), "times_s": run.t[switches].tolist(),
                        "sequence": [int(run.phase[0])] + [int(run.phase[i]) for i in switches],
                        "max_voltage_jump_V": float(run.jump.max()) if len(run.jump) else 0.0,
                        "jumps_V": run.jump[switches].tolist(),
-                       # what reached the motors at the switch tick (after the bumpless transfer)
-                       "applied_jumps_V": [float(np.abs(run.volts[i] - run.volts[i - 1]).max()) for i in switches],
-                       "max_applied_jump_V": float(max((np.abs(run.volts[i] - run.volts[i - 1]).max()
-                                                        for i in switches), default=0.0))}
+                       "applied_jumps_V": applied,
+                       "max_applied_jump_V": max(applied, default=0.0)}
     # CoP against the polygon of the support sole(s): heel -0.05, toe +0.09 about the ankle.
     valid = run.cop_valid & sel
     rel = run.cop_x[valid] - run.support_sole_x[valid]
