@@ -40,6 +40,15 @@ class RunLog:
     channels: dict = field(default_factory=dict) # channel -> event count
 
 
+def _first_index(a: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Index of the first occurrence in ``a`` of each of ``values`` (all present in ``a``).
+    A non-increasing ``a`` (repeated or out-of-order seqs) is searched through a stable sort."""
+    if np.all(np.diff(a) > 0):
+        return np.searchsorted(a, values)
+    order = np.argsort(a, kind="stable")
+    return order[np.searchsorted(a[order], values)]
+
+
 def read(path, required=REQUIRED) -> RunLog:
     """Reads a daemon log (parsing and decoding in C++: `coman._core.read_daemon_log`)."""
     from . import _core
@@ -60,9 +69,7 @@ def read(path, required=REQUIRED) -> RunLog:
     seqs = np.intersect1d(np.intersect1d(d["state_seq"], d["volt_seq"]), d["walk_seq"])
     if seqs.size == 0:
         raise LogError(f"{p}: no tick has state, command and walk records together")
-    ix = lambda key: np.searchsorted(d[key], seqs) if np.all(np.diff(d[key]) > 0) else \
-        np.array([np.nonzero(d[key] == s)[0][0] for s in seqs])
-    s_i, v_i, w_i = ix("state_seq"), ix("volt_seq"), ix("walk_seq")
+    s_i, v_i, w_i = (_first_index(d[k], seqs) for k in ("state_seq", "volt_seq", "walk_seq"))
     w = lambda k: d[k][w_i]
     ft_l = np.full((len(seqs), 6), np.nan)
     ft_r = np.full((len(seqs), 6), np.nan)
