@@ -46,9 +46,8 @@ def bode_plot(models, gains, path):
         for ctrl, style in (("A", "-"), ("B", "--"), ("C", ":")):
             H = frequency_response(m, ctrl, gains[phase][ctrl], f)
             for i in range(m.dof):
-                lab = f"{ctrl} {m.joint_labels[i]}" if col == 0 or phase != "DS" else None
-                axes[0, col].semilogx(f, 20 * np.log10(np.abs(H[i])), style, lw=1,
-                                      label=f"{ctrl} q{i}" if lab else None)
+                lab = f"{ctrl} {m.joint_labels[i]}" if col == 0 else None   # legend: first column only
+                axes[0, col].semilogx(f, 20 * np.log10(np.abs(H[i])), style, lw=1, label=lab)
                 axes[1, col].semilogx(f, np.degrees(np.unwrap(np.angle(H[i]))), style, lw=1)
         axes[0, col].axhline(-3, color="k", lw=0.5)
         axes[0, col].set_title(f"{phase}: q_d,i -> q_i")

@@ -249,8 +249,11 @@ def write_report(folder: Path, runs: list) -> None:
            "against our alpha, so B's margin over A is not built into the gains as in the paper.",
            "- X-CoM is computed from the link positions relative to the planned footholds, as the "
            "paper's Fig. 10 is; foot slip on the contact plant is therefore not in it.",
-           "- Walking uses the contact plant: the reduced plant's DS model keeps the feet together and "
-           "cannot represent the double-support phases between steps (docs/experiments.md).", ""]
+           "- Walking runs on both plants (`--plants`, default reduced and contact; a section each "
+           "above). The reduced plant's DS model keeps the feet together: between steps it carries "
+           "the swing leg's angles as offsets frozen through DS, with the dynamics of equal legs "
+           "(docs/sim.md); the contact plant has two feet on compliant contacts "
+           "(docs/experiments.md).", ""]
     text = "\n".join(md)
     (folder / "report.md").write_text(text)
     (folder / "report.html").write_text(_html(text))
