@@ -68,7 +68,8 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
                                                           tracking_, sat);
   ctrl_type_ = cfg.controller == "B" ? ControllerType::B
                : cfg.controller == "C" ? ControllerType::C : ControllerType::A;
-  phase_ = cfg.initial_phase == "LSS" ? Phase::LSS : cfg.initial_phase == "RSS" ? Phase::RSS : Phase::DS;
+  phase_ = Phase::DS;
+  parse_phase(cfg.initial_phase, phase_);   // validated by the config loader
   // Joint limits in drive order: the LSS model's order is the drive order.
   safety_.lower = models_->lss.rigid.lower;
   safety_.upper = models_->lss.rigid.upper;
@@ -77,13 +78,19 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   safety_.voltage = cfg.voltage;
   safety_.slew = cfg.slew_v_per_tick;
   status_every_ = std::max<std::int64_t>(1, std::llround(cfg.rate_hz / cfg.status_rate_hz));
+  dt_ = 1.0 / cfg.rate_hz;
+  period_us_ = 1e6 / cfg.rate_hz;
+  bump_decay_ = std::exp(-1.0 / (0.05 * cfg.rate_hz));
+  cop_speed_alpha_ = std::min(1.0, dt_ / 0.02);
+  cop_speed_decay_ = std::exp(-dt_ / 0.5);
+  switch_on_schedule_ = cfg.switch_on == "schedule";
   for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
     data_[static_cast<int>(p)] = std::make_unique<PlanarData>(models_->model(p).rigid);
   condition_.alpha_cop = cfg.alpha_cop;
   weight_ = models_->lss.rigid.total_mass * models_->lss.rigid.gravity;
 }
 
-void ControlLoop::estimate_cop(double dt) {
+void ControlLoop::estimate_cop() {
   // The CoP uses the phase model: in double support both sensors at the DS model's common
   // foot, as the paper's DS model (feet together) assumes and the reduced plant reports.
   const FlexibleJointModel& fm = models_->model(phase_);
@@ -93,11 +100,11 @@ void ControlLoop::estimate_cop(double dt) {
   if (!cop_.valid) return;
   // CoP speed: first-order filtered derivative (20 ms), bound = decaying max over ~0.5 s.
   if (std::isfinite(cop_prev_)) {
-    const double v = (cop_.x - cop_prev_) / dt;
-    v_cop_ += (v - v_cop_) * std::min(1.0, dt / 0.02);
+    const double v = (cop_.x - cop_prev_) / dt_;
+    v_cop_ += (v - v_cop_) * cop_speed_alpha_;
   }
   cop_prev_ = cop_.x;
-  v_cop_max_ = std::max(std::abs(v_cop_), v_cop_max_ * std::exp(-dt / 0.5));
+  v_cop_max_ = std::max(std::abs(v_cop_), v_cop_max_ * cop_speed_decay_);
   // eq. (24): distance to the polygon edge.  In single support the support foot (model
   // origin at its sole); in double support the feet as the model has them (together).
   eps_ = SwitchingCondition::edge_distance(cop_.x, foot_.heel, foot_.toe);
@@ -142,7 +149,7 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
     const PhaseSwitch& sw = sws[pending_switch_];
     if (t >= sw.t_d - cfg_.early_window) {
       bool go = false;
-      if (cfg_.switch_on == "schedule") {
+      if (switch_on_schedule_) {
         go = t >= sw.t_d;
       } else {
         // DS -> SS when the foot that lifts is unloaded; SS -> DS when the swing foot loads.
@@ -186,7 +193,6 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
   }
   mode_ = m;
   remote_ = remote;
-  mode_since_us_ = now_us;
   last_command_us_ = now_us;
   if (m != Mode::Hold) watchdog_hold_ = false;
 }
@@ -263,10 +269,7 @@ void ControlLoop::tick(std::int64_t now_us) {
   if (rs & (hal::kReadNonFinite | hal::kReadOutOfRange)) faults_ |= kFaultSensorNonFinite;
   if (rs & (hal::kReadStale | hal::kReadNoData)) faults_ |= kFaultSensorStale;
   const bool sensor_bad = rs & (hal::kReadNonFinite | hal::kReadOutOfRange | hal::kReadStale | hal::kReadNoData);
-  if (sensor_bad && mode_ != Mode::Estop && mode_ != Mode::Idle) {
-    mode_ = Mode::Safe;
-    mode_since_us_ = now_us;
-  }
+  if (sensor_bad && mode_ != Mode::Estop && mode_ != Mode::Idle) mode_ = Mode::Safe;
   // Command watchdog for modes the operator drives over LCM.
   const double silent = 1e-6 * static_cast<double>(now_us - last_command_us_);
   if (remote_ && (mode_ == Mode::Balance || mode_ == Mode::Walk) && silent > cfg_.command_timeout) {
@@ -276,11 +279,10 @@ void ControlLoop::tick(std::int64_t now_us) {
     faults_ |= kFaultWatchdog;
   } else if (watchdog_hold_ && mode_ == Mode::Hold && silent > cfg_.command_timeout + cfg_.damp_after) {
     mode_ = Mode::Damp;
-    mode_since_us_ = now_us;
     watchdog_hold_ = false;
   }
 
-  estimate_cop(1.0 / cfg_.rate_hz);
+  estimate_cop();
   Vec6 desired = Vec6::Zero();
   if (shutdown_) {
     desired.setZero();
@@ -312,7 +314,7 @@ void ControlLoop::tick(std::int64_t now_us) {
         active().compute(frame_, r, out_);
         if (out_.fault != kFaultNone) faults_ |= kFaultController;
         desired = out_.volts + bump_;
-        bump_ *= std::exp(-1.0 / (0.05 * cfg_.rate_hz));
+        bump_ *= bump_decay_;
         break;
       }
     }
@@ -364,7 +366,7 @@ void ControlLoop::tick(std::int64_t now_us) {
 
 void ControlLoop::record_timing(double period_us, double compute_us, bool missed) {
   stats_.period.add(period_us);
-  stats_.jitter.add(std::abs(period_us - 1e6 / cfg_.rate_hz));
+  stats_.jitter.add(std::abs(period_us - period_us_));
   stats_.compute.add(compute_us);
   ++stats_.ticks;
   if (missed) ++stats_.misses;

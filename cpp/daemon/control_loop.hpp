@@ -73,7 +73,7 @@ class ControlLoop {
     return *controllers_[static_cast<int>(phase_)][static_cast<int>(ctrl_type_)];
   }
   void publish_status(std::int64_t now_us);
-  void estimate_cop(double dt);
+  void estimate_cop();
   JointReference walk_reference(std::int64_t now_us);
   void switch_phase(Phase to, double t, double t_d, const JointReference& r);
 
@@ -93,7 +93,6 @@ class ControlLoop {
   bool shutdown_ = false;
   bool have_frame_ = false;        // a sensor frame has arrived (robot HAL start-up)
   std::int64_t last_command_us_ = 0;
-  std::int64_t mode_since_us_ = 0;
   std::int32_t faults_ = 0;        // latched until CMD_RESET (except joint limit: live)
   Vec6 hold_q_ = Vec6::Zero(), balance_q_ = Vec6::Zero();
   JointReference stream_ref_;
@@ -104,6 +103,12 @@ class ControlLoop {
   ControlOutput out_;
   LoopStats stats_;
   std::int64_t tick_ = 0, status_every_ = 20, status_seq_ = 0;
+  // Per-tick constants of the rate (computed once in the constructor).
+  double dt_ = 1e-3, period_us_ = 1e3;
+  double bump_decay_ = 1.0;       // bumpless-transfer offset: 50 ms time constant
+  double cop_speed_alpha_ = 1.0;  // CoP speed filter: 20 ms
+  double cop_speed_decay_ = 1.0;  // CoP speed bound: decays over 0.5 s
+  bool switch_on_schedule_ = true;
 
   // Walking.
   const Trajectory* traj_ = nullptr;

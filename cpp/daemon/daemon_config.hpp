@@ -45,7 +45,6 @@ struct DaemonConfig {
   // Command line only.
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM
   std::string trajectory;          // trajectory file for walk mode
-  double setpoint_offset = 0.0;    // not used yet
 };
 
 // Throws std::runtime_error "FILE: KEY: what was expected".

@@ -15,8 +15,31 @@
 #include "coman/operator_command_t.hpp"
 #include "coman/voltage_command_t.hpp"
 #include "coman/walk_state_t.hpp"
+#include "coman/core/gains.hpp"
 
 namespace coman::daemon {
+
+// The loop's enums are the wire values (messages.hpp): keep them equal to the LCM constants.
+static_assert(operator_command_t::CMD_HEARTBEAT == static_cast<int>(kCmdHeartbeat) && operator_command_t::CMD_SET_MODE == static_cast<int>(kCmdSetMode) &&
+              operator_command_t::CMD_SET_SETPOINT == static_cast<int>(kCmdSetSetpoint) &&
+              operator_command_t::CMD_SET_CONTROLLER == static_cast<int>(kCmdSetController) &&
+              operator_command_t::CMD_ESTOP == static_cast<int>(kCmdEstop) && operator_command_t::CMD_RESET == static_cast<int>(kCmdReset));
+static_assert(operator_command_t::MODE_IDLE == static_cast<int>(Mode::Idle) &&
+              operator_command_t::MODE_HOLD == static_cast<int>(Mode::Hold) &&
+              operator_command_t::MODE_BALANCE == static_cast<int>(Mode::Balance) &&
+              operator_command_t::MODE_WALK == static_cast<int>(Mode::Walk) &&
+              operator_command_t::MODE_SAFE == static_cast<int>(Mode::Safe) &&
+              operator_command_t::MODE_ESTOP == static_cast<int>(Mode::Estop) &&
+              operator_command_t::MODE_DAMP == static_cast<int>(Mode::Damp));
+static_assert(controller_status_t::FAULT_SENSOR_NONFINITE == static_cast<int>(kFaultSensorNonFinite) &&
+              controller_status_t::FAULT_SENSOR_STALE == static_cast<int>(kFaultSensorStale) &&
+              controller_status_t::FAULT_JOINT_LIMIT == static_cast<int>(kFaultJointLimit) &&
+              controller_status_t::FAULT_WATCHDOG == static_cast<int>(kFaultWatchdog) &&
+              controller_status_t::FAULT_ESTOP == static_cast<int>(kFaultEstop) &&
+              controller_status_t::FAULT_HAL_WRITE == static_cast<int>(kFaultHalWrite) &&
+              controller_status_t::FAULT_CONTROLLER == static_cast<int>(kFaultController) &&
+              controller_status_t::FAULT_FALL == static_cast<int>(kFaultFall) &&
+              controller_status_t::FAULT_SWITCH_CONDITION == static_cast<int>(kFaultSwitchCondition));
 
 namespace {
 
@@ -34,21 +57,16 @@ bool finite(const double* x, int n) {
 Vec6 vec6(const double* x) { return Vec6(Eigen::Map<const Vec6>(x)); }
 Vec6 vec6(const std::vector<double>& x) { return Vec6(Eigen::Map<const Vec6>(x.data())); }
 
-const char* kJointNames[6] = {"LA", "LK", "LH", "RH", "RK", "RA"};
-
 // Gains validation (shapes are fixed by the type): what a gains file would be checked for.
 std::string check_gains(const gains_update_t& g) {
   if (g.phase < 0 || g.phase > 2) return "phase must be 0 (DS), 1 (LSS) or 2 (RSS)";
   if (g.controller < 0 || g.controller > 2) return "controller must be 0 (A), 1 (B) or 2 (C)";
-  if (!finite(g.K_m1, 6) || !finite(g.K_m2, 6) || !finite(g.K_j1, 6) || !finite(g.K_j2, 6))
-    return "gains must be finite";
-  for (int i = 0; i < 6; ++i) {
-    if (!(g.K_m1[i] > 0)) return "K_m1 must be > 0 (positive definite)";
-    if (!(g.K_m2[i] > 0)) return "K_m2 must be > 0 (positive definite)";
-    if (g.controller != 1 && g.K_j1[i] != 0.0) return "K_j1 must be 0 for controllers A and C";
-    if (g.controller == 2 && g.K_j2[i] != 0.0) return "K_j2 must be 0 for controller C";
-  }
-  return "";
+  PhaseGains p;
+  p.K_m1 = vec6(g.K_m1);
+  p.K_m2 = vec6(g.K_m2);
+  p.K_j1 = vec6(g.K_j1);
+  p.K_j2 = vec6(g.K_j2);
+  return check_phase_gains(static_cast<ControllerType>(g.controller), p);
 }
 
 }  // namespace
@@ -88,8 +106,8 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
   const Channels& c = cfg_.channels;
   if (ch == c.op) {
     operator_command_t m;
-    if (!decode(rb, m) || !finite(m.setpoint, 6) || m.command < 0 || m.command > 5 ||
-        (m.command == kCmdSetMode && (m.mode < 0 || m.mode > 6)) ||
+    if (!decode(rb, m) || !finite(m.setpoint, 6) || m.command < kCmdHeartbeat || m.command > kCmdReset ||
+        (m.command == kCmdSetMode && (m.mode < 0 || m.mode > static_cast<int>(Mode::Damp))) ||
         (m.command == kCmdSetController && (m.controller < 0 || m.controller > 2)))
       return reject();
     if (m.command == kCmdSetSetpoint) {
@@ -183,7 +201,7 @@ int IoThread::drain() {
   TickRecord t;
   joint_state_t js;
   js.num_joints = 6;
-  js.joint_name.assign(kJointNames, kJointNames + 6);
+  js.joint_name.assign(kDriveNames, kDriveNames + kNumDrives);
   js.q.resize(6);
   js.qdot.resize(6);
   js.theta.resize(6);

@@ -1,5 +1,5 @@
 // Timing statistics of the loop over a status interval: fixed histograms (1 us bins up
-// to 20 ms, one overflow bin), so recording and the percentiles allocate nothing.
+// to 20 ms, an overflow count), so recording and the percentiles allocate nothing.
 #pragma once
 
 #include <algorithm>
@@ -11,12 +11,16 @@ namespace coman::daemon {
 
 class Histogram {
  public:
-  static constexpr int kBins = 20000;   // 1 us each
+  static constexpr int kBins = 20000;   // 1 us each, then one overflow bin
   void add(double us) {
-    const int b = std::clamp(static_cast<int>(us), 0, kBins);
-    ++bins_[b];
     ++n_;
     max_ = std::max(max_, us);
+    const int b = std::clamp(static_cast<int>(us), 0, kBins);
+    if (b == kBins) {   // kept out of the used range: one stall must not widen every scan
+      ++overflow_;
+      return;
+    }
+    ++bins_[b];
     lo_ = std::min(lo_, b);
     hi_ = std::max(hi_, b);
   }
@@ -29,6 +33,7 @@ class Histogram {
       acc += bins_[b];
       if (acc >= target) return std::min(static_cast<double>(b + 1), max_);
     }
+    if (overflow_ > 0 && acc + overflow_ >= target) return std::min(static_cast<double>(kBins + 1), max_);
     return max_;
   }
   double max() const { return max_; }
@@ -37,18 +42,19 @@ class Histogram {
   // sit in a few hundred bins, and clearing all 80 kB at every status period was a
   // multi-microsecond stall of the loop.
   void clear() {
-    if (n_ > 0) std::fill(bins_.begin() + lo_, bins_.begin() + hi_ + 1, 0);
+    if (hi_ >= lo_) std::fill(bins_.begin() + lo_, bins_.begin() + hi_ + 1, 0);
     n_ = 0;
+    overflow_ = 0;
     max_ = 0.0;
-    lo_ = kBins + 1;
+    lo_ = kBins;
     hi_ = -1;
   }
 
  private:
-  std::array<std::int32_t, kBins + 1> bins_{};
-  std::int64_t n_ = 0;
+  std::array<std::int32_t, kBins> bins_{};
+  std::int64_t n_ = 0, overflow_ = 0;
   double max_ = 0.0;
-  int lo_ = kBins + 1, hi_ = -1;   // range of the bins used since the last clear
+  int lo_ = kBins, hi_ = -1;   // range of the regular bins used since the last clear
 };
 
 struct LoopStats {

@@ -1,9 +1,10 @@
 // coman_daemon: the real-time control loop of the COMAN sagittal controllers.
 //
 //   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
-//                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--mode idle|hold|balance]
-//                [--setpoint q1,..,q6] [--duration S] [--log FILE] [--lcm-url URL]
-//                [--require-rt] [--print-config]
+//                [--realtime on|off] [--rate HZ] [--controller A|B|C]
+//                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
+//                [--trajectory FILE] [--switch-on schedule|forces] [--push M,T0,DT[,DX,DZ]]
+//                [--sensor-noise SEED] [--log FILE] [--lcm-url URL] [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
@@ -47,7 +48,7 @@ const char* kHelp =
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
     "  --rate HZ            control rate, 100..5000\n"
     "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
-    "  --mode M             initial mode: idle, hold, balance\n"
+    "  --mode M             initial mode: idle, hold, balance, walk\n"
     "  --setpoint a,b,c,d,e,f   balance set-point, rad, drive order LA LK LH RH RK RA\n"
     "  --duration S         run S seconds of loop time, then shut down cleanly\n"
     "  --trajectory FILE    walking trajectory (coman trajectory) played in walk mode\n"
@@ -198,7 +199,7 @@ int main(int argc, char** argv) {
       auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
                                    models, po);
       sim::InitialState s0;
-      s0.phase = cfg.initial_phase == "LSS" ? Phase::LSS : cfg.initial_phase == "RSS" ? Phase::RSS : Phase::DS;
+      parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
       // Walking from the command line: the simulated robot starts at rest in the
       // trajectory's first posture (the robot itself would be brought there in hold).
       if (cfg.initial_mode == "walk" && !trajectory.empty()) s0.q = trajectory.at(0.0).ref.q;

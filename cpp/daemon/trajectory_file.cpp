@@ -5,11 +5,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "coman/core/sensor_frame.hpp"
+
 namespace coman::daemon {
 
 namespace {
 const char* kCols[] = {"t", "phase"};
-const char* kDrive[] = {"LA", "LK", "LH", "RH", "RK", "RA"};
 }  // namespace
 
 Trajectory Trajectory::load(const std::string& path) {
@@ -33,7 +34,7 @@ Trajectory Trajectory::load(const std::string& path) {
   }
   std::vector<std::string> want = {kCols[0], kCols[1]};
   for (const char* pre : {"q_", "qd_", "qdd_", "q3_", "q4_"})
-    for (const char* d : kDrive) want.push_back(std::string(pre) + d);
+    for (const char* d : kDriveNames) want.push_back(std::string(pre) + d);
   for (const char* c : {"com_x", "com_z", "zmp_x", "left_sole_x", "right_sole_x"}) want.push_back(c);
   if (header.size() < want.size()) fail("header: expected at least the columns t,phase,q_LA..q4_RA,com_x,com_z,zmp_x,left_sole_x,right_sole_x");
   for (std::size_t i = 0; i < want.size(); ++i)
@@ -55,10 +56,7 @@ Trajectory Trajectory::load(const std::string& path) {
       return x;
     };
     s.t = num(0);
-    if (f[1] == "DS") s.phase = Phase::DS;
-    else if (f[1] == "LSS") s.phase = Phase::LSS;
-    else if (f[1] == "RSS") s.phase = Phase::RSS;
-    else fail("column 'phase': expected DS, LSS or RSS, got '" + f[1] + "'");
+    if (!parse_phase(f[1], s.phase)) fail("column 'phase': expected DS, LSS or RSS, got '" + f[1] + "'");
     Vec6* parts[] = {&s.ref.q, &s.ref.qd, &s.ref.qdd, &s.ref.q3, &s.ref.q4};
     for (int p = 0; p < 5; ++p)
       for (int j = 0; j < 6; ++j) (*parts[p])[j] = num(2 + 6 * p + j);
@@ -85,12 +83,6 @@ const TrajectorySample& Trajectory::at(double t) const {
   if (t <= 0.0) return samples_.front();
   const std::size_t k = static_cast<std::size_t>(std::floor(t / dt_ + 1e-9));
   return samples_[std::min(k, samples_.size() - 1)];
-}
-
-const PhaseSwitch* Trajectory::next_switch(double t) const {
-  for (const auto& s : switches_)
-    if (s.t_d >= t - 1e-12) return &s;
-  return nullptr;
 }
 
 }  // namespace coman::daemon

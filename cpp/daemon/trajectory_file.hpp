@@ -35,8 +35,6 @@ class Trajectory {
   // The sample at or just before t (clamped to the ends).
   const TrajectorySample& at(double t) const;
   const std::vector<PhaseSwitch>& switches() const { return switches_; }
-  // First switch at or after t (nullptr if none).
-  const PhaseSwitch* next_switch(double t) const;
   const std::string& source() const { return source_; }
 
  private:

@@ -24,9 +24,8 @@ ControllerType ctype(const std::string& s) {
 }
 
 Phase phase_of(const std::string& s) {
-  if (s == "DS") return Phase::DS;
-  if (s == "LSS") return Phase::LSS;
-  if (s == "RSS") return Phase::RSS;
+  Phase p;
+  if (parse_phase(s, p)) return p;
   throw py::value_error("phase: expected 'DS', 'LSS' or 'RSS', got '" + s + "'");
 }
 

@@ -29,9 +29,8 @@ using coman::py_bind::VecRef;
 namespace {
 
 Phase phase_of(const std::string& s) {
-  if (s == "DS") return Phase::DS;
-  if (s == "LSS") return Phase::LSS;
-  if (s == "RSS") return Phase::RSS;
+  Phase p;
+  if (parse_phase(s, p)) return p;
   throw OptionsError("phase: expected 'DS', 'LSS' or 'RSS', got '" + s + "'");
 }
 

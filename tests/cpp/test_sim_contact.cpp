@@ -276,8 +276,9 @@ TEST(ContactPlant, CopFromFtEqualsTrueCopWhileMoving) {
 }
 
 // Sec. 5.1 / Fig. 2: 0.3 rad set-point steps on all sagittal joints, baseline PD, standing
-// in DS.  The contact plant agrees with the reduced DS model (RK4, so that only the models
-// differ) to 12 mrad at every instant (observed 8.5) and 1 mrad at rest (observed 0.12).
+// in DS.  The contact plant (default integrator) agrees with the reduced DS model (RK4, so
+// that its integration error does not add) to 12 mrad at every instant (observed 8.7) and
+// 1 mrad at rest (observed 0.12).
 // They differ because the contact robot stands on compliant feet (sub-millimetre sinking,
 // ~1 mrad foot pitch that follows the CoP), its feet are free bodies that roll when the CoP
 // reaches the heel or toe during the transient (the bolted DS base cannot), and its two legs

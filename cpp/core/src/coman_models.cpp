@@ -86,6 +86,8 @@ std::shared_ptr<const ComanModels> build_coman_models(const ComanConfig& cfg,
     fm.swing_ankle_frame = fm.rigid.frame_index(swing.foot);
     fm.swing_sole_frame = fm.rigid.frame_index(swing.sole);
     fm.support_sole_frame = fm.rigid.frame_index(support.sole);
+    fm.left_ft_frame = fm.rigid.frame_index(cfg.robot.left.ft_sensor);
+    fm.right_ft_frame = fm.rigid.frame_index(cfg.robot.right.ft_sensor);
     return fm;
   };
   out->lss = single(Phase::LSS, cfg.robot.left, cfg.robot.right, true);
@@ -110,6 +112,8 @@ std::shared_ptr<const ComanModels> build_coman_models(const ComanConfig& cfg,
   }
   out->ds = make_flexible_joint_model(Phase::DS, std::move(dsm), Sm, cfg.sea);
   out->ds.support_sole_frame = out->ds.rigid.frame_index(cfg.robot.left.sole);
+  out->ds.left_ft_frame = out->ds.rigid.frame_index(cfg.robot.left.ft_sensor);
+  out->ds.right_ft_frame = out->ds.rigid.frame_index(cfg.robot.right.ft_sensor);   // -1: one lumped foot
   return out;
 }
 

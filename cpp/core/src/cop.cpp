@@ -18,12 +18,19 @@ CopEstimate estimate_cop(const FlexibleJointModel& fm, PlanarData& d, const Sens
                          const VecN& q, double min_fz) {
   CopEstimate c;
   const PlanarModel& m = fm.rigid;
-  const int lf = m.frame_index("l_ft_sensor");
-  const int rf_model = m.frame_index("r_ft_sensor");
-  const int rf = rf_model >= 0 ? rf_model : lf;   // DS: feet together
+  const int lf = fm.left_ft_frame;
+  const int rf = fm.right_ft_frame >= 0 ? fm.right_ft_frame : lf;   // DS: feet together
   if (lf < 0) return c;
-  const Vec2 Sl = frame_position(m, d, q, lf), Sr = frame_position(m, d, q, rf);
-  const double pl = frame_pitch(m, d, q, lf), pr = frame_pitch(m, d, q, rf);
+  forward_kinematics(m, d, q);   // once for both sensor frames
+  auto pose = [&](int frame, Vec2& pos, double& pitch) {
+    const PlanarFrame& f = m.frames[frame];
+    pos = f.body < 0 ? Vec2(m.base_origin_world + f.pos) : Vec2(d.origin[f.body] + rotate(d.phi[f.body], f.pos));
+    pitch = f.body < 0 ? 0.0 : d.phi[f.body];
+  };
+  Vec2 Sl, Sr;
+  double pl, pr;
+  pose(lf, Sl, pl);
+  pose(rf, Sr, pr);
   foot(s.ft_left, Sl, pl, min_fz, c.left_x, c.fz_left, c.left_loaded);
   foot(s.ft_right, Sr, pr, min_fz, c.right_x, c.fz_right, c.right_loaded);
   double num = 0.0, den = 0.0;

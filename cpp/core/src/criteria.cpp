@@ -2,19 +2,11 @@
 
 namespace coman {
 
-namespace {
-int joint_of(const FlexibleJointModel& fm, int h) {
-  for (int i = 0; i < fm.nq(); ++i)
-    if (fm.S(h, i) != 0.0) return i;
-  return 0;
-}
-}  // namespace
-
 Vec6 gamma_pdd(const FlexibleJointModel& fm, const PhaseGains& g) {
   Vec6 out;
   for (int h = 0; h < kNumDrives; ++h) {
     const double kj2 = fm.KVT[h] * g.K_j2[h];
-    out[h] = fm.N[joint_of(fm, h)] * (fm.D[h] + fm.KVT[h] * g.K_m2[h]) - kj2 * kj2 / 4.0;
+    out[h] = fm.N[fm.drive_joint[h]] * (fm.D[h] + fm.KVT[h] * g.K_m2[h]) - kj2 * kj2 / 4.0;
   }
   return out;
 }

@@ -14,6 +14,15 @@ const char* phase_name(Phase p) {
   return "?";
 }
 
+bool parse_phase(const std::string& name, Phase& p) {
+  for (Phase q : {Phase::DS, Phase::LSS, Phase::RSS})
+    if (name == phase_name(q)) {
+      p = q;
+      return true;
+    }
+  return false;
+}
+
 FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, const MatS& S,
                                              const SeaParams& sea) {
   FlexibleJointModel fm;
@@ -34,7 +43,7 @@ FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, con
     for (int j = 0; j < S.cols(); ++j)
       if (S(i, j) != 0.0) {
         ++nonzero;
-        col = j;
+        if (col < 0) col = j;
       }
     if (nonzero != 1 || S(i, col) != 1.0) fm.S_is_selection = false;
     fm.drive_joint[i] = col < 0 ? 0 : col;

@@ -72,6 +72,19 @@ PhaseGains block(const std::string& file, const YAML::Node& n, const std::string
 
 }  // namespace
 
+std::string check_phase_gains(ControllerType c, const PhaseGains& g) {
+  const int ctrl = static_cast<int>(c);
+  if (!g.K_m1.allFinite() || !g.K_m2.allFinite() || !g.K_j1.allFinite() || !g.K_j2.allFinite())
+    return "gains must be finite";
+  for (int i = 0; i < kNumDrives; ++i) {
+    if (!(g.K_m1[i] > 0)) return "K_m1 must be > 0 (positive definite)";
+    if (!(g.K_m2[i] > 0)) return "K_m2 must be > 0 (positive definite)";
+    if (!used(ctrl, 2) && g.K_j1[i] != 0.0) return "K_j1 must be 0 for controllers A and C";
+    if (!used(ctrl, 3) && g.K_j2[i] != 0.0) return "K_j2 must be 0 for controller C";
+  }
+  return "";
+}
+
 PhaseGains mirror_gains(const PhaseGains& g) {
   PhaseGains m;
   m.K_m1 = g.K_m1.reverse();

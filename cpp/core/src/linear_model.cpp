@@ -49,9 +49,7 @@ PhaseGains decentralise(const FlexibleJointModel& fm, const Eigen::MatrixXd& K) 
   const int n = fm.nq(), nx = n + kNumDrives;
   PhaseGains g;
   for (int h = 0; h < kNumDrives; ++h) {
-    int joint = 0;
-    for (int i = 0; i < n; ++i)
-      if (fm.S(h, i) != 0.0) joint = i;
+    const int joint = fm.drive_joint[h];
     g.K_j1[h] = K(h, joint);
     g.K_m1[h] = K(h, n + h);
     g.K_j2[h] = K(h, nx + joint);

@@ -12,15 +12,6 @@ namespace {
 
 inline double clamp(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
-// Per-drive spring torques u = P (S q - theta) that hold link posture q (drive order)
-// statically, from the phase's model: u = (S^T)^+ tau_g(q_model).
-Vec6 static_spring_torques(const ComanModels& models, Phase phase, const Vec6& q) {
-  const FlexibleJointModel& fm = models.model(phase);
-  PlanarData d(fm.rigid);
-  const VecN qm = fm.St_pinv.transpose() * q;
-  return fm.St_pinv * gravity_torque(fm.rigid, d, qm);
-}
-
 }  // namespace
 
 ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
@@ -141,11 +132,8 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
 }
 
 void ContactPlant::accelerations(const Vec6& V, Vec9& vdot, Vec6& thdd) {
-  const auto anchors = st_.anchor;
-  const auto anchored = st_.anchored;
+  // commit = false: the friction anchors are read, not advanced.
   dynamics(time(), st_.q, st_.v, st_.theta, st_.theta_dot, V, false, 0.0, vdot, thdd);
-  st_.anchor = anchors;
-  st_.anchored = anchored;
 }
 
 void ContactPlant::advance(const Vec6& V) {
@@ -195,7 +183,7 @@ void ContactPlant::reset(const InitialState& s) {
   const ContactOptions& c = opt_.contact;
   const int foot = s.phase == Phase::RSS ? 1 : 0;
   if (s.motors_at_equilibrium) {
-    st_.theta = s.q - static_spring_torques(*models_, s.phase, s.q).cwiseQuotient(P_);
+    st_.theta = static_motor_positions_of_drives(models_->model(s.phase), s.q);
     st_.theta_dot.setZero();
   } else {
     st_.theta = s.theta;

@@ -295,6 +295,13 @@ std::unique_ptr<Plant> make_plant(PlantKind kind, std::shared_ptr<const ComanMod
   return std::make_unique<ContactPlant>(std::move(models), options);
 }
 
+Vec6 static_motor_positions_of_drives(const FlexibleJointModel& fm, const Vec6& q) {
+  PlanarData d(fm.rigid);
+  const VecN qm = fm.St_pinv.transpose() * q;
+  const Vec6 u = fm.St_pinv * gravity_torque(fm.rigid, d, qm);   // spring torques P (S q - theta)
+  return q - u.cwiseQuotient(fm.P);
+}
+
 Vec6 static_motor_positions(const FlexibleJointModel& fm, PlanarData& data, const VecN& q) {
   const VecN& tg = gravity_torque(fm.rigid, data, q);
   const Vec6 u = fm.St_pinv * tg;   // per-drive spring torque P (S q - theta) at rest

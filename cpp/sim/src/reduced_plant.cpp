@@ -27,12 +27,6 @@ int need_frame(const PlanarModel& m, const std::string& name) {
 
 }  // namespace
 
-Vec2 com_acceleration(const PlanarModel& m, PlanarData& d, const VecN& q, const VecN& v,
-                      const VecN& qdd) {
-  forward_kinematics(m, d, q);
-  return com_acceleration_after_kinematics(m, d, v, qdd);
-}
-
 Vec2 com_acceleration_after_kinematics(const PlanarModel& m, PlanarData& d, const VecN& v,
                                        const VecN& qdd) {
   velocities_after_kinematics(m, d, v);
@@ -80,11 +74,11 @@ void ReducedPlant::link_acc(double t, const VecN& q, const VecN& v, const Vec6& 
   PlanarData& d = data();
   // Springs act on S q + offset - theta (offset: frozen leg offsets in DS, zero in SS).
   flexible_link_accelerations(fm, d, q, v, th - st_.ds_offset, qdd);
+  // Pushes: J^T F on the kinematics of q and the factor of M that the call above left in d.
   bool any = false;
   VecN gen = VecN::Zero(fm.nq());
   const PlanarFrame& ub = fm.rigid.frames[ub_frame_[static_cast<int>(st_.phase)]];
   for_each_push(t, [&](const Vec2& F, const Vec2& point) {
-    if (!any) forward_kinematics(fm.rigid, d, q);   // d.mass_factor (M) is left intact
     any = true;
     const Vec2 r = d.origin[ub.body] + rotate(d.phi[ub.body], ub.pos + point);
     for (int j = 0; j < fm.nq(); ++j)

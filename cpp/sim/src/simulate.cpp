@@ -37,12 +37,9 @@ void BaselineMotorPd::add_setpoint(double t, const Vec6& q_d) {
   if (t != -std::numeric_limits<double>::infinity() && n_ >= kMaxSetpoints)
     throw OptionsError("BaselineMotorPd: at most 8 set-points (clear_setpoints first)");
   const FlexibleJointModel& fm = models_->model(phase_);
-  PlanarData d(fm.rigid);
-  const VecN qm = fm.St_pinv.transpose() * q_d;
-  const Vec6 u = fm.St_pinv * gravity_torque(fm.rigid, d, qm);
   Sp s;
   s.t = t;
-  s.theta_ref = q_d - u.cwiseQuotient(fm.P);
+  s.theta_ref = static_motor_positions_of_drives(fm, q_d);
   s.v_ff = fm.P.cwiseProduct(s.theta_ref - q_d).cwiseQuotient(fm.KVT);
   if (t == -std::numeric_limits<double>::infinity()) {   // replaces the set-point from the start
     sp_[0] = s;

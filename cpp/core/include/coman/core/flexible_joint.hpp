@@ -16,6 +16,8 @@ namespace coman {
 
 enum class Phase { DS = 0, LSS = 1, RSS = 2 };
 const char* phase_name(Phase p);
+// "DS", "LSS", "RSS" -> p; false (p untouched) for anything else.
+bool parse_phase(const std::string& name, Phase& p);
 
 struct FlexibleJointModel {
   Phase phase = Phase::DS;
@@ -28,10 +30,12 @@ struct FlexibleJointModel {
   int swing_ankle_frame = -1;   // -1 in double support
   int swing_sole_frame = -1;
   int support_sole_frame = -1;
+  int left_ft_frame = -1, right_ft_frame = -1;   // FT sensor frames; DS: left only (feet together)
 
-  // S as an index map when every row has a single entry equal to 1 (true of the DS, LSS
-  // and RSS models): drive i sits on joint drive_joint[i].  Products with S then read
-  // entries instead of multiplying by a 6 x n matrix of mostly zeros.
+  // Drive i acts on joint drive_joint[i] (its row's first non-zero).  When every row of S
+  // has a single entry equal to 1 (true of the DS, LSS and RSS models) S is this index
+  // map, and products with S read entries instead of multiplying by a 6 x n matrix of
+  // mostly zeros.
   bool S_is_selection = false;
   std::array<int, kNumDrives> drive_joint{};
 

@@ -30,6 +30,10 @@ struct GainSet {
 PhaseGains mirror_gains(const PhaseGains& g);
 
 GainSet load_gains(const std::string& path);
+// The rules load_gains applies to one block, for gains that arrive in memory (e.g. over
+// LCM): finite, K_m1 and K_m2 > 0, and zero where controller c does not use a gain.
+// Returns "" when they hold, else what is wrong.
+std::string check_phase_gains(ControllerType c, const PhaseGains& g);
 // Writes a gain set in the same format (LSS written as `mirror` where it is one).
 void save_gains(const GainSet& g, const std::string& path, const std::string& header_comment);
 

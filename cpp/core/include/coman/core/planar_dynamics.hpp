@@ -47,7 +47,7 @@ struct PlanarData {
   MatN dtau_g;     // d tau_g / dq
   VecN tau_g;      // gravity torque, paper sign
   VecN c_qdot;     // C(q, qdot) qdot
-  SmallLdlt mass_factor;   // L D L^T of M, left by flexible_forward_dynamics
+  SmallLdlt mass_factor;   // L D L^T of M, left by flexible_link_accelerations
 };
 
 void forward_kinematics(const PlanarModel& model, PlanarData& data, const VecN& q);

@@ -32,5 +32,6 @@ struct SensorFrame {
 
 // Index of each drive in a 6-vector.
 enum Drive : int { kLA = 0, kLK = 1, kLH = 2, kRH = 3, kRK = 4, kRA = 5 };
+inline constexpr const char* kDriveNames[kNumDrives] = {"LA", "LK", "LH", "RH", "RK", "RA"};
 
 }  // namespace coman

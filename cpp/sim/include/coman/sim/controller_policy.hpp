@@ -13,8 +13,8 @@ namespace coman::sim {
 
 class ControllerPolicy final : public VoltagePolicy {
  public:
-  // The controller must outlive the policy.  reference: one entry (a set-point, held) or
-  // one per tick (the last held).
+  // The policy shares ownership of the controller.  reference: one entry (a set-point,
+  // held) or one per tick (the last held).
   ControllerPolicy(std::shared_ptr<JointController> controller, std::vector<JointReference> reference,
                    double io_period)
       : c_(std::move(controller)), ref_(std::move(reference)), dt_(io_period) {

@@ -5,8 +5,8 @@
 // (r x F)_y = r_z F_x - r_x F_z, rotate(phi, .) maps a body frame to the world.
 // A reported wrench is [fx fy fz tx ty tz] with fy = tx = tz = 0.
 //
-// (The CoP-from-FT estimate is used by the sim tests; the daemon's estimator belongs in
-// coman_core and should agree with cop_from_ft.)
+// (The CoP-from-FT estimate is used by the sim tests; the daemon's estimator is coman_core's
+// estimate_cop, cop.hpp, which tests/cpp/test_cop_estimate.cpp checks against the plants.)
 #pragma once
 
 #include <cmath>

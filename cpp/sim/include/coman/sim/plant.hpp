@@ -292,5 +292,8 @@ std::unique_ptr<Plant> make_plant(PlantKind kind, std::shared_ptr<const ComanMod
 // Static motor positions that hold link posture q_model of model fm against gravity:
 // theta = S q - P^-1 (S^T)^+ tau_g(q)  (the DS load split equally between the two drives).
 Vec6 static_motor_positions(const FlexibleJointModel& fm, PlanarData& data, const VecN& q_model);
+// The same for a drive-order posture q (each leg its own angles), gravity from model fm at
+// S^+ q: theta = q - P^-1 (S^T)^+ tau_g(S^+ q).
+Vec6 static_motor_positions_of_drives(const FlexibleJointModel& fm, const Vec6& q);
 
 }  // namespace coman::sim

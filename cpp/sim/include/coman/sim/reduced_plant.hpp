@@ -63,12 +63,8 @@ class ReducedPlant final : public Plant {
   VecN qdd_;            // link accelerations carried by the integrator (copied to st_.qdd)
 };
 
-// Link acceleration of a planar model's CoM for (q, v, qdd): m a_com = sum_b m_b a_b.
-// Calls forward_kinematics, then com_acceleration_after_kinematics.
-Vec2 com_acceleration(const PlanarModel& m, PlanarData& d, const VecN& q, const VecN& v,
-                      const VecN& qdd);
-// The same on the positions already in d (forward_kinematics of this q); fills the
-// velocities for v.
+// Link acceleration of a planar model's CoM for (v, qdd), m a_com = sum_b m_b a_b, on the
+// positions already in d (forward_kinematics of this q); fills the velocities for v.
 Vec2 com_acceleration_after_kinematics(const PlanarModel& m, PlanarData& d, const VecN& v,
                                        const VecN& qdd);
 
