@@ -94,7 +94,10 @@ void ControlLoop::estimate_cop() {
   // The CoP uses the phase model: in double support both sensors at the DS model's common
   // foot, as the paper's DS model (feet together) assumes and the reduced plant reports.
   const FlexibleJointModel& fm = models_->model(phase_);
-  if (!frame_.all_finite()) return;
+  if (!frame_.all_finite()) {
+    cop_.valid = false;   // no estimate from a bad frame (the records must not show a stale one)
+    return;
+  }
   cop_ = coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
                              to_model_coordinates(fm, frame_.q), 0.02 * weight_);
   if (!cop_.valid) return;
@@ -111,7 +114,8 @@ void ControlLoop::estimate_cop() {
   margin_ = condition_.margin(eps_, v_cop_max_, cfg_.max_switch_delay);
 }
 
-void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r) {
+void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
+                               bool scheduled) {
   // The voltage jump a switch causes: both controllers on the same frame and reference.
   active().compute(frame_, r, other_);
   const Vec6 before = other_.unsaturated;
@@ -125,14 +129,12 @@ void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointRefere
   bump_ += before - other_.unsaturated;
   max_jump_ = std::max(max_jump_, last_jump_);
   ++switch_count_;
-  // eq. (26)-(27) with the actual switching-time error.
+  if (!scheduled) return;
+  // eq. (26)-(27) with the actual switching-time error; the fault latches like the others.
   const double t_s = std::abs(t - t_d);
-  const double m = condition_.margin(eps_, v_cop_max_, t_s);
-  if (m < 0.0) {
+  if (condition_.margin(eps_, v_cop_max_, t_s) < 0.0) {
     ++violations_;
     faults_ |= kFaultSwitchCondition;
-  } else {
-    faults_ &= ~kFaultSwitchCondition;
   }
 }
 
@@ -358,18 +360,21 @@ void ControlLoop::tick(std::int64_t now_us) {
   if (!q_.ticks.push(rec)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
   if (mode_ == Mode::Walk && walk_done_) {
     // End of the trajectory: hold its final posture in double support.
-    if (phase_ != Phase::DS) switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(hold_q_));
+    if (phase_ != Phase::DS) {
+      const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
+      switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
+    }
     enter(Mode::Hold, now_us, false);
   }
   if (tick_ % status_every_ == 0) publish_status(now_us);
 }
 
-void ControlLoop::record_timing(double period_us, double compute_us, bool missed) {
+void ControlLoop::record_timing(double period_us, double compute_us, std::int64_t missed) {
   stats_.period.add(period_us);
   stats_.jitter.add(std::abs(period_us - period_us_));
   stats_.compute.add(compute_us);
   ++stats_.ticks;
-  if (missed) ++stats_.misses;
+  stats_.misses += missed;
 }
 
 void ControlLoop::publish_status(std::int64_t now_us) {

@@ -36,7 +36,9 @@ class ControlLoop {
   // One control period at time now_us (microseconds).
   void tick(std::int64_t now_us);
   // Timing of the tick that just ran (the runner measures it).
-  void record_timing(double period_us, double compute_us, bool missed);
+  // missed: deadlines this tick overran (the runner's count, so that the status message and
+  // the run summary agree).
+  void record_timing(double period_us, double compute_us, std::int64_t missed);
 
   // Ramp every drive to 0 V (slew-limited) and then report finished().
   void request_shutdown() { shutdown_ = true; }
@@ -75,7 +77,9 @@ class ControlLoop {
   void publish_status(std::int64_t now_us);
   void estimate_cop();
   JointReference walk_reference(std::int64_t now_us);
-  void switch_phase(Phase to, double t, double t_d, const JointReference& r);
+  // scheduled: a switch of the trajectory, judged by the switching condition (eqs. 26-27);
+  // false for the return to DS at the end of a walk.
+  void switch_phase(Phase to, double t, double t_d, const JointReference& r, bool scheduled = true);
 
   DaemonConfig cfg_;
   std::shared_ptr<const ComanModels> models_;

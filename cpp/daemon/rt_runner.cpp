@@ -81,7 +81,7 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
     loop.tick(now_us);
     ++tick;
     const std::int64_t t1 = mono_ns();
-    bool missed = false;
+    std::int64_t missed = 0;
     if (paced) {
       next += period_ns;
       const std::int64_t after = mono_ns();
@@ -89,7 +89,7 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
         const std::int64_t late = (after - next) / period_ns + 1;
         rr.misses += late;
         next += late * period_ns;
-        missed = true;
+        missed = late;
       }
       const timespec ts = to_ts(next);
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {

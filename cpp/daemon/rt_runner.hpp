@@ -12,10 +12,12 @@
 
 namespace coman::daemon {
 
+// What setup_thread achieved for the calling thread (memory locking is process-wide:
+// lock_memory, checked separately by the caller).
 struct RtSetup {
-  bool mlock = false, fifo = false, affinity = false, prefault = false;
+  bool fifo = false, affinity = false, prefault = false;
   std::string problems;   // one line per thing that could not be done
-  bool complete() const { return mlock && fifo; }
+  bool complete() const { return fifo; }
 };
 
 // Process-wide: mlockall(MCL_CURRENT | MCL_FUTURE).

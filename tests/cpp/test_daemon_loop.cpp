@@ -7,6 +7,7 @@
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
+#include "rt_runner.hpp"
 #include "test_support.hpp"
 
 using namespace coman;
@@ -147,6 +148,27 @@ TEST(DaemonLoop, NonFiniteSensorGoesSafeWithinOneTick) {
   r.run(0.01);
   EXPECT_EQ(r.loop->mode(), Mode::Hold);
   EXPECT_EQ(r.loop->faults() & daemon::kFaultSensorNonFinite, 0);
+}
+
+// A bad frame gives no CoP estimate: the records must not carry the last good one as valid.
+TEST(DaemonLoop, NonFiniteSensorInvalidatesTheCopEstimate) {
+  Rig r;
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.5);
+  ASSERT_TRUE(r.loop->cop().valid);   // standing: the feet carry the weight
+  r.backend->nan_ = true;
+  r.run(0.001);
+  EXPECT_FALSE(r.loop->cop().valid);
+}
+
+// The thread's real-time set-up is complete with SCHED_FIFO; memory locking is process-wide
+// and checked by the caller (it was once required here too, where nothing could set it, so
+// --require-rt always refused to start).
+TEST(RtSetup, CompleteWithFifoScheduling) {
+  RtSetup r;
+  EXPECT_FALSE(r.complete());
+  r.fifo = true;
+  EXPECT_TRUE(r.complete());
 }
 
 TEST(DaemonLoop, StaleSensorGoesSafe) {
