@@ -3,11 +3,14 @@
 // the loop body does not allocate.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "alloc_counter.hpp"
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
 #include "rt_runner.hpp"
+#include "trajectory_file.hpp"
 #include "test_support.hpp"
 
 using namespace coman;
@@ -273,6 +276,11 @@ TEST(DaemonLoop, StatusCarriesTimingAndFaults) {
   EXPECT_GT(r.last_status.ticks, 0);
   EXPECT_GE(r.last_status.period_p50_us, 1000.0);
   EXPECT_LE(r.last_status.period_p50_us, 1008.0);
+  EXPECT_EQ(r.last_status.fault_flags, 0);
+  r.backend->nan_ = true;   // a fault reaches the status message
+  r.run(0.05);
+  EXPECT_TRUE(r.last_status.fault_flags & daemon::kFaultSensorNonFinite);
+  EXPECT_EQ(r.last_status.mode, static_cast<std::int8_t>(Mode::Safe));
 }
 
 TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
@@ -302,6 +310,51 @@ TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
   EXPECT_EQ(n, 0);
   // The counter itself works (see test_no_alloc_dynamics); the loop did run the controller.
   EXPECT_EQ(r.loop->mode(), Mode::Balance);
+}
+
+// Walk mode with phase switches (FSM, bumpless transfer, the SS controllers, the plant's
+// model switch) allocates nothing either: a 1 s trajectory file standing still with a
+// DS -> LSS -> DS schedule.
+TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
+  const std::string path = ::testing::TempDir() + "walk_alloc.csv";
+  {
+    std::ofstream f(path);
+    f << "t,phase";
+    for (const char* pre : {"q_", "qd_", "qdd_", "q3_", "q4_"})
+      for (const char* d : kDriveNames) f << "," << pre << d;
+    f << ",com_x,com_z,zmp_x,left_sole_x,right_sole_x\n";
+    for (int k = 0; k <= 1000; ++k) {
+      const double t = 1e-3 * k;
+      f << t << "," << (t >= 0.3 && t < 0.6 ? "LSS" : "DS");
+      for (int i = 0; i < 30; ++i) f << ",0";
+      f << ",0,0.35,0,0,0\n";
+    }
+  }
+  const Trajectory traj = Trajectory::load(path);
+  ASSERT_EQ(traj.switches().size(), 2u);
+  Rig r("A");
+  r.loop->set_trajectory(&traj);
+  r.run(0.05);
+  long n = 0;
+  {
+    coman::test::AllocCounter c;
+    r.loop->set_mode_local(Mode::Walk, r.now);
+    for (int i = 0; i < 1200; ++i) {
+      r.loop->tick(r.now);
+      r.loop->record_timing(1000.0, 10.0, 0);
+      r.now += 1000;
+      TickRecord t;
+      while (r.q->ticks.pop(t)) {
+      }
+      StatusRecord s;
+      while (r.q->status.pop(s)) {
+      }
+    }
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(r.loop->switch_count(), 2);   // DS -> LSS -> DS happened
+  EXPECT_TRUE(r.loop->walk_finished() || r.loop->mode() == Mode::Hold);
 }
 
 }  // namespace

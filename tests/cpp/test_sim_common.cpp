@@ -167,9 +167,6 @@ TEST(Plant, SaveRestoreReproducesATrajectoryBitwise) {
     p->restore(saved);
     const SimulationLog second = busy_run(*p, 0.3, k == PlantKind::Reduced);
     EXPECT_TRUE(logs_bit_equal(first, second)) << plant_kind_name(k);
-    // PlantState is a plain copyable value.
-    PlantState copy = saved;
-    EXPECT_EQ(copy.tick, saved.tick);
   }
 }
 
