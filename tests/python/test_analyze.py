@@ -90,6 +90,16 @@ def test_bad_logs_give_clear_errors(tmp_path):
         logs.read(wrong)
 
 
+def test_push_metrics_refuses_logs_without_rest_cop_or_push_window(tmp_path):
+    lg = logs.read(synthetic(tmp_path / "p.lcmlog"))
+    assert analyze.push_metrics(lg, 0.5, 0.2)["rest_cop_x"] == pytest.approx(0.01)
+    with pytest.raises(logs.LogError, match=r"p\.lcmlog: no ticks in the push window"):
+        analyze.push_metrics(lg, 5.0, 0.2)          # the log is 1 s long
+    lg.cop_valid[:] = False
+    with pytest.raises(logs.LogError, match=r"p\.lcmlog: no valid CoP before the push"):
+        analyze.push_metrics(lg, 0.5, 0.2)
+
+
 def test_cli_reports_bad_log_without_traceback(tmp_path):
     import subprocess, sys
     junk = tmp_path / "junk.lcmlog"

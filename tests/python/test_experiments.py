@@ -93,6 +93,13 @@ def test_ten_second_walk_on_the_contact_plant(tmp_path):
     assert m["switches"]["count"] == 28 and m["duration_s"] > 9.85
 
 
+def test_unknown_controller_is_refused(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "experiment", "walk", "--controllers", "A,X",
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--controllers: unknown controller 'X'" in r.stderr
+    assert "Traceback" not in r.stderr and not list((tmp_path / "logs").iterdir())
+
+
 def test_main_job_writes_logs_and_report(tmp_path):
     cli("experiment", "all", "--trials", "1", "--controllers", "A,B", "--out", tmp_path)
     assert (tmp_path / "report.md").stat().st_size > 2000

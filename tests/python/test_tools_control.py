@@ -146,6 +146,17 @@ def test_gains_file_errors(tmp_path):
         _core.load_gains(str(p))
 
 
+def test_lqr_weights_non_numeric_value_names_file_and_field(tmp_path, models):
+    p = tmp_path / "lqr.yaml"
+    base = gains_io.default_weights_path().read_text()
+    p.write_text(base.replace("Q_thetadot: 0.01", "Q_thetadot: lots", 1))
+    with pytest.raises(ValueError, match=r"lqr\.yaml: DS\.Q_thetadot: expected a number or 6 numbers"):
+        lt.load_weights(p, "DS", models.model("DS"))
+    p.write_text(base.replace("Q_q: [4009, 3037, 12269]", "Q_q: [4009, x, 12269]", 1))
+    with pytest.raises(ValueError, match=r"lqr\.yaml: DS\.Q_q: expected a number or 3 numbers"):
+        lt.load_weights(p, "DS", models.model("DS"))
+
+
 def test_controller_binding_saturates_and_flags_nan(models, gains):
     c = _core.Controller(models.model("DS"), "A", gains["DS"]["A"], True, 24.0)
     out = c.compute(np.zeros(6), np.zeros(6), np.full(6, -10.0), np.zeros(6), np.zeros(6))

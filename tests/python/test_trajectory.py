@@ -98,6 +98,16 @@ def test_read_csv_helper(traj):
     np.testing.assert_array_equal(num, traj.num)
 
 
+def test_read_csv_refuses_an_empty_file(tmp_path):
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    with pytest.raises(ValueError, match=r"empty\.csv: not a trajectory file: empty"):
+        tr.read_csv(empty)
+    empty.write_text("# a comment\n")
+    with pytest.raises(ValueError, match=r"empty\.csv: .*no column header"):
+        tr.read_csv(empty)
+
+
 def test_derivatives_match_the_numerical_derivative(traj):
     """5-point central differences of each column against the next derivative.  Away from
     lift-off / touch-down the match is limited by the 10 printed digits; at the switches q is

@@ -72,11 +72,19 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
     estimate, differentiated; within 0.3 s of the push's end), the CoP excursion from rest,
     whether the robot fell (the daemon lost the plant and went safe) and, if not, when the
     CoP settled (last time it was more than 5 mm from rest, from the push's end).  The rest
-    CoP (mean valid CoP until 0.1 s before the push) is returned as rest_cop_x."""
+    CoP (mean valid CoP until 0.1 s before the push) is returned as rest_cop_x.  Raises
+    logs.LogError when the log has no valid CoP before the push or no tick in its window."""
     t = run.t - run.t[0]
     cop = np.where(run.cop_valid, run.cop_x, np.nan)
-    rest = float(np.nanmean(cop[t < start - 0.1]))
+    before = cop[t < start - 0.1]
+    if not np.isfinite(before).any():
+        raise logs.LogError(f"{run.path}: no valid CoP before the push at {start:g} s "
+                            "(the rest CoP is its mean until 0.1 s before)")
+    rest = float(np.nanmean(before))
     during = (t >= start) & (t < start + duration + 0.3)
+    if not during.any():
+        raise logs.LogError(f"{run.path}: no ticks in the push window {start:g}-"
+                            f"{start + duration + 0.3:g} s (the log spans {t[-1]:.3f} s)")
     v_com = np.gradient(run.com_x, t)
     end = start + duration
     fell = bool(run.status and run.status[-1].fault_flags & FAULT_STALE) or int(run.mode[-1]) == SAFE

@@ -136,6 +136,10 @@ def run(args) -> int:
             print(f"coman experiment: --plants: unknown plant '{p}'", file=sys.stderr)
             return 2
     controllers = args.controllers.split(",")
+    for c in controllers:
+        if c not in ("A", "B", "C"):
+            print(f"coman experiment: --controllers: unknown controller '{c}' (A, B, C)", file=sys.stderr)
+            return 2
     trials = args.trials or (10 if args.full else 2)
     preset = args.preset or ("paper" if args.full else "short")
     runs = []

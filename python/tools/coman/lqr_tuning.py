@@ -51,7 +51,11 @@ def load_weights(path, phase: str, model) -> tuple[np.ndarray, np.ndarray]:
         if k not in w:
             raise ValueError(f"{path}: {phase}.{k}: missing (required)")
         v = w[k]
-        arr = np.full(size, float(v)) if np.isscalar(v) else np.asarray(v, float)
+        try:
+            arr = np.full(size, float(v)) if np.isscalar(v) else np.asarray(v, float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{path}: {phase}.{k}: expected a number or {size} numbers, "
+                             f"got {v!r}") from None
         if arr.shape != (size,):
             raise ValueError(f"{path}: {phase}.{k}: expected a number or {size} numbers")
         if not np.all(np.isfinite(arr)) or np.any(arr < 0):

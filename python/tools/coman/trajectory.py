@@ -699,8 +699,11 @@ def read_csv(path):
     """(columns, phase array, numeric array without the phase column) of a trajectory file."""
     lines = Path(path).read_text().splitlines()
     i = 0
-    while lines[i].startswith("#"):
+    while i < len(lines) and lines[i].startswith("#"):
         i += 1
+    if i == len(lines):
+        raise ValueError(f"{path}: not a trajectory file: "
+                         + ("empty" if not lines else "only comment lines, no column header"))
     cols = lines[i].split(",")
     rows = [l.split(",") for l in lines[i + 1:] if l]
     phase = np.array([r[1] for r in rows])
