@@ -16,9 +16,10 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, bo
   const int n = fm.nq();
   out.q_link = to_model_coordinates(fm, ref.q);
   std::array<Jet2, kMaxDof> q, v, a, tau;
+  VecN qd, qdd;   // model coordinates of the reference rates (tracking only)
   if (tracking) {
-    const VecN qd = to_model_coordinates(fm, ref.qd);
-    const VecN qdd = to_model_coordinates(fm, ref.qdd);
+    qd = to_model_coordinates(fm, ref.qd);
+    qdd = to_model_coordinates(fm, ref.qdd);
     const VecN q3 = to_model_coordinates(fm, ref.q3);
     const VecN q4 = to_model_coordinates(fm, ref.q4);
     for (int i = 0; i < n; ++i) {
@@ -39,8 +40,8 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, bo
     f2[i] = fi.dd;
   }
   const Vec6 Sq = fm.S * out.q_link;
-  const Vec6 Sqd = tracking ? Vec6(fm.S * to_model_coordinates(fm, ref.qd)) : Vec6::Zero();
-  const Vec6 Sqdd = tracking ? Vec6(fm.S * to_model_coordinates(fm, ref.qdd)) : Vec6::Zero();
+  const Vec6 Sqd = tracking ? Vec6(fm.S * qd) : Vec6::Zero();
+  const Vec6 Sqdd = tracking ? Vec6(fm.S * qdd) : Vec6::Zero();
   const Vec6 defl = (fm.St_pinv * f0).cwiseQuotient(fm.P);   // theta_d - S q_d
   out.theta = Sq + defl;
   out.theta_dot = Sqd + (fm.St_pinv * f1).cwiseQuotient(fm.P);
