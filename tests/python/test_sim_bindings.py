@@ -1,6 +1,6 @@
 """The simulated plants through the bindings (coman.sim): creation and options, the
 step/sensors/truth cycle, C++ runs returning numpy arrays, save/restore, pushes, falls."""
-import time
+import sys
 
 import numpy as np
 import pytest
@@ -79,16 +79,44 @@ def test_simulate_open_loop_array_constant_callable(kind):
         p.simulate_open_loop(np.zeros((3, 5)), 0.01)
 
 
-def test_runs_stay_in_cpp_and_are_fast():
+def python_calls_during(f, *args):
+    """f(*args) under a profiler: its result and the Python functions called meanwhile
+    (one code name per call)."""
+    calls = []
+
+    def profile(frame, event, arg):
+        if event == "call":
+            calls.append(frame.f_code.co_name)
+
+    sys.setprofile(profile)
+    try:
+        out = f(*args)
+    finally:
+        sys.setprofile(None)
+    return out, calls
+
+
+def test_a_cpp_policy_run_stays_in_cpp():
+    """With a C++ policy the 2000 ticks run without one Python call; the same controller
+    behind a Python callable costs one call per tick (what the profiler would have seen)
+    and gives the identical run."""
     p = sim.make_plant("contact")
     pd = sim.BaselineMotorPd(p)
     pd.add_setpoint(FIG2, t=0.2)
-    t0 = time.perf_counter()
-    log = p.simulate(pd, 2.0)
-    wall = time.perf_counter() - t0
+    st = p.save()
+    log, calls = python_calls_during(p.simulate, pd, 2.0)
+    assert calls == []
     assert not p.fallen and log["t"][-1] == pytest.approx(2.0)
     np.testing.assert_allclose(log["q"][-1], FIG2, atol=2e-3)
-    assert wall < 1.0, wall
+
+    def policy(sensors, t):
+        return pd.compute(p)   # the plant's current frame and time: what the C++ run passes
+
+    p.restore(st)
+    log_py, calls = python_calls_during(p.simulate, policy, 2.0)
+    assert calls.count("policy") == 2000
+    for k in ("q", "theta", "volts", "com"):
+        np.testing.assert_array_equal(log_py[k], log[k])
 
 
 def test_save_restore_bitwise(kind):
