@@ -37,12 +37,40 @@ def test_model_json(models):
     assert s["models"]["LSS"]["alpha"] == pytest.approx(s["models"]["RSS"]["alpha"], rel=1e-12)
 
 
-def test_model_table_and_km1_option():
-    r = coman("model", "--km1", "27", "--km1-ds", "33")
+def table_rows(stdout):
+    """model -> (K_m1, lmin(T), criterion column) from the printed table."""
+    rows = {}
+    for l in stdout.splitlines():
+        if l.startswith(("DS ", "LSS", "RSS")):
+            cols = l.split("|")
+            k, lam, _paper = cols[2].split()
+            rows[l.split()[0]] = (float(k), float(lam), cols[3].strip())
+    return rows
+
+
+def test_model_table_and_km1_option(models):
+    r = coman("model")
     assert r.returncode == 0, r.stderr
     assert "68.0360" in r.stdout and "51.2735" in r.stdout and "74.6880" in r.stdout
-    lines = [l for l in r.stdout.splitlines() if l.startswith(("DS ", "LSS", "RSS"))]
-    assert len(lines) == 3
+    default = table_rows(r.stdout)
+    assert set(default) == {"DS", "LSS", "RSS"}
+    # Default: the gains Table 4 implies, 33 V/rad in DS and 27 V/rad in single support.
+    assert default["DS"][0] == 33.0 and default["LSS"][0] == default["RSS"][0] == 27.0
+    assert default["DS"][2] == "yes (T_D)" and default["RSS"][2] == "NO (T_S)"
+    # A stiffer single support and a softer double support swap the criterion's verdicts:
+    # lambda_min(T_S) 144.0 > alpha_SS 123.9, lambda_min(T_D) 40.4 < alpha_DS 67.6.
+    r = coman("model", "--km1", "60", "--km1-ds", "10")
+    assert r.returncode == 0, r.stderr
+    assert "68.0360" in r.stdout and "51.2735" in r.stdout and "74.6880" in r.stdout
+    rows = table_rows(r.stdout)
+    assert set(rows) == {"DS", "LSS", "RSS"}
+    for name, k in (("DS", 10.0), ("LSS", 60.0), ("RSS", 60.0)):
+        assert rows[name][0] == k
+        lam = np.linalg.eigvalsh(models.model(name).stiffness_matrix(k)).min()
+        assert rows[name][1] == pytest.approx(lam, abs=1e-4)
+        assert abs(rows[name][1] - default[name][1]) > 30.0
+    assert rows["DS"][2] == "NO (T_D)"
+    assert rows["LSS"][2] == rows["RSS"][2] == "yes (T_S)"
 
 
 def test_bad_config_is_a_clear_error(tmp_path, config_path):
