@@ -286,6 +286,7 @@ void ControlLoop::tick(std::int64_t now_us) {
 
   estimate_cop();
   Vec6 desired = Vec6::Zero();
+  std::uint8_t ctrl_sat = 0;   // drives the controller itself clipped
   if (shutdown_) {
     desired.setZero();
   } else {
@@ -315,6 +316,7 @@ void ControlLoop::tick(std::int64_t now_us) {
         used_ref_ = r;
         active().compute(frame_, r, out_);
         if (out_.fault != kFaultNone) faults_ |= kFaultController;
+        ctrl_sat = out_.saturated;
         desired = out_.volts + bump_;
         bump_ *= bump_decay_;
         break;
@@ -324,6 +326,7 @@ void ControlLoop::tick(std::int64_t now_us) {
   std::uint8_t sat = 0, slew = 0;
   bool soft = false;
   const Vec6 cmd = safety_.apply(desired, frame_, last_volts_, sat, slew, soft);
+  sat |= ctrl_sat;   // saturated: the controller's law or the safety chain hit the limit
   if (soft) faults_ |= kFaultJointLimit;
   else faults_ &= ~kFaultJointLimit;
   if (!hal_.write(cmd)) faults_ |= kFaultHalWrite;

@@ -70,8 +70,9 @@ class PyController {
                double limit)
       : fm_(m.shared()),
         ctrl_(*fm_, ctype(type), gains_from(gains), tracking, Saturation{Vec6::Constant(limit)}) {
-    if (!(limit > 0.0) || !std::isfinite(limit))
-      throw py::value_error("voltage limit must be finite and > 0");
+    // A gain the controller needs and the dict left out would be a silent 0.
+    const std::string bad = check_phase_gains(ctrl_.type(), ctrl_.gains());
+    if (!bad.empty()) throw py::value_error("gains: " + bad);
   }
   py::dict compute(const VecRef& q, const VecRef& qdot, const VecRef& theta,
                    const VecRef& theta_dot, const VecRef& q_d, py::object qd_d, py::object qdd_d,

@@ -10,13 +10,13 @@
 #include <sstream>
 
 #include "coman/core/errors.hpp"
+#include "coman/core/gains.hpp"
 #include "coman/sim/contact_plant.hpp"
 #include "coman/sim/ft.hpp"
 #include "coman/sim/plant.hpp"
 #include "coman/sim/reduced_plant.hpp"
 #include "coman/sim/controller_policy.hpp"
 #include "coman/sim/simulate.hpp"
-#include "py_model.hpp"
 #include "py_model.hpp"
 
 namespace py = pybind11;
@@ -543,6 +543,9 @@ void bind_sim(pybind11::module_& parent) {
       else if (k == "K_j2") g.K_j2 = v;
       else throw OptionsError("controller_policy: unknown gain '" + k + "'");
     }
+    // A gain the controller needs and the dict left out would be a silent 0.
+    const std::string bad = check_phase_gains(t, effective_gains(t, g));
+    if (!bad.empty()) throw OptionsError("controller_policy: gains: " + bad);
     if (q.cols() != 6 || q.rows() < 1) throw OptionsError("controller_policy: reference q must be (n, 6)");
     auto rows = [&](py::object o, const char* name) {
       if (o.is_none()) return Eigen::MatrixXd(Eigen::MatrixXd::Zero(q.rows(), 6));

@@ -153,6 +153,26 @@ TEST(DaemonLoop, NonFiniteSensorGoesSafeWithinOneTick) {
   EXPECT_EQ(r.loop->faults() & daemon::kFaultSensorNonFinite, 0);
 }
 
+// A set-point far from the posture drives the controller into its voltage limit; the
+// records say so (the controller clips before the safety chain sees the command).
+TEST(DaemonLoop, ControllerSaturationIsReported) {
+  Rig r("A");
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.2);
+  Vec6 sp;
+  sp << -0.5, 0.8, -0.4, -0.4, 0.8, -0.5;
+  r.loop->set_balance_setpoint(sp);
+  r.loop->set_mode_local(Mode::Balance, r.now);
+  bool reported = false;
+  for (int i = 0; i < 300 && !reported; ++i) {
+    r.loop->tick(r.now);
+    r.now += 1000;
+    TickRecord t;
+    while (r.q->ticks.pop(t)) reported = reported || t.saturated != 0;
+  }
+  EXPECT_TRUE(reported);
+}
+
 // A bad frame gives no CoP estimate: the records must not carry the last good one as valid.
 TEST(DaemonLoop, NonFiniteSensorInvalidatesTheCopEstimate) {
   Rig r;

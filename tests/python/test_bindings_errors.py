@@ -37,3 +37,20 @@ def test_numpy_in_and_out(models):
     T = m.stiffness_matrix(33.0)
     assert T.shape == (9, 9)
     np.testing.assert_allclose(T, T.T)
+
+
+def test_controllers_refuse_missing_gains_and_bad_voltage_limits():
+    """A gain the controller needs must be given (a missing one would be a silent 0), and the
+    voltage limit every command ends in must be finite and positive."""
+    from coman import gains_io, sim
+    models = coman.load_models()
+    g = dict(gains_io.load()["DS"]["A"])
+    del g["K_m2"]
+    with pytest.raises(ValueError, match="gains: K_m2 must be > 0"):
+        sim.controller_policy(models.model("DS"), "A", g, np.zeros((1, 6)))
+    with pytest.raises(ValueError, match="gains: K_m2 must be > 0"):
+        coman._core.Controller(models.model("DS"), "A", g, True, 24.0)
+    full = gains_io.load()["DS"]["A"]
+    for bad in (-1.0, 0.0, float("inf")):
+        with pytest.raises(ValueError, match="voltage limit must be finite and > 0"):
+            sim.controller_policy(models.model("DS"), "A", full, np.zeros((1, 6)), voltage_limit=bad)

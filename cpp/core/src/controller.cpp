@@ -1,5 +1,6 @@
 #include "coman/core/controller.hpp"
 
+#include "coman/core/errors.hpp"
 #include "coman/core/planar_dynamics.hpp"
 
 namespace coman {
@@ -55,7 +56,11 @@ GravityCompensationController::GravityCompensationController(const FlexibleJoint
                                                              bool tracking_feedforward,
                                                              const Saturation& saturation)
     : model_(model), type_(type), gains_(effective_gains(type, gains)),
-      tracking_(tracking_feedforward), sat_(saturation) {}
+      tracking_(tracking_feedforward), sat_(saturation) {
+  // Every command path ends in this saturation: an unbounded or inverted limit is refused.
+  if (!saturation.limit.allFinite() || !(saturation.limit.minCoeff() > 0.0))
+    throw ConfigError("controller: voltage limit must be finite and > 0 for every drive");
+}
 
 void GravityCompensationController::compute(const SensorFrame& s, const JointReference& r,
                                             ControlOutput& out) {
