@@ -167,7 +167,18 @@ def test_controller_binding_saturates_and_flags_nan(models, gains):
     assert out["fault"] != 0 and np.all(out["volts"] == 0.0)
 
 
-def test_tune_along_a_trajectory_file(tmp_path):
+def file_points(path, model, stride):
+    """The rows of a `coman trajectory` file in the model's phase, every stride-th, in the
+    model's link coordinates (each joint the mean of the drives S maps onto it)."""
+    lines = [l for l in path.read_text().splitlines() if not l.startswith("#")]
+    header = lines[0].split(",")
+    ph, ix = header.index("phase"), [header.index(f"q_{d}") for d in coman.DRIVES]
+    rows = [l.split(",") for l in lines[1:]]
+    q = np.array([[float(r[i]) for i in ix] for r in rows if r[ph] == model.name])[::stride]
+    return [model.S.T @ r / model.S.sum(axis=0) for r in q]
+
+
+def test_tune_along_a_trajectory_file(tmp_path, models):
     traj = tmp_path / "short.csv"
     r = coman_cli("trajectory", "--preset", "short", "--output", str(traj))
     assert r.returncode == 0, r.stderr
@@ -176,3 +187,22 @@ def test_tune_along_a_trajectory_file(tmp_path):
     rep = json.loads(r.stdout)
     assert rep["verified"]
     assert all(rep["phases"][p]["stable"] for p in ("DS", "LSS", "RSS"))
+    # The design and its verification ran at the file's points, not at the stance: the
+    # reported worst eigenvalue is the worst over those points (LSS: its own rows, with
+    # the mirrored gains), and the structured cost is summed over them.
+    rss_gains = {k: np.array(v) for k, v in rep["phases"]["RSS"]["gains"].items()}
+    for phase in ("DS", "LSS", "RSS"):
+        m = models.model(phase)
+        pts = file_points(traj, m, 400)
+        assert len(pts) >= 3
+        g = (_core.mirror_gains(rss_gains) if phase == "LSS" else
+             {k: np.array(v) for k, v in rep["phases"][phase]["gains"].items()})
+        worst = max(la.max_real_eig(_core.closed_loop(m, "B", g, q)[0]) for q in pts)
+        stance = la.max_real_eig(_core.closed_loop(m, "B", g, np.zeros(m.dof))[0])
+        assert rep["phases"][phase]["max_real_eig"] == pytest.approx(worst, rel=1e-9)
+        assert abs(worst - stance) > 1e-3      # so a stance-only check would not match
+        if phase != "LSS":
+            Q, R = lt.load_weights(gains_io.default_weights_path(), phase, m)
+            K = _core.structured_feedback(m, g)
+            cost = sum(la.lqr_cost(*_core.linearize(m, q, True), Q, R, K)[0] for q in pts)
+            assert rep["phases"][phase]["cost_structured"] == pytest.approx(cost, rel=1e-9)
