@@ -321,15 +321,18 @@ def test_leg_ik_round_trip(models):
     kin = tr.Kinematics(models)
     lss = models.model("LSS")
     rng = np.random.default_rng(3)
+    used = 0
     for _ in range(50):
         hip = (rng.uniform(-0.1, 0.1), rng.uniform(0.40, 0.48))
         left = (0.0, 0.0)
         right = (rng.uniform(-0.12, 0.12), rng.uniform(0.0, 0.04))
         q, el, er = kin.joints(hip, left, right)
-        if max(el, er) > -1e-6:
+        if max(el, er) > -1e-6:   # a leg at or beyond full stretch: no exact solution
             continue
+        used += 1
         np.testing.assert_allclose(lss.frame_position("upper_body", q), hip, atol=1e-12)
         np.testing.assert_allclose(lss.frame_position("r_sole", q), right, atol=1e-12)
         assert abs(lss.frame_pitch("upper_body", q)) < 1e-12
         assert abs(lss.frame_pitch("r_sole", q)) < 1e-12
         assert q[1] > 0 and q[4] > 0
+    assert used >= 40        # 48 of the 50 samples are within reach of both legs
