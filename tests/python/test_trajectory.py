@@ -303,14 +303,22 @@ def test_preview_control_tracks_a_zmp_step():
 
 
 def test_smooth_primitives_vanish_to_the_fourth_derivative():
+    from numpy.polynomial import Chebyshev
     from numpy.polynomial import polynomial as P
+    # The module's functions themselves: on [0, 1] each is a polynomial of degree <= 10
+    # (an exact fit through 41 samples), whose 1st..4th derivatives vanish at both ends
+    # (a degree-7 smoothstep, 4th derivative 840 at 0, would fail); held outside [0, 1].
+    s = np.linspace(0, 1, 41)
+    for f, end in ((tr.smoothstep9, 1.0), (tr.bump10, 0.0)):
+        fit = Chebyshev.fit(s, f(s), 10, domain=[0, 1])
+        np.testing.assert_allclose(fit(s), f(s), rtol=0, atol=1e-12)
+        assert f(0.0) == 0 and f(1.0) == pytest.approx(end, abs=1e-15)
+        for d in range(1, 5):
+            dc = fit.deriv(d)
+            assert abs(dc(0.0)) < 1e-6 and abs(dc(1.0)) < 1e-6, (f.__name__, d)
+        assert f(-0.5) == 0 and f(1.5) == pytest.approx(end, abs=1e-15)
     s9 = [0, 0, 0, 0, 0, 126, -420, 540, -315, 70]
     b10 = P.polypow([0, 4, -4], 5)
-    for coeffs, end in ((s9, 1.0), (b10, 0.0)):
-        assert P.polyval(0.0, coeffs) == 0 and P.polyval(1.0, coeffs) == pytest.approx(end)
-        for d in range(1, 5):
-            dc = P.polyder(coeffs, d)
-            assert abs(P.polyval(0.0, dc)) < 1e-9 and abs(P.polyval(1.0, dc)) < 1e-9
     s = np.linspace(0, 1, 11)
     np.testing.assert_allclose(tr.smoothstep9(s), P.polyval(s, s9), atol=1e-12)
     np.testing.assert_allclose(tr.bump10(s), P.polyval(s, b10), atol=1e-12)
