@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <complex>
 #include <cstdio>
+#include <vector>
 
 #include "sim_test_support.hpp"
 
@@ -229,6 +232,25 @@ TEST(ContactPlant, StandingAtRestCarriesTheWeight) {
               "from FT %.6f m, CoM x %.6f m; penetration heel %.3f mm toe %.3f mm\n",
               fz, w, fz_ft, t.cop_x, cop_ft, t.com[0], 1e3 * p.contact_points()[0].depth,
               1e3 * p.contact_points()[1].depth);
+  // The contact parameters at this rest state (docs/sim.md, contact model table): the heel's
+  // share of a foot's load, the vertical bounce mode sqrt(4k/m) of the robot on its four
+  // springs, the effective Hunt-Crossley damping sum k c_hc d against the critical 2 sqrt(4 k m),
+  // and the horizontal mode's damping ratio 4 c_t / (2 sqrt(4 k_t m)).
+  {
+    const ContactOptions& c = p.options().contact;
+    const double m = p.floating_model().total_mass;
+    const auto& cps = p.contact_points();
+    double c_eff = 0.0;
+    for (const ContactPoint& cp : cps) c_eff += c.stiffness * c.damping * cp.depth;
+    const double omega = std::sqrt(4.0 * c.stiffness / m);
+    const double c_crit = 2.0 * std::sqrt(4.0 * c.stiffness * m);
+    std::printf("standing at rest: heel share of the left foot's load %.1f %%; vertical bounce "
+                "sqrt(4k/m) = %.1f rad/s (%.1f Hz); sum k c_hc d = %.0f N s/m vs 2 sqrt(4 k m) = %.0f "
+                "(zeta %.3f); horizontal 4 c_t / 2 sqrt(4 k_t m) = %.3f\n",
+                100.0 * cps[0].force[1] / (cps[0].force[1] + cps[1].force[1]), omega,
+                omega / (2.0 * std::acos(-1.0)), c_eff, c_crit, c_eff / c_crit,
+                4.0 * c.tangential_damping / (2.0 * std::sqrt(4.0 * c.tangential_stiffness * m)));
+  }
   EXPECT_NEAR(fz, w, 1e-6 * w);
   EXPECT_NEAR(fz_ft, w, 1e-6 * w);
   EXPECT_NEAR(cop_ft, t.cop_x, 1e-9);
@@ -280,7 +302,7 @@ TEST(ContactPlant, CopFromFtEqualsTrueCopWhileMoving) {
 // that its integration error does not add) to 12 mrad at every instant (observed 8.7) and
 // 1 mrad at rest (observed 0.12).
 // They differ because the contact robot stands on compliant feet (sub-millimetre sinking,
-// ~1 mrad foot pitch that follows the CoP), its feet are free bodies that roll when the CoP
+// a foot pitch of a few mrad that follows the CoP), its feet are free bodies that roll when the CoP
 // reaches the heel or toe during the transient (the bolted DS base cannot), and its two legs
 // are separate chains coupled through the ground instead of one lumped chain.
 TEST(ContactPlant, StepResponseAgreesWithReducedDs) {
@@ -312,6 +334,59 @@ TEST(ContactPlant, StepResponseAgreesWithReducedDs) {
   EXPECT_LT(max_err, 1.2e-2);
   EXPECT_LT(end_err, 1e-3);
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(c.log.q(c.log.rows - 1, i), sp[i], 2e-3);
+
+  // The same run tick by tick: how long the feet stand on their heels only (toes unloaded:
+  // the CoP at the heel edge), the largest foot pitch and sole penetration.
+  {
+    ContactPlant p(models);
+    BaselineMotorPd pd2(models);
+    pd2.add_setpoint(0.2, sp);
+    Vec6 V;
+    int heels_only = 0;
+    double max_pitch = 0.0, max_flat_pitch = 0.0, max_depth = 0.0;
+    for (int k = 0; k < 3000; ++k) {
+      pd2.compute(p.sensors(), p.time(), V);
+      p.step(V);
+      const PlantTruth& t = p.truth();
+      if (t.left.heel && !t.left.toe && t.right.heel && !t.right.toe) ++heels_only;
+      max_pitch = std::max({max_pitch, std::abs(t.left.pitch), std::abs(t.right.pitch)});
+      if (t.left.heel && t.left.toe && t.right.heel && t.right.toe)   // flat on the soles
+        max_flat_pitch = std::max({max_flat_pitch, std::abs(t.left.pitch), std::abs(t.right.pitch)});
+      for (const ContactPoint& cp : p.contact_points()) max_depth = std::max(max_depth, cp.depth);
+    }
+    std::printf("Fig. 2 step, contact plant: on the heels only (CoP at the heel edge) for %.0f ms; "
+                "max |foot pitch| %.2f mrad, %.2f with heels and toes loaded (at rest %.2f); max "
+                "penetration %.3f mm\n",
+                1e3 * heels_only * p.io_period(), 1e3 * max_pitch, 1e3 * max_flat_pitch,
+                1e3 * std::abs(p.truth().left.pitch), 1e3 * max_depth);
+    EXPECT_FALSE(p.fallen());
+  }
+
+  // The literal +0.3 rad on every joint leans the upper body back 0.9 rad with the CoM behind
+  // the heel: both plants fall (upper-body pitch past the 0.8 rad bound).
+  {
+    const Vec6 back = Vec6::Constant(0.3);
+    auto com_ahead_of_ankle = [&](const Vec6& q) {   // static posture, bolted feet
+      ReducedPlant rp(models);
+      InitialState is;
+      is.q = q;
+      rp.reset(is);
+      return rp.truth().com[0] - rp.truth().left.sole[0];
+    };
+    Standing cb = stand_with_pd(back, 0.2, 3.0);
+    ReducedPlant rb(models, ro);
+    BaselineMotorPd pdb(models);
+    pdb.add_setpoint(0.2, back);
+    simulate(rb, pdb, 3.0);
+    std::printf("literal +0.3 rad step at 0.2 s: CoM x - ankle x = %.1f mm at that posture "
+                "(Fig. 2 set-point: %+.1f mm); contact plant falls at t = %.3f s (%s), reduced DS "
+                "(RK4) at t = %.3f s (%s)\n",
+                1e3 * com_ahead_of_ankle(back), 1e3 * com_ahead_of_ankle(sp),
+                cb.plant->truth().fall_time, fall_reason_name(cb.plant->truth().fall_reason),
+                rb.truth().fall_time, fall_reason_name(rb.truth().fall_reason));
+    EXPECT_TRUE(cb.plant->fallen());
+    EXPECT_TRUE(rb.fallen());
+  }
 }
 
 // The default integrator (semi-implicit Euler, 0.2 ms, contact damping implicit) against
@@ -342,6 +417,53 @@ TEST(ContactPlant, DefaultIntegratorAccuracy) {
   }
   EXPECT_LT(dq_default, 1e-3);
   EXPECT_LT(dq_fine, 0.7 * dq_default);   // first order: the error shrinks with the step
+
+  // Why an implicit step: the plant's own dynamics linearised at stance (the reset state,
+  // friction anchors at the contact points) by central differences of accelerations() over
+  // the 30 states (q, v, theta, theta_dot); the constant voltages drop out of the Jacobian.
+  auto models = stock_models();
+  ContactPlant p(models);
+  PlantState s0 = p.save();
+  for (int i = 0; i < ContactPlant::kPoints; ++i) {
+    s0.anchored[i] = true;
+    s0.anchor[i] = p.contact_points()[i].pos[0];
+  }
+  using Vec30 = Eigen::Matrix<double, 30, 1>;
+  Vec30 x0;
+  x0 << s0.q.head<9>(), s0.v.head<9>(), s0.theta, s0.theta_dot;
+  auto f = [&](const Vec30& x) {
+    PlantState s = s0;
+    s.q.head<9>() = x.segment<9>(0);
+    s.v.head<9>() = x.segment<9>(9);
+    s.theta = x.segment<6>(18);
+    s.theta_dot = x.segment<6>(24);
+    p.restore(s);
+    Vec9 a;
+    Vec6 b;
+    p.accelerations(Vec6::Zero(), a, b);
+    Vec30 dx;
+    dx << x.segment<9>(9), a, x.segment<6>(24), b;
+    return dx;
+  };
+  Eigen::Matrix<double, 30, 30> A;
+  for (int j = 0; j < 30; ++j) {
+    const double e = 1e-7 * std::max(1.0, std::abs(x0[j]));
+    Vec30 xp = x0, xm = x0;
+    xp[j] += e;
+    xm[j] -= e;
+    A.col(j) = (f(xp) - f(xm)) / (2.0 * e);
+  }
+  const Eigen::EigenSolver<Eigen::Matrix<double, 30, 30>> es(A);
+  std::vector<std::complex<double>> ev(es.eigenvalues().data(), es.eigenvalues().data() + 30);
+  std::sort(ev.begin(), ev.end(), [](auto a, auto b) { return a.real() < b.real(); });
+  double osc_max = 0.0;   // largest |lambda| of an oscillatory (complex) pair
+  for (const auto& l : ev)
+    if (std::abs(l.imag()) > 1e-6 * std::abs(l)) osc_max = std::max(osc_max, std::abs(l));
+  std::printf("linearised at stance: fastest eigenvalues %.3e, %.3e, %.3e, %.3e 1/s; largest "
+              "oscillatory |lambda| %.0f rad/s; explicit-step limit 2/|lambda_min| = %.3f ms\n",
+              ev[0].real(), ev[1].real(), ev[2].real(), ev[3].real(), osc_max,
+              1e3 * 2.0 / std::abs(ev[0]));
+  EXPECT_LT(ev[0].real(), -1e3);   // stiff: an explicit 0.2 ms step would not be stable
 }
 
 // A foot rolls: pushed forwards the robot rocks onto its toes (heels unloaded) and comes
@@ -439,6 +561,8 @@ TEST(ContactPlant, SingleSupportFromTheContacts) {
   EXPECT_EQ(p.sensors().ft_right.norm(), 0.0);
   // Static support foot: at reset the left sole carries the whole weight with no transient.
   const double w = p.floating_model().total_mass * p.floating_model().gravity;
+  std::printf("on the left foot (right knee bent 0.6 rad): penetration heel %.3f mm toe %.3f mm\n",
+              1e3 * p.contact_points()[0].depth, 1e3 * p.contact_points()[1].depth);
   EXPECT_NEAR(p.truth().left.force[1], w, 1e-6 * w);
 }
 
