@@ -162,16 +162,23 @@ def robot():
         d = start_daemon("--config", cfgdir / "daemon.yaml", "--hal", "robot", "--duration", "4",
                          "--mode", "hold")
         time.sleep(2.0)
-        last_seq_published = state["seq"]
         commands_while_alive = len(got)
         state["publish"] = False
         t_stop = time.monotonic()
+        t.join(timeout=5)
+        final_seq = state["seq"]          # the last frame the stand-in sent
         out, err = d.communicate(timeout=60)
         time.sleep(0.2)
     before = [s for (ts, s) in statuses if ts < t_stop - 0.2]
     after = [s for (ts, s) in statuses if ts > t_stop + 0.3]
-    lags = [last_seq_published - c.sensor_seq for c in got if c.sensor_seq > 0][-5:]
-    return {"rc": d.returncode, "commands": commands_while_alive,
+    # Sensor frame -> command matching: each command names the frame it answers.  The last
+    # commands come long after the stand-in stopped, so they answer its final frame (lag 0).
+    answered = [c.sensor_seq for c in sorted(got, key=lambda c: c.seq) if c.sensor_seq > 0]
+    lags = [final_seq - c.sensor_seq for c in got if c.sensor_seq > 0][-5:]
+    return {"rc": d.returncode, "commands": commands_while_alive, "lags": lags,
+            "final_seq": final_seq, "answered": len(answered),
+            "answered_max": max(answered, default=0),
+            "answered_backwards": sum(1 for a, b in zip(answered, answered[1:]) if b < a),
             "max_volts": max((max(abs(v) for v in c.volts) for c in got), default=0.0),
             "mode_before": before[-1].mode if before else -1,
             "faults_before": before[-1].fault_flags if before else -1,

@@ -49,6 +49,12 @@ def test_robot_hal_against_a_stand_in_robot():
     assert r["max_volts"] <= 24.0
     assert r["mode_before"] == 1 and r["faults_before"] & 2 == 0     # hold, not stale
     assert r["mode_after"] == 4 and r["faults_after"] & 2            # safe, FAULT_SENSOR_STALE
+    # Over 1000 commands answer frames the stand-in sent, never an older one than the command
+    # before it, and once the stand-in stops the commands answer its final frame (a lost
+    # datagram or two at most): the daemon acts on the newest frame, not a stale one.
+    assert r["answered"] > 1000 and r["answered_max"] <= r["final_seq"]
+    assert r["answered_backwards"] == 0
+    assert len(r["lags"]) == 5 and all(0 <= lag <= 2 for lag in r["lags"]), r["lags"]
 
 
 def test_gains_push_to_a_running_daemon(repo):
