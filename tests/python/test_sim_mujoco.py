@@ -13,12 +13,11 @@ generated from the URDF by coman.mujoco_model).
 """
 from pathlib import Path
 
+import mujoco   # in python/requirements.txt: a missing or broken install fails, not skips
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
-
-from coman import mujoco_model, sim  # noqa: E402
+from coman import mujoco_model, sim
 
 
 @pytest.fixture(scope="module")
