@@ -51,7 +51,7 @@ def test_bad_arguments_are_clear_errors():
 
 def test_a_sustained_push_only_leans_the_robot():
     """Under controller A a rear push held for 1.5 s leans the bolted reduced plant to a
-    static deflection: the CoM speed peaks early and stays far below the paper's 0.2-0.6 m/s
+    static deflection: the CoM speed peaks early and stays below the paper's 0.2-0.6 m/s
     for its 5-25 N (docs/experiments.md, "Pushes")."""
     models = coman.load_models()
     g = gains_io.load()["DS"]["A"]
@@ -68,5 +68,5 @@ def test_a_sustained_push_only_leans_the_robot():
         assert abs(v[-1]) < 0.01                   # at rest again while still pushed
         assert 0.0 < lean < 0.05                   # a lean of centimetres
         peaks[F] = v.max()
-    assert peaks[5.0] < 0.05 and peaks[25.0] < 0.25
+    assert peaks[5.0] < 0.05 and peaks[25.0] < 0.2     # below the paper's range (observed 0.158)
     assert peaks[25.0] > 3 * peaks[5.0]
