@@ -51,10 +51,45 @@ def test_round_trip_every_type(cls):
                 assert isinstance(getattr(d.msg, f.name), (list, tuple)), f.name
 
 
+def lcm_type_hash(st):
+    """The LCM type fingerprint computed from a .lcm definition (the LCM type
+    specification's hash: member names, primitive types and array dimensions, in 64-bit
+    two's complement arithmetic, then rotated left by one bit; no nested types in msgs/)."""
+    mask = (1 << 64) - 1
+
+    def signed(v):
+        v &= mask
+        return v - (1 << 64) if v >> 63 else v
+
+    def char(v, c):            # one step: shift in a byte (C char: signed)
+        c = c - 256 if c > 127 else c
+        return signed(((v << 8) ^ (v >> 55)) + c)
+
+    def string(v, text):       # length first, then the bytes
+        for c in [len(text), *text.encode()]:
+            v = char(v, c)
+        return v
+
+    v = 0x12345678
+    for f in st.fields:
+        v = string(v, f.name)
+        v = string(v, f.type)  # every member here is primitive: its type is hashed
+        v = char(v, len(f.dims))
+        for d in f.dims:       # a fixed size (mode 0) or the name of the count field (1)
+            v = char(v, 1 if isinstance(d, str) else 0)
+            v = string(v, str(d))
+    u = v & mask
+    return ((u << 1) & mask) | (u >> 63)
+
+
 def test_fingerprints_distinct():
     fps = {cls._get_packed_fingerprint() for cls in ALL}
     assert len(fps) == len(ALL)
-    assert lcm_io.fingerprint(joint_state_t) == int.from_bytes(joint_state_t._get_packed_fingerprint(), "big")
+    # lcm_io.fingerprint is the hash of the type's definition, as it leads every message.
+    for name, st in lcm_io.schema().items():
+        cls = lcm_io.message_types()[name]
+        assert lcm_io.fingerprint(cls) == lcm_type_hash(st), name
+        assert struct.unpack(">Q", cls().encode()[:8])[0] == lcm_io.fingerprint(cls), name
 
 
 def test_constants_from_the_lcm_files():
