@@ -1,5 +1,6 @@
 #include "io_thread.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -86,7 +87,22 @@ void IoThread::start() {
     log_ = std::make_unique<lcm::LogFile>(cfg_.log_path, "w");
     if (!log_->good()) throw std::runtime_error("log.path: cannot write LCM log '" + cfg_.log_path + "'");
   }
-  lcm_->subscribeFunction(".*", +[](const lcm::ReceiveBuffer* rb, const std::string& ch, IoThread* self) {
+  // Logging records every channel; otherwise only the inbound ones are received (the
+  // daemon's own ~4 kHz of outbound traffic would be decoded for nothing).
+  std::string pattern = ".*";
+  if (!log_) {
+    const Channels& c = cfg_.channels;
+    pattern.clear();
+    for (const std::string* ch : {&c.op, &c.reference, &c.gains, &c.robot_sensors, &c.robot_ft}) {
+      if (!pattern.empty()) pattern += "|";
+      for (char x : *ch) {   // a literal channel name inside the regex
+        if (!std::isalnum(static_cast<unsigned char>(x)) && x != '_') pattern += '\\';
+        pattern += x;
+      }
+    }
+    pattern = "(" + pattern + ")";   // LCM anchors the whole pattern
+  }
+  lcm_->subscribeFunction(pattern, +[](const lcm::ReceiveBuffer* rb, const std::string& ch, IoThread* self) {
     self->on_message(rb, ch);
   }, this);
   thread_ = std::thread([this] { run(); });
