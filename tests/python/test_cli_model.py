@@ -35,6 +35,11 @@ def test_model_json(models):
         np.linalg.eigvalsh(ds.stiffness_matrix(33.0)).min(), rel=1e-12)
     # LSS and RSS are mirror images: same numbers.
     assert s["models"]["LSS"]["alpha"] == pytest.approx(s["models"]["RSS"]["alpha"], rel=1e-12)
+    # docs/model.md: the paper's alpha_SS is close to the support-ankle entry of dtau_g/dq at
+    # the stance, not to the supremum (`pytest -s` prints both).
+    dtau_sa = models.model("LSS").gravity_jacobian(np.zeros(6))[0, 0]
+    print(f"LSS at the stance: dtau_sa/dq_sa = {dtau_sa:.2f} (alpha_SS {s['models']['LSS']['alpha']:.2f}, "
+          f"paper {s['models']['LSS']['paper']['alpha']})")
 
 
 def table_rows(stdout):

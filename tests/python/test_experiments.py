@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from coman import analyze, logs
+from coman import DRIVES, analyze, logs
 from coman.daemon_proc import daemon_binary
 
 
@@ -61,6 +61,9 @@ def test_rear_pushes_paper_forces_and_speeds(tmp_path):
     tr = sim.make_plant("contact").truth()
     omega = np.sqrt(9.81 / tr["com"][1])
     bound = omega * (0.09 - (tr["com"][0] - tr["left"]["sole"][0]))
+    print(f"capture-point bound: CoM {tr['com'][1]:.3f} m high, "
+          f"{1e3 * (tr['com'][0] - tr['left']['sole'][0]):.1f} mm ahead of the ankle, "
+          f"toe 0.09 m: v <= {bound:.2f} m/s")
     assert 0.2 < bound < 0.6
 
 
@@ -72,7 +75,21 @@ def test_short_walk_on_both_plants(tmp_path, plant):
         log = tmp_path / f"walk_{ctrl}.lcmlog"
         subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", plant, "--mode", "walk",
                         "--trajectory", traj, "--controller", ctrl, "--log", log], check=True, capture_output=True)
-        m = analyze.metrics(logs.read(log))
+        lg = logs.read(log)
+        m = analyze.metrics(lg)
+        # docs/experiments.md (sensor plausibility): the fastest link, from the logged link
+        # positions (backward differences), and how long it stays above half that speed.
+        qd = np.abs(np.diff(lg.q, axis=0) / np.diff(lg.t)[:, None])
+        k, j = np.unravel_index(np.argmax(qd), qd.shape)
+        above = qd[:, j] > 0.5 * qd[k, j]
+        a, b = k, k
+        while a > 0 and above[a - 1]:
+            a -= 1
+        while b + 1 < len(above) and above[b + 1]:
+            b += 1
+        print(f"[{plant}, {ctrl}] peak link speed {qd[k, j]:.1f} rad/s ({DRIVES[j]}, phase "
+              f"{lg.phase[k + 1]}, t = {lg.t[k + 1] - lg.t[0]:.3f} s), above half of it for "
+              f"{1e3 * (lg.t[b + 1] - lg.t[a]):.0f} ms")
         assert m["voltage"]["peak_V"] <= 24.0
         assert m["loop"]["fault_flags"] & (2 | 1) == 0               # no fall, no sensor fault
         assert m["switches"]["sequence"][:5] == [0, 1, 0, 2, 0]     # DS -> LSS -> DS -> RSS -> DS

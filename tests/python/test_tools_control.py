@@ -111,6 +111,18 @@ def test_check_passes_with_defaults_and_fails_on_weak_gains(tmp_path, gains):
     r = coman_cli("check", "--gains", str(path))
     assert r.returncode == 1
     assert "FAILS" in r.stdout
+    # docs/controllers.md: the smallest uniform K_m1 with lambda_min(T_S) > alpha_SS
+    # (bisection; `pytest -s` prints it and lambda_min(T_S) at the configured gain).
+    lss = coman.load_models().model("LSS")
+    alpha_ss = lss.gravity_bound()["alpha"]
+    lam = lambda k: np.linalg.eigvalsh(lss.stiffness_matrix(k)).min()
+    lo, hi = 0.0, 200.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if lam(mid) <= alpha_ss else (lo, mid)
+    km1 = float(np.min(gains["RSS"]["A"]["K_m1"]))
+    print(f"Theorem 1 in single support: lambda_min(T_S) > alpha_SS = {alpha_ss:.2f} needs K_m1 > "
+          f"{hi:.2f} V/rad; configured {km1:g}: lambda_min(T_S) = {lam(km1):.2f}")
 
 
 def test_bandwidth_tables_and_plot(tmp_path):
