@@ -6,65 +6,19 @@
 #include <stdexcept>
 #include <yaml-cpp/yaml.h>
 
+#include "coman/core/yaml_fields.hpp"
+
 namespace coman::daemon {
 
 namespace {
 
-struct Ctx {
-  std::string file;
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw std::runtime_error(file + ": " + key + ": " + what);
-  }
-};
-
-YAML::Node need(const Ctx& c, const YAML::Node& n, const std::string& parent, const std::string& key) {
-  const std::string full = parent.empty() ? key : parent + "." + key;
-  if (!n || !n.IsMap()) c.fail(parent.empty() ? "<top level>" : parent, "expected a mapping");
-  const YAML::Node v = n[key];
-  if (!v) c.fail(full, "missing (required)");
-  return v;
-}
-
-std::string str(const Ctx& c, const YAML::Node& v, const std::string& key, bool allow_empty = false) {
-  if (!v.IsScalar()) c.fail(key, "expected a string");
-  const std::string s = v.as<std::string>();
-  if (s.empty() && !allow_empty) c.fail(key, "expected a non-empty string");
-  return s;
-}
-
-double num(const Ctx& c, const YAML::Node& v, const std::string& key) {
-  double x = 0;
-  try {
-    x = v.as<double>();
-  } catch (const YAML::Exception&) {
-    c.fail(key, "expected a number");
-  }
-  if (!std::isfinite(x)) c.fail(key, "expected a finite number");
-  return x;
-}
-
-bool boolean(const Ctx& c, const YAML::Node& v, const std::string& key) {
-  try {
-    return v.as<bool>();
-  } catch (const YAML::Exception&) {
-    c.fail(key, "expected true or false");
-  }
-}
-
-void check_known(const Ctx& c, const YAML::Node& n, const std::string& parent,
-                 std::initializer_list<const char*> keys) {
-  for (const auto& kv : n) {
-    const std::string k = kv.first.as<std::string>();
-    bool ok = false;
-    for (const char* x : keys) ok = ok || k == x;
-    if (!ok) c.fail(parent.empty() ? k : parent + "." + k, "unknown key");
-  }
-}
-
-std::string resolve(const std::string& base_file, const std::string& p) {
-  if (p.empty() || std::filesystem::path(p).is_absolute()) return p;
-  return (std::filesystem::path(base_file).parent_path() / p).lexically_normal().string();
-}
+using yaml_fields::boolean;
+using yaml_fields::check_known;
+using yaml_fields::child;
+using yaml_fields::Ctx;
+using yaml_fields::number;
+using yaml_fields::resolve_path;
+using yaml_fields::text;
 
 void range(const std::string& key, double v, double lo, double hi, const std::string& src) {
   if (!(v >= lo && v <= hi))
@@ -99,26 +53,26 @@ DaemonConfig load_daemon_config(const std::string& path) {
                          "initial_mode", "lcm", "limits", "watchdog", "realtime", "log", "walk"});
   DaemonConfig d;
   d.source = path;
-  d.robot_config = resolve(path, str(c, need(c, r, "", "robot_config"), "robot_config"));
-  d.gains = resolve(path, str(c, need(c, r, "", "gains"), "gains"));
-  d.hal = str(c, need(c, r, "", "hal"), "hal");
-  const YAML::Node sim = need(c, r, "", "sim");
+  d.robot_config = resolve_path(path, text(c, child(c, r, "", "robot_config"), "robot_config"));
+  d.gains = resolve_path(path, text(c, child(c, r, "", "gains"), "gains"));
+  d.hal = text(c, child(c, r, "", "hal"), "hal");
+  const YAML::Node sim = child(c, r, "", "sim");
   check_known(c, sim, "sim", {"plant", "realtime", "initial_phase"});
-  d.plant = str(c, need(c, sim, "sim", "plant"), "sim.plant");
-  d.realtime = boolean(c, need(c, sim, "sim", "realtime"), "sim.realtime");
-  d.initial_phase = str(c, need(c, sim, "sim", "initial_phase"), "sim.initial_phase");
-  d.rate_hz = num(c, need(c, r, "", "rate_hz"), "rate_hz");
-  d.controller = str(c, need(c, r, "", "controller"), "controller");
-  d.tracking = boolean(c, need(c, r, "", "tracking"), "tracking");
-  d.initial_mode = str(c, need(c, r, "", "initial_mode"), "initial_mode");
-  const YAML::Node lcm = need(c, r, "", "lcm");
+  d.plant = text(c, child(c, sim, "sim", "plant"), "sim.plant");
+  d.realtime = boolean(c, child(c, sim, "sim", "realtime"), "sim.realtime");
+  d.initial_phase = text(c, child(c, sim, "sim", "initial_phase"), "sim.initial_phase");
+  d.rate_hz = number(c, child(c, r, "", "rate_hz"), "rate_hz");
+  d.controller = text(c, child(c, r, "", "controller"), "controller");
+  d.tracking = boolean(c, child(c, r, "", "tracking"), "tracking");
+  d.initial_mode = text(c, child(c, r, "", "initial_mode"), "initial_mode");
+  const YAML::Node lcm = child(c, r, "", "lcm");
   check_known(c, lcm, "lcm", {"url", "status_rate_hz", "channels"});
-  d.lcm_url = str(c, need(c, lcm, "lcm", "url"), "lcm.url");
-  d.status_rate_hz = num(c, need(c, lcm, "lcm", "status_rate_hz"), "lcm.status_rate_hz");
-  const YAML::Node ch = need(c, lcm, "lcm", "channels");
+  d.lcm_url = text(c, child(c, lcm, "lcm", "url"), "lcm.url");
+  d.status_rate_hz = number(c, child(c, lcm, "lcm", "status_rate_hz"), "lcm.status_rate_hz");
+  const YAML::Node ch = child(c, lcm, "lcm", "channels");
   check_known(c, ch, "lcm.channels", {"state", "ft", "command", "status", "operator", "reference", "gains",
                                       "gains_ack", "robot_sensors", "robot_ft", "robot_command", "walk"});
-  auto chan = [&](const char* k, std::string& out) { out = str(c, need(c, ch, "lcm.channels", k), std::string("lcm.channels.") + k); };
+  auto chan = [&](const char* k, std::string& out) { out = text(c, child(c, ch, "lcm.channels", k), std::string("lcm.channels.") + k); };
   chan("state", d.channels.state);
   chan("ft", d.channels.ft);
   chan("command", d.channels.command);
@@ -131,36 +85,36 @@ DaemonConfig load_daemon_config(const std::string& path) {
   chan("robot_ft", d.channels.robot_ft);
   chan("robot_command", d.channels.robot_command);
   chan("walk", d.channels.walk);
-  const YAML::Node lim = need(c, r, "", "limits");
+  const YAML::Node lim = child(c, r, "", "limits");
   check_known(c, lim, "limits", {"voltage", "slew_v_per_tick", "soft_stop_margin", "soft_stop_gain", "max_link_velocity"});
-  d.voltage = num(c, need(c, lim, "limits", "voltage"), "limits.voltage");
-  d.slew_v_per_tick = num(c, need(c, lim, "limits", "slew_v_per_tick"), "limits.slew_v_per_tick");
-  d.soft_stop_margin = num(c, need(c, lim, "limits", "soft_stop_margin"), "limits.soft_stop_margin");
-  d.soft_stop_gain = num(c, need(c, lim, "limits", "soft_stop_gain"), "limits.soft_stop_gain");
-  d.max_link_velocity = num(c, need(c, lim, "limits", "max_link_velocity"), "limits.max_link_velocity");
-  const YAML::Node w = need(c, r, "", "watchdog");
+  d.voltage = number(c, child(c, lim, "limits", "voltage"), "limits.voltage");
+  d.slew_v_per_tick = number(c, child(c, lim, "limits", "slew_v_per_tick"), "limits.slew_v_per_tick");
+  d.soft_stop_margin = number(c, child(c, lim, "limits", "soft_stop_margin"), "limits.soft_stop_margin");
+  d.soft_stop_gain = number(c, child(c, lim, "limits", "soft_stop_gain"), "limits.soft_stop_gain");
+  d.max_link_velocity = number(c, child(c, lim, "limits", "max_link_velocity"), "limits.max_link_velocity");
+  const YAML::Node w = child(c, r, "", "watchdog");
   check_known(c, w, "watchdog", {"command_timeout", "damp_after", "sensor_timeout", "safe_damping"});
-  d.command_timeout = num(c, need(c, w, "watchdog", "command_timeout"), "watchdog.command_timeout");
-  d.damp_after = num(c, need(c, w, "watchdog", "damp_after"), "watchdog.damp_after");
-  d.sensor_timeout = num(c, need(c, w, "watchdog", "sensor_timeout"), "watchdog.sensor_timeout");
-  d.safe_damping = num(c, need(c, w, "watchdog", "safe_damping"), "watchdog.safe_damping");
-  const YAML::Node rt = need(c, r, "", "realtime");
+  d.command_timeout = number(c, child(c, w, "watchdog", "command_timeout"), "watchdog.command_timeout");
+  d.damp_after = number(c, child(c, w, "watchdog", "damp_after"), "watchdog.damp_after");
+  d.sensor_timeout = number(c, child(c, w, "watchdog", "sensor_timeout"), "watchdog.sensor_timeout");
+  d.safe_damping = number(c, child(c, w, "watchdog", "safe_damping"), "watchdog.safe_damping");
+  const YAML::Node rt = child(c, r, "", "realtime");
   check_known(c, rt, "realtime", {"priority", "cpu", "require"});
-  d.rt_priority = static_cast<int>(num(c, need(c, rt, "realtime", "priority"), "realtime.priority"));
-  d.rt_cpu = static_cast<int>(num(c, need(c, rt, "realtime", "cpu"), "realtime.cpu"));
-  d.require_rt = boolean(c, need(c, rt, "realtime", "require"), "realtime.require");
-  const YAML::Node wk = need(c, r, "", "walk");
+  d.rt_priority = static_cast<int>(number(c, child(c, rt, "realtime", "priority"), "realtime.priority"));
+  d.rt_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "cpu"), "realtime.cpu"));
+  d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
+  const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
                               "max_switch_delay", "alpha_cop"});
-  d.switch_on = str(c, need(c, wk, "walk", "switch_on"), "walk.switch_on");
-  d.unload_fraction = num(c, need(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
-  d.load_fraction = num(c, need(c, wk, "walk", "load_fraction"), "walk.load_fraction");
-  d.early_window = num(c, need(c, wk, "walk", "early_window"), "walk.early_window");
-  d.max_switch_delay = num(c, need(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
-  d.alpha_cop = num(c, need(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
-  const YAML::Node lg = need(c, r, "", "log");
+  d.switch_on = text(c, child(c, wk, "walk", "switch_on"), "walk.switch_on");
+  d.unload_fraction = number(c, child(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
+  d.load_fraction = number(c, child(c, wk, "walk", "load_fraction"), "walk.load_fraction");
+  d.early_window = number(c, child(c, wk, "walk", "early_window"), "walk.early_window");
+  d.max_switch_delay = number(c, child(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
+  d.alpha_cop = number(c, child(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
+  const YAML::Node lg = child(c, r, "", "log");
   check_known(c, lg, "log", {"path"});
-  d.log_path = resolve(path, str(c, need(c, lg, "log", "path"), "log.path", true));
+  d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
   validate(d);
   return d;
 }

@@ -5,45 +5,17 @@
 #include <yaml-cpp/yaml.h>
 
 #include "coman/core/errors.hpp"
+#include "coman/core/yaml_fields.hpp"
 
 namespace coman {
 
 namespace {
 
-struct Ctx {
-  std::string file;
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ConfigError(file + ": " + key + ": " + what);
-  }
-};
+using yaml_fields::child;
+using yaml_fields::Ctx;
+using yaml_fields::number;
+using yaml_fields::text;
 
-YAML::Node child(const Ctx& c, const YAML::Node& n, const std::string& parent,
-                 const std::string& key) {
-  const std::string full = parent.empty() ? key : parent + "." + key;
-  if (!n.IsMap()) c.fail(parent.empty() ? "<top level>" : parent, "expected a mapping");
-  YAML::Node v = n[key];
-  if (!v) c.fail(full, "missing (required)");
-  return v;
-}
-
-double number(const Ctx& c, const YAML::Node& v, const std::string& key, bool positive) {
-  double x = 0.0;
-  try {
-    x = v.as<double>();
-  } catch (const YAML::Exception&) {
-    c.fail(key, "expected a number");
-  }
-  if (!std::isfinite(x)) c.fail(key, "expected a finite number");
-  if (positive && !(x > 0.0)) c.fail(key, "expected a number > 0, got " + std::to_string(x));
-  return x;
-}
-
-std::string text(const Ctx& c, const YAML::Node& v, const std::string& key) {
-  if (!v.IsScalar()) c.fail(key, "expected a string");
-  const std::string s = v.as<std::string>();
-  if (s.empty()) c.fail(key, "expected a non-empty string");
-  return s;
-}
 
 Vec6 drive_vector(const Ctx& c, const YAML::Node& v, const std::string& key) {
   if (!v.IsSequence())
@@ -92,9 +64,7 @@ ComanConfig load_coman_config(const std::string& path, const std::string& varian
 
   const YAML::Node robot = child(c, root, "", "robot");
   const std::string urdf = text(c, child(c, robot, "robot", "urdf"), "robot.urdf");
-  const std::filesystem::path up(urdf);
-  cfg.robot.urdf_path =
-      up.is_absolute() ? urdf : (std::filesystem::path(path).parent_path() / up).lexically_normal().string();
+  cfg.robot.urdf_path = yaml_fields::resolve_path(path, urdf);
   cfg.robot.gravity = number(c, child(c, robot, "robot", "gravity"), "robot.gravity", true);
   const YAML::Node joints = child(c, robot, "robot", "joints");
   if (!joints.IsSequence() || joints.size() != static_cast<std::size_t>(kNumDrives))
