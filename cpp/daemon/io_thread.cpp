@@ -322,6 +322,8 @@ int IoThread::drain() {
       m.sensor_seq = rc.sensor_seq;
       m.num_drives = 6;
       m.volts.assign(rc.volts.data(), rc.volts.data() + 6);
+      // The robot driver needs the voltages (and the frame they answer); the per-drive
+      // flags and the mode of the same command are published on the command channel.
       m.saturated.assign(6, false);
       m.slew_limited.assign(6, false);
       m.mode = 0;
