@@ -67,6 +67,21 @@ struct Rig {
     hal = std::make_unique<hal::Hal>(std::move(b), lim);
     loop = std::make_unique<ControlLoop>(cfg, models, gains, *hal, *q);
   }
+  // n ticks as rt_runner and the I/O thread drive them (timing recorded, queues drained),
+  // with nothing else in the loop: what the allocation tests count.
+  void run_as_the_runner(int n) {
+    TickRecord t;
+    StatusRecord st;
+    for (int i = 0; i < n; ++i) {
+      loop->tick(now);
+      loop->record_timing(1000.0, 10.0, 0);
+      now += 1000;
+      while (q->ticks.pop(t)) {
+      }
+      while (q->status.pop(st)) {
+      }
+    }
+  }
   void run(double seconds) {
     const int n = static_cast<int>(seconds * cfg.rate_hz + 0.5);
     for (int i = 0; i < n; ++i) {
@@ -314,17 +329,7 @@ TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
   long n = 0;
   {
     coman::test::AllocCounter c;
-    for (int i = 0; i < 3000; ++i) {
-      r.loop->tick(r.now);
-      r.loop->record_timing(1000.0, 10.0, false);
-      r.now += 1000;
-      TickRecord t;
-      while (r.q->ticks.pop(t)) {
-      }
-      StatusRecord s;
-      while (r.q->status.pop(s)) {
-      }
-    }
+    r.run_as_the_runner(3000);
     n = c.count();
   }
   EXPECT_EQ(n, 0);
@@ -359,17 +364,7 @@ TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
   {
     coman::test::AllocCounter c;
     r.loop->set_mode_local(Mode::Walk, r.now);
-    for (int i = 0; i < 1200; ++i) {
-      r.loop->tick(r.now);
-      r.loop->record_timing(1000.0, 10.0, 0);
-      r.now += 1000;
-      TickRecord t;
-      while (r.q->ticks.pop(t)) {
-      }
-      StatusRecord s;
-      while (r.q->status.pop(s)) {
-      }
-    }
+    r.run_as_the_runner(1200);
     n = c.count();
   }
   EXPECT_EQ(n, 0);
