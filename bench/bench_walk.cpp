@@ -6,8 +6,9 @@
 //
 // Counters: realtime = simulated seconds per wall second; s_per_tick = wall time per
 // control period.  Each timed run must end with the whole trajectory walked (every phase
-// switch made, no fault): a walk that fell would time no-op plant steps, and is reported as
-// an error instead.
+// switch made, no sensor fault, not in safe mode): a walk that fell would time no-op plant
+// steps, and is reported as an error instead.  (A switching-condition warning, eq. 27, does
+// not invalidate the timing: the reduced plant raises it, docs/daemon.md.)
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -104,10 +105,13 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
     state.PauseTiming();
     ticks = rig->ticks;
     sim_s = rig->ticks / rig->cfg.rate_hz;
-    const bool walked = rig->loop->walk_finished() && rig->loop->faults() == 0 &&
+    const std::int32_t fell = daemon::kFaultSensorStale | daemon::kFaultSensorNonFinite | daemon::kFaultController;
+    const bool walked = rig->loop->walk_finished() && (rig->loop->faults() & fell) == 0 &&
+                        rig->loop->mode() != Mode::Safe &&
                         rig->loop->switch_count() == static_cast<std::int64_t>(traj->switches().size());
     if (!walked) {
-      state.SkipWithError("the walk did not complete (fault or missing switches): timing not valid");
+      state.SkipWithError("the walk did not complete (sensor fault, safe mode or missing switches): "
+                          "timing not valid");
       return;
     }
     rig.reset();
