@@ -6,7 +6,7 @@ generated from the URDF by coman.mujoco_model).
 - A passive motion with contacts: both robots locked rigid (MuJoCo: the posture baked into
   the bodies; ours: lock_joints), tipped onto their toes with the CoM ahead of them, fall
   forwards pivoting on the toes for 1 s.  The contact models differ (MuJoCo's soft
-  constraint vs our Hunt-Crossley spring with a stick spring; our toe sinks about 0.4 mm,
+  constraint vs our Hunt-Crossley spring with a stick spring; our toe sinks a fraction of a millimetre,
   and its stored elastic energy returns into the motion), so the trajectories agree to a
   stated tolerance, not to rounding: upper-body x, z within 10 mm and pitch within 0.03 rad
   over the 1 s (observed 5.0 mm, 4.8 mm and 0.014 rad while the pitch goes 0.30 -> 0.89 rad).
