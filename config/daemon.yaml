@@ -40,6 +40,19 @@ limits:
   soft_stop_gain: 100.0           # V/rad, pushing back beyond the margin
   max_link_velocity: 60.0         # rad/s, a faster reading is implausible (a sensor fault); a
                                   # freed swing ankle whips to ~15 rad/s in the reduced plant
+  # Faults that stop the robot (-> safe, latched until reset; docs/daemon.md):
+  joint_limit_tolerance: 0.05     # rad past a URDF joint limit
+  max_link_acceleration: 8000.0   # rad/s^2 implied by two consecutive frames' velocities (0: off)
+  max_velocity_mismatch: 2.5      # rad/s between the velocity readings and the position change of
+                                  # two consecutive frames (trapezoid rule), link or motor (0: off)
+  max_ft_force: 2000.0            # N, any force component of a foot FT sensor
+  max_ft_torque: 200.0            # Nm, any torque component
+
+gain_bounds:                      # gains file and gains_update_t: refused outside [min, max]
+  K_m1: [0.0, 400.0]              # V/rad (must also be > 0)
+  K_m2: [0.0, 20.0]               # V s/rad (must also be > 0)
+  K_j1: [-400.0, 400.0]           # V/rad
+  K_j2: [-20.0, 20.0]             # V s/rad
 
 watchdog:
   command_timeout: 1.0            # s without operator command / reference -> hold

@@ -56,6 +56,30 @@ Vec6 SafetyChain::apply(const Vec6& desired, const SensorFrame& s, const Vec6& p
   return v;
 }
 
+Vec6 SafetyChain::ramp_to_zero(const Vec6& prev, std::uint8_t& slewed) const {
+  Vec6 v;
+  slewed = 0;
+  for (int i = 0; i < kNumDrives; ++i) {
+    const double p = std::isfinite(prev[i]) ? std::clamp(prev[i], -voltage, voltage) : 0.0;
+    v[i] = p - std::clamp(p, -slew, slew);   // toward 0, never past it
+    if (v[i] != 0.0) slewed |= static_cast<std::uint8_t>(1u << i);
+  }
+  return v;
+}
+
+Vec6 SafetyChain::safe_output(const Vec6& theta_dot, double damping, std::uint8_t& saturated) const {
+  Vec6 v;
+  saturated = 0;
+  for (int i = 0; i < kNumDrives; ++i) {
+    v[i] = std::isfinite(theta_dot[i]) ? -damping * theta_dot[i] : 0.0;
+    if (v[i] > voltage || v[i] < -voltage) {
+      v[i] = std::clamp(v[i], -voltage, voltage);
+      saturated |= static_cast<std::uint8_t>(1u << i);
+    }
+  }
+  return v;
+}
+
 ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
     : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues) {
@@ -248,6 +272,59 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
   }
 }
 
+void ControlLoop::pre_check(std::uint8_t rs) {
+  // Sensor faults (every frame the HAL saw since the last tick, hal.hpp FrameChecker).
+  if (rs & (hal::kReadNonFinite | hal::kReadOutOfRange)) faults_ |= kFaultSensorNonFinite;
+  if (rs & (hal::kReadStale | hal::kReadNoData)) faults_ |= kFaultSensorStale;
+  if (rs & hal::kReadJump) faults_ |= kFaultSensorJump;
+  if (rs & hal::kReadFtOutOfRange) faults_ |= kFaultFtRange;
+  // A joint past its URDF limit by more than the tolerance: the soft stop did not hold it
+  // (or the reading is wrong); either way control stops.
+  if (frame_.q.allFinite()) {
+    const double tol = cfg_.joint_limit_tolerance;
+    for (int i = 0; i < kNumDrives; ++i)
+      if (frame_.q[i] > safety_.upper[i] + tol || frame_.q[i] < safety_.lower[i] - tol)
+        faults_ |= kFaultJointBeyondLimit;
+  }
+  if (!fatal_) fatal_ = hal_.fatal_error();
+  if (fatal_) faults_ |= kFaultPlant;
+}
+
+void ControlLoop::watchdog(std::int64_t now_us) {
+  // Command watchdog for modes the operator drives over LCM.
+  const double silent = 1e-6 * static_cast<double>(now_us - last_command_us_);
+  if (remote_ && (mode_ == Mode::Balance || mode_ == Mode::Walk) && silent > cfg_.command_timeout) {
+    enter(Mode::Hold, now_us, true);
+    last_command_us_ = now_us - static_cast<std::int64_t>(cfg_.command_timeout * 1e6);
+    watchdog_hold_ = true;
+    faults_ |= kFaultWatchdog;
+  } else if (watchdog_hold_ && mode_ == Mode::Hold && silent > cfg_.command_timeout + cfg_.damp_after) {
+    mode_ = Mode::Damp;
+    watchdog_hold_ = false;
+  }
+}
+
+Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
+  ctrl_sat = 0;
+  if (mode_ != Mode::Hold && mode_ != Mode::Balance && mode_ != Mode::Walk) return Vec6::Zero();
+  const JointReference r = mode_ == Mode::Hold      ? JointReference::setpoint(hold_q_)
+                           : mode_ == Mode::Balance ? JointReference::setpoint(balance_q_)
+                                                    : walk_reference(now_us);
+  if (mode_ != Mode::Walk) {
+    support_sole_x_ = 0.0;
+    const Phase wp = phase_ == Phase::RSS ? Phase::RSS : Phase::LSS;
+    const FlexibleJointModel& fm = models_->model(wp);
+    com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, r.q))[0];
+  }
+  used_ref_ = r;
+  active().compute(frame_, r, out_);
+  if (out_.fault != kFaultNone) faults_ |= kFaultController;
+  ctrl_sat = out_.saturated;
+  const Vec6 v = out_.volts + bump_;
+  bump_ *= bump_decay_;
+  return v;
+}
+
 void ControlLoop::tick(std::int64_t now_us) {
   ++tick_;
   jump_this_tick_ = 0.0;
@@ -267,72 +344,52 @@ void ControlLoop::tick(std::int64_t now_us) {
     have_frame_ = true;
     if (mode_ == Mode::Hold) hold_q_ = hold_posture();
   }
-  // Sensor faults: safe mode within this tick, latched until reset.
-  if (rs & (hal::kReadNonFinite | hal::kReadOutOfRange)) faults_ |= kFaultSensorNonFinite;
-  if (rs & (hal::kReadStale | hal::kReadNoData)) faults_ |= kFaultSensorStale;
-  const bool sensor_bad = rs & (hal::kReadNonFinite | hal::kReadOutOfRange | hal::kReadStale | hal::kReadNoData);
-  if (sensor_bad && mode_ != Mode::Estop && mode_ != Mode::Idle) mode_ = Mode::Safe;
-  // Command watchdog for modes the operator drives over LCM.
-  const double silent = 1e-6 * static_cast<double>(now_us - last_command_us_);
-  if (remote_ && (mode_ == Mode::Balance || mode_ == Mode::Walk) && silent > cfg_.command_timeout) {
-    enter(Mode::Hold, now_us, true);
-    last_command_us_ = now_us - static_cast<std::int64_t>(cfg_.command_timeout * 1e6);
-    watchdog_hold_ = true;
-    faults_ |= kFaultWatchdog;
-  } else if (watchdog_hold_ && mode_ == Mode::Hold && silent > cfg_.command_timeout + cfg_.damp_after) {
-    mode_ = Mode::Damp;
-    watchdog_hold_ = false;
-  }
+  // 1. Safety pre-check -> the mode the faults allow (safety_policy.hpp decides).
+  pre_check(rs);
+  mode_ = mode_under_faults(mode_, faults_);
+  watchdog(now_us);
 
+  // 2. The mode.
   estimate_cop();
-  Vec6 desired = Vec6::Zero();
-  std::uint8_t ctrl_sat = 0;   // drives the controller itself clipped
-  if (shutdown_) {
-    desired.setZero();
-  } else {
-    switch (mode_) {
-      case Mode::Idle:
-      case Mode::Estop:
-        desired.setZero();
-        break;
-      case Mode::Safe:
-      case Mode::Damp:
-        // Motor damping, no net drive (with safe_damping = 0: 0 V, the back-EMF damps).
-        for (int i = 0; i < kNumDrives; ++i)
-          desired[i] = std::isfinite(frame_.theta_dot[i]) ? -cfg_.safe_damping * frame_.theta_dot[i] : 0.0;
-        break;
-      case Mode::Hold:
-      case Mode::Balance:
-      case Mode::Walk: {
-        const JointReference r = mode_ == Mode::Hold      ? JointReference::setpoint(hold_q_)
-                                 : mode_ == Mode::Balance ? JointReference::setpoint(balance_q_)
-                                                          : walk_reference(now_us);
-        if (mode_ != Mode::Walk) {
-          support_sole_x_ = 0.0;
-          const Phase wp = phase_ == Phase::RSS ? Phase::RSS : Phase::LSS;
-          const FlexibleJointModel& fm = models_->model(wp);
-          com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, r.q))[0];
-        }
-        used_ref_ = r;
-        active().compute(frame_, r, out_);
-        if (out_.fault != kFaultNone) faults_ |= kFaultController;
-        ctrl_sat = out_.saturated;
-        desired = out_.volts + bump_;
-        bump_ *= bump_decay_;
-        break;
-      }
-    }
-  }
+  std::uint8_t ctrl_sat = 0;
+  const OutputRule rule = output_rule(mode_, shutdown_);
+  const Vec6 desired = rule == OutputRule::Controlled ? mode_output(now_us, ctrl_sat) : Vec6::Zero();
+  if (rule == OutputRule::Controlled) mode_ = mode_under_faults(mode_, faults_);   // controller fault
+
+  // 3. Safety post-check: what each rule lets through.
   std::uint8_t sat = 0, slew = 0;
   bool soft = false;
-  const Vec6 cmd = safety_.apply(desired, frame_, last_volts_, sat, slew, soft);
-  sat |= ctrl_sat;   // saturated: the controller's law or the safety chain hit the limit
+  Vec6 cmd;
+  if (output_rule(mode_, shutdown_) == OutputRule::Controlled) {
+    cmd = safety_.apply(desired, frame_, last_volts_, sat, slew, soft);
+    sat |= ctrl_sat;   // saturated: the controller's law or the safety chain hit the limit
+  } else if (output_rule(mode_, shutdown_) == OutputRule::RampToZero) {
+    cmd = safety_.ramp_to_zero(last_volts_, slew);
+  } else {
+    cmd = mode_ == Mode::Estop ? Vec6::Zero() : safety_.safe_output(frame_.theta_dot, cfg_.safe_damping, sat);
+  }
   if (soft) faults_ |= kFaultJointLimit;
   else faults_ &= ~kFaultJointLimit;
-  if (!hal_.write(cmd)) faults_ |= kFaultHalWrite;
+  if (!hal_.write(cmd)) {
+    faults_ |= kFaultHalWrite;
+    mode_ = mode_under_faults(mode_, faults_);   // the records of this tick show it
+  }
   last_volts_ = cmd;
   last_sat_ = sat;
 
+  queue_records(now_us, cmd, sat, slew);
+  if (mode_ == Mode::Walk && walk_done_) {
+    // End of the trajectory: hold its final posture in double support.
+    if (phase_ != Phase::DS) {
+      const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
+      switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
+    }
+    enter(Mode::Hold, now_us, false);
+  }
+  if (tick_ % status_every_ == 0) publish_status(now_us);
+}
+
+void ControlLoop::queue_records(std::int64_t now_us, const Vec6& cmd, std::uint8_t sat, std::uint8_t slew) {
   TickRecord rec;
   rec.utime = now_us;
   rec.seq = tick_;
@@ -361,15 +418,6 @@ void ControlLoop::tick(std::int64_t now_us) {
   rec.margin = margin_;
   rec.jump = jump_this_tick_;
   if (!q_.ticks.push(rec)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
-  if (mode_ == Mode::Walk && walk_done_) {
-    // End of the trajectory: hold its final posture in double support.
-    if (phase_ != Phase::DS) {
-      const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
-      switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
-    }
-    enter(Mode::Hold, now_us, false);
-  }
-  if (tick_ % status_every_ == 0) publish_status(now_us);
 }
 
 void ControlLoop::record_timing(double period_us, double compute_us, std::int64_t missed) {

@@ -15,17 +15,25 @@
 #include "daemon_config.hpp"
 #include "loop_stats.hpp"
 #include "messages.hpp"
+#include "safety_policy.hpp"
 #include "trajectory_file.hpp"
 
 namespace coman::daemon {
 
-// Safety stages after the controller, in order: soft stop, saturation, slew limit.
+// The post-check: what reaches the HAL under each output rule (safety_policy.hpp).
 struct SafetyChain {
   Vec6 lower = Vec6::Zero(), upper = Vec6::Zero();   // joint limits, drive order (rad)
   double margin = 0.05, gain = 100.0, voltage = 24.0, slew = 1.0;
-  // Returns the command to send; fills the masks.  `prev` is the last command sent.
+  // OutputRule::Controlled: soft stop, saturation, slew limit, in that order.  Returns the
+  // command to send; fills the masks.  `prev` is the last command sent.
   Vec6 apply(const Vec6& desired, const SensorFrame& s, const Vec6& prev, std::uint8_t& saturated,
              std::uint8_t& slewed, bool& soft_stop_active) const;
+  // OutputRule::RampToZero: each drive one slew step toward 0 V from `prev`, never past it
+  // and never away from it.
+  Vec6 ramp_to_zero(const Vec6& prev, std::uint8_t& slewed) const;
+  // OutputRule::SafeOutput: -damping * theta_dot (0 V with damping 0), saturated; a
+  // non-finite velocity gives 0 V on that drive.
+  Vec6 safe_output(const Vec6& theta_dot, double damping, std::uint8_t& saturated) const;
 };
 
 class ControlLoop {
@@ -40,9 +48,12 @@ class ControlLoop {
   // the run summary agree).
   void record_timing(double period_us, double compute_us, std::int64_t missed);
 
-  // Ramp every drive to 0 V (slew-limited) and then report finished().
+  // Ramp every drive to 0 V (slew-limited, |V| never growing) and then report finished():
+  // at most ceil(limits.voltage / limits.slew_v_per_tick) + 1 ticks in any mode.
   void request_shutdown() { shutdown_ = true; }
   bool finished() const { return shutdown_ && last_volts_.cwiseAbs().maxCoeff() == 0.0; }
+  // Non-null once the HAL's backend reported that it cannot go on (the run must end).
+  const char* fatal_error() const { return fatal_; }
 
   Mode mode() const { return mode_; }
   Phase phase() const { return phase_; }
@@ -69,6 +80,12 @@ class ControlLoop {
 
  private:
   void handle(const InboundMsg& m, std::int64_t now_us);
+  // Safety pre-check: the frame's status bits and the loop's own checks -> latched faults.
+  void pre_check(std::uint8_t read_status);
+  void watchdog(std::int64_t now_us);
+  // The mode's demand before the post-check (controller output in hold/balance/walk).
+  Vec6 mode_output(std::int64_t now_us, std::uint8_t& ctrl_saturated);
+  void queue_records(std::int64_t now_us, const Vec6& cmd, std::uint8_t sat, std::uint8_t slew);
   void enter(Mode m, std::int64_t now_us, bool remote);
   Vec6 hold_posture() const;   // current link posture (legs averaged in DS)
   GravityCompensationController& active() {
@@ -98,6 +115,7 @@ class ControlLoop {
   bool have_frame_ = false;        // a sensor frame has arrived (robot HAL start-up)
   std::int64_t last_command_us_ = 0;
   std::int32_t faults_ = 0;        // latched until CMD_RESET (except joint limit: live)
+  const char* fatal_ = nullptr;    // the backend's reason it cannot go on
   Vec6 hold_q_ = Vec6::Zero(), balance_q_ = Vec6::Zero();
   JointReference stream_ref_;
   bool have_stream_ref_ = false;

@@ -50,7 +50,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   }
   if (!r.IsMap()) c.fail("<top level>", "expected a mapping");
   check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "tracking",
-                         "initial_mode", "lcm", "limits", "watchdog", "realtime", "log", "walk"});
+                         "initial_mode", "lcm", "limits", "gain_bounds", "watchdog", "realtime", "log",
+                         "walk"});
   DaemonConfig d;
   d.source = path;
   d.robot_config = resolve_path(path, text(c, child(c, r, "", "robot_config"), "robot_config"));
@@ -86,12 +87,32 @@ DaemonConfig load_daemon_config(const std::string& path) {
   chan("robot_command", d.channels.robot_command);
   chan("walk", d.channels.walk);
   const YAML::Node lim = child(c, r, "", "limits");
-  check_known(c, lim, "limits", {"voltage", "slew_v_per_tick", "soft_stop_margin", "soft_stop_gain", "max_link_velocity"});
+  check_known(c, lim, "limits", {"voltage", "slew_v_per_tick", "soft_stop_margin", "soft_stop_gain",
+                                 "max_link_velocity", "joint_limit_tolerance", "max_link_acceleration", "max_velocity_mismatch",
+                                 "max_ft_force", "max_ft_torque"});
   d.voltage = number(c, child(c, lim, "limits", "voltage"), "limits.voltage");
   d.slew_v_per_tick = number(c, child(c, lim, "limits", "slew_v_per_tick"), "limits.slew_v_per_tick");
   d.soft_stop_margin = number(c, child(c, lim, "limits", "soft_stop_margin"), "limits.soft_stop_margin");
   d.soft_stop_gain = number(c, child(c, lim, "limits", "soft_stop_gain"), "limits.soft_stop_gain");
   d.max_link_velocity = number(c, child(c, lim, "limits", "max_link_velocity"), "limits.max_link_velocity");
+  d.joint_limit_tolerance = number(c, child(c, lim, "limits", "joint_limit_tolerance"), "limits.joint_limit_tolerance");
+  d.max_link_acceleration = number(c, child(c, lim, "limits", "max_link_acceleration"), "limits.max_link_acceleration");
+  d.max_velocity_mismatch = number(c, child(c, lim, "limits", "max_velocity_mismatch"), "limits.max_velocity_mismatch");
+  d.max_ft_force = number(c, child(c, lim, "limits", "max_ft_force"), "limits.max_ft_force");
+  d.max_ft_torque = number(c, child(c, lim, "limits", "max_ft_torque"), "limits.max_ft_torque");
+  const YAML::Node gb = child(c, r, "", "gain_bounds");
+  check_known(c, gb, "gain_bounds", {"K_m1", "K_m2", "K_j1", "K_j2"});
+  auto bounds = [&](const char* k, DaemonConfig::Bounds& out) {
+    const std::string key = std::string("gain_bounds.") + k;
+    const YAML::Node n = child(c, gb, "gain_bounds", k);
+    if (!n.IsSequence() || n.size() != 2) c.fail(key, "expected [min, max]");
+    out.lo = number(c, n[0], key + "[0]");
+    out.hi = number(c, n[1], key + "[1]");
+  };
+  bounds("K_m1", d.bound_K_m1);
+  bounds("K_m2", d.bound_K_m2);
+  bounds("K_j1", d.bound_K_j1);
+  bounds("K_j2", d.bound_K_j2);
   const YAML::Node w = child(c, r, "", "watchdog");
   check_known(c, w, "watchdog", {"command_timeout", "damp_after", "sensor_timeout", "safe_damping"});
   d.command_timeout = number(c, child(c, w, "watchdog", "command_timeout"), "watchdog.command_timeout");
@@ -134,6 +155,16 @@ void validate(const DaemonConfig& d) {
   range("limits.soft_stop_margin", d.soft_stop_margin, 0.0, 0.5, s);
   range("limits.soft_stop_gain", d.soft_stop_gain, 0.0, 1e4, s);
   range("limits.max_link_velocity", d.max_link_velocity, 0.1, 100.0, s);
+  range("limits.joint_limit_tolerance", d.joint_limit_tolerance, 0.0, 0.5, s);
+  range("limits.max_link_acceleration", d.max_link_acceleration, 0.0, 1e6, s);
+  range("limits.max_velocity_mismatch", d.max_velocity_mismatch, 0.0, 1e3, s);
+  range("limits.max_ft_force", d.max_ft_force, 1.0, 1e5, s);
+  range("limits.max_ft_torque", d.max_ft_torque, 0.1, 1e4, s);
+  for (const auto& [key, b] : {std::pair<const char*, DaemonConfig::Bounds>{"gain_bounds.K_m1", d.bound_K_m1},
+                               {"gain_bounds.K_m2", d.bound_K_m2}, {"gain_bounds.K_j1", d.bound_K_j1},
+                               {"gain_bounds.K_j2", d.bound_K_j2}})
+    if (!(std::isfinite(b.lo) && std::isfinite(b.hi) && b.lo < b.hi))
+      throw std::runtime_error(s + ": " + key + ": expected finite [min, max] with min < max");
   range("watchdog.command_timeout", d.command_timeout, 1e-3, 3600.0, s);
   range("watchdog.damp_after", d.damp_after, 0.0, 3600.0, s);
   range("watchdog.sensor_timeout", d.sensor_timeout, 1e-4, 10.0, s);
@@ -174,7 +205,14 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n    walk: " << d.channels.walk << "\n"
     << "limits:\n  voltage: " << d.voltage << "\n  slew_v_per_tick: " << d.slew_v_per_tick
     << "\n  soft_stop_margin: " << d.soft_stop_margin << "\n  soft_stop_gain: " << d.soft_stop_gain
-    << "\n  max_link_velocity: " << d.max_link_velocity << "\n"
+    << "\n  max_link_velocity: " << d.max_link_velocity
+    << "\n  joint_limit_tolerance: " << d.joint_limit_tolerance
+    << "\n  max_link_acceleration: " << d.max_link_acceleration
+    << "\n  max_velocity_mismatch: " << d.max_velocity_mismatch << "\n  max_ft_force: " << d.max_ft_force
+    << "\n  max_ft_torque: " << d.max_ft_torque << "\n"
+    << "gain_bounds:\n  K_m1: [" << d.bound_K_m1.lo << ", " << d.bound_K_m1.hi << "]\n  K_m2: ["
+    << d.bound_K_m2.lo << ", " << d.bound_K_m2.hi << "]\n  K_j1: [" << d.bound_K_j1.lo << ", "
+    << d.bound_K_j1.hi << "]\n  K_j2: [" << d.bound_K_j2.lo << ", " << d.bound_K_j2.hi << "]\n"
     << "watchdog:\n  command_timeout: " << d.command_timeout << "\n  damp_after: " << d.damp_after
     << "\n  sensor_timeout: " << d.sensor_timeout << "\n  safe_damping: " << d.safe_damping << "\n"
     << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu

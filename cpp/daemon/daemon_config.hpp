@@ -31,6 +31,18 @@ struct DaemonConfig {
   Channels channels;
   double voltage = 24.0, slew_v_per_tick = 1.0, soft_stop_margin = 0.05, soft_stop_gain = 100.0,
          max_link_velocity = 10.0;
+  // Faults that stop the robot (safety_policy.hpp): a joint this far past its URDF limit, a
+  // velocity jump implying more than this acceleration, foot wrenches beyond the sensor range.
+  double joint_limit_tolerance = 0.05;   // rad
+  double max_link_acceleration = 8000.0; // rad/s^2 (0: no check)
+  double max_velocity_mismatch = 2.5;    // rad/s, velocity readings vs position change (0: off)
+  double max_ft_force = 2000.0;          // N, per component
+  double max_ft_torque = 200.0;          // Nm, per component
+  // Gains accepted from the gains file and over LCM, per gain, [min, max] (V/rad, V s/rad).
+  struct Bounds {
+    double lo = 0.0, hi = 0.0;
+  };
+  Bounds bound_K_m1{0.0, 400.0}, bound_K_m2{0.0, 20.0}, bound_K_j1{-400.0, 400.0}, bound_K_j2{-20.0, 20.0};
   double command_timeout = 1.0, damp_after = 2.0, sensor_timeout = 0.005, safe_damping = 0.0;
   int rt_priority = 80, rt_cpu = 1;
   bool require_rt = false;

@@ -40,7 +40,11 @@ static_assert(controller_status_t::FAULT_SENSOR_NONFINITE == static_cast<int>(kF
               controller_status_t::FAULT_HAL_WRITE == static_cast<int>(kFaultHalWrite) &&
               controller_status_t::FAULT_CONTROLLER == static_cast<int>(kFaultController) &&
               controller_status_t::FAULT_FALL == static_cast<int>(kFaultFall) &&
-              controller_status_t::FAULT_SWITCH_CONDITION == static_cast<int>(kFaultSwitchCondition));
+              controller_status_t::FAULT_SWITCH_CONDITION == static_cast<int>(kFaultSwitchCondition) &&
+              controller_status_t::FAULT_JOINT_BEYOND_LIMIT == static_cast<int>(kFaultJointBeyondLimit) &&
+              controller_status_t::FAULT_SENSOR_JUMP == static_cast<int>(kFaultSensorJump) &&
+              controller_status_t::FAULT_FT_RANGE == static_cast<int>(kFaultFtRange) &&
+              controller_status_t::FAULT_PLANT == static_cast<int>(kFaultPlant));
 
 namespace {
 

@@ -8,7 +8,8 @@
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
-// 1 for any other failure.
+// 1 when the run had to end early (the backend cannot go on: a diverged simulated plant)
+// or for any other failure.
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -23,6 +24,8 @@
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
+#include "gain_bounds.hpp"
+#include "hal_limits.hpp"
 #include "io_thread.hpp"
 #include "rt_runner.hpp"
 #include "trajectory_file.hpp"
@@ -175,6 +178,8 @@ int main(int argc, char** argv) {
   try {
     models = load_coman_models(cfg.robot_config);
     gains = load_gains(cfg.gains);
+    const std::string out_of_bounds = check_gain_bounds(gains, cfg);
+    if (!out_of_bounds.empty()) throw std::runtime_error(cfg.gains + ": " + out_of_bounds);
     if (!cfg.trajectory.empty()) trajectory = Trajectory::load(cfg.trajectory);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
@@ -214,11 +219,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
     return 2;
   }
-  hal::HalLimits lim;
-  lim.voltage = cfg.voltage;
-  lim.max_link_velocity = cfg.max_link_velocity;
-  lim.stale_after_us = static_cast<std::int64_t>(cfg.sensor_timeout * 1e6);
-  hal::Hal hal(std::move(backend), lim);
+  hal::Hal hal(std::move(backend), hal_limits(cfg));
 
   // Real time: memory locking now, scheduling on the loop thread.
   const bool paced = robot || cfg.realtime;
@@ -267,6 +268,11 @@ int main(int argc, char** argv) {
   rt.join();
   io.stop_and_flush();
   if (rt_status == 3) return 3;
+  if (loop.fatal_error()) {
+    std::fprintf(stderr, "coman_daemon: run ended at t = %.3f s: %s (faults 0x%x)\n",
+                 static_cast<double>(rr.ticks) / cfg.rate_hz, loop.fatal_error(),
+                 static_cast<unsigned>(loop.faults()));
+  }
   std::fprintf(stderr,
                "coman_daemon: stopped after %lld ticks (%s HAL, %s), %lld deadline misses, "
                "%lld messages rejected, %lld records dropped, %lld published, %lld logged; "
@@ -278,5 +284,5 @@ int main(int argc, char** argv) {
                static_cast<long long>(io.published()), static_cast<long long>(io.logged()),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
-  return 0;
+  return loop.fatal_error() ? 1 : 0;
 }

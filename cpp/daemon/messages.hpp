@@ -19,10 +19,22 @@ const char* mode_name(Mode m);
 enum Command : std::int8_t { kCmdHeartbeat = 0, kCmdSetMode = 1, kCmdSetSetpoint = 2,
                              kCmdSetController = 3, kCmdEstop = 4, kCmdReset = 5 };
 
+// Fault bits (controller_status_t FAULT_*).  What each one makes the loop do is decided in
+// one place, safety_policy.hpp.
 enum Fault : std::int32_t {
-  kFaultSensorNonFinite = 1, kFaultSensorStale = 2, kFaultJointLimit = 4, kFaultWatchdog = 8,
-  kFaultEstop = 16, kFaultHalWrite = 32, kFaultController = 64, kFaultFall = 128,
-  kFaultSwitchCondition = 256,
+  kFaultSensorNonFinite = 1,     // a frame with NaN/Inf, or an angle/velocity out of range
+  kFaultSensorStale = 2,         // no new frame for watchdog.sensor_timeout
+  kFaultJointLimit = 4,          // the joint-limit soft stop is acting (live, not latched)
+  kFaultWatchdog = 8,            // the operator went silent (hold, then damp)
+  kFaultEstop = 16,
+  kFaultHalWrite = 32,           // the backend refused a command
+  kFaultController = 64,         // the controller could not compute a finite output
+  kFaultFall = 128,
+  kFaultSwitchCondition = 256,   // eq. (27) violated at a switch (a warning)
+  kFaultJointBeyondLimit = 512,  // a joint past its URDF limit + limits.joint_limit_tolerance
+  kFaultSensorJump = 1024,       // a velocity jump beyond limits.max_link_acceleration
+  kFaultFtRange = 2048,          // a foot force/torque beyond limits.max_ft_force/torque
+  kFaultPlant = 4096,            // the backend cannot go on (simulated plant diverged)
 };
 
 struct InboundMsg {

@@ -65,7 +65,8 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
   bool shutdown = false;
   std::int64_t tick = 0;
   for (;;) {
-    if (!shutdown && (stop.load(std::memory_order_relaxed) || (max_ticks >= 0 && tick >= max_ticks))) {
+    if (!shutdown && (stop.load(std::memory_order_relaxed) || (max_ticks >= 0 && tick >= max_ticks) ||
+                      loop.fatal_error())) {
       loop.request_shutdown();
       shutdown = true;
     }

@@ -6,111 +6,15 @@
 #include <fstream>
 
 #include "alloc_counter.hpp"
-#include "coman/hal/sim_backend.hpp"
-#include "control_loop.hpp"
-#include "daemon_config.hpp"
+#include "daemon_rig.hpp"
 #include "rt_runner.hpp"
 #include "trajectory_file.hpp"
-#include "test_support.hpp"
 
 using namespace coman;
 using namespace coman::daemon;
 
-namespace {
-
-// A backend the test steers: frames from a simulated plant, with faults injected on demand.
-class ScriptedBackend final : public hal::Backend {
- public:
-  explicit ScriptedBackend(std::unique_ptr<sim::Plant> p) : plant_(std::move(p)) {}
-  const char* name() const override { return "scripted"; }
-  bool read(SensorFrame& out) override {
-    out = plant_->sensors();
-    if (freeze_seq_) out.seq = frozen_seq_;
-    else frozen_seq_ = out.seq;
-    if (nan_) out.q[2] = std::nan("");
-    return true;
-  }
-  bool write(const Vec6& v) override {
-    last_written = v;
-    plant_->step(v);
-    return true;
-  }
-  bool lockstep() const override { return true; }
-  bool freeze_seq_ = false, nan_ = false;
-  std::int64_t frozen_seq_ = 0;
-  Vec6 last_written = Vec6::Zero();
-  std::unique_ptr<sim::Plant> plant_;
-};
-
-struct Rig {
-  DaemonConfig cfg;
-  std::shared_ptr<const ComanModels> models = coman::test::stock_models();
-  GainSet gains = load_gains(coman::test::source_path("config/gains.yaml"));
-  ScriptedBackend* backend = nullptr;
-  std::unique_ptr<hal::Hal> hal;
-  std::unique_ptr<Queues> q = std::make_unique<Queues>();
-  std::unique_ptr<ControlLoop> loop;
-  std::int64_t now = 0;
-  Vec6 prev = Vec6::Zero();
-  double max_step = 0.0, max_abs = 0.0;
-
-  explicit Rig(const std::string& controller = "A") {
-    cfg = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
-    cfg.controller = controller;
-    sim::PlantOptions po;
-    auto plant = sim::make_plant(sim::PlantKind::Reduced, models, po);
-    plant->reset(sim::InitialState{});
-    auto b = std::make_unique<ScriptedBackend>(std::move(plant));
-    backend = b.get();
-    hal::HalLimits lim;
-    lim.stale_after_us = static_cast<std::int64_t>(cfg.sensor_timeout * 1e6);
-    hal = std::make_unique<hal::Hal>(std::move(b), lim);
-    loop = std::make_unique<ControlLoop>(cfg, models, gains, *hal, *q);
-  }
-  // n ticks as rt_runner and the I/O thread drive them (timing recorded, queues drained),
-  // with nothing else in the loop: what the allocation tests count.
-  void run_as_the_runner(int n) {
-    TickRecord t;
-    StatusRecord st;
-    for (int i = 0; i < n; ++i) {
-      loop->tick(now);
-      loop->record_timing(1000.0, 10.0, 0);
-      now += 1000;
-      while (q->ticks.pop(t)) {
-      }
-      while (q->status.pop(st)) {
-      }
-    }
-  }
-  void run(double seconds) {
-    const int n = static_cast<int>(seconds * cfg.rate_hz + 0.5);
-    for (int i = 0; i < n; ++i) {
-      loop->tick(now);
-      now += 1000;
-      const Vec6& v = loop->last_volts();
-      max_step = std::max(max_step, (v - prev).cwiseAbs().maxCoeff());
-      max_abs = std::max(max_abs, v.cwiseAbs().maxCoeff());
-      prev = v;
-      drain();
-    }
-  }
-  void drain() {   // what the I/O thread would do
-    TickRecord t;
-    while (q->ticks.pop(t)) {
-    }
-    StatusRecord s;
-    while (q->status.pop(s)) last_status = s;
-  }
-  void send(const InboundMsg& m) { ASSERT_TRUE(q->inbox.push(m)); }
-  InboundMsg op(std::int8_t cmd, Mode mode = Mode::Idle) {
-    InboundMsg m;
-    m.kind = InboundMsg::kOperator;
-    m.command = cmd;
-    m.mode = static_cast<std::int8_t>(mode);
-    return m;
-  }
-  StatusRecord last_status;
-};
+using coman::test::Rig;
+using coman::test::ScriptedBackend;
 
 TEST(DaemonLoop, HoldsTheRobotAndEveryCommandIsBoundedAndSlewLimited) {
   Rig r;
@@ -264,6 +168,8 @@ TEST(DaemonLoop, JointLimitSoftStop) {
     Rig r;
     if (!on) {
       r.cfg.soft_stop_gain = 0.0;
+      // Let the knee pass its limit unstopped (past limit + tolerance is a fault, below).
+      r.cfg.joint_limit_tolerance = 0.5;
       r.loop = std::make_unique<ControlLoop>(r.cfg, r.models, r.gains, *r.hal, *r.q);
     }
     r.loop->set_mode_local(Mode::Hold, 0);
@@ -279,6 +185,21 @@ TEST(DaemonLoop, JointLimitSoftStop) {
   const double lower = coman::test::stock_models()->lss.rigid.lower[kLK];
   EXPECT_GT(knee[1], lower - 0.02);
   EXPECT_LT(knee[0], lower - 0.15);
+  // Without the soft stop but with the default tolerance, the knee passing its limit by
+  // more than the tolerance stops control: safe, 0 V, latched.
+  Rig r;
+  r.cfg.soft_stop_gain = 0.0;
+  r.loop = std::make_unique<ControlLoop>(r.cfg, r.models, r.gains, *r.hal, *r.q);
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.2);
+  Vec6 sp = Vec6::Zero();
+  sp[kLK] = sp[kRK] = -0.4;
+  r.loop->set_balance_setpoint(sp);
+  r.loop->set_mode_local(Mode::Balance, r.now);
+  r.run(3.0);
+  EXPECT_EQ(r.loop->mode(), Mode::Safe);
+  EXPECT_TRUE(r.loop->faults() & daemon::kFaultJointBeyondLimit);
+  EXPECT_EQ(r.loop->last_volts().norm(), 0.0);
 }
 
 TEST(DaemonLoop, GainsUpdateIsAppliedAndAcknowledged) {
@@ -372,7 +293,6 @@ TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
   EXPECT_TRUE(r.loop->walk_finished() || r.loop->mode() == Mode::Hold);
 }
 
-}  // namespace
 
 // The loop's timing histogram: percentiles over one status interval, and a clear() that
 // zeroes just the used bins leaves nothing behind for the next interval.

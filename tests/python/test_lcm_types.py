@@ -101,7 +101,7 @@ def test_constants_from_the_lcm_files():
     f = controller_status_t
     assert lcm_io.flag_names(0) == []
     assert lcm_io.flag_names(f.FAULT_WATCHDOG | f.FAULT_FALL) == ["WATCHDOG", "FALL"]
-    assert lcm_io.flag_names(1 << 12) == ["0x1000"]
+    assert lcm_io.flag_names(1 << 20) == ["0x100000"]
     assert lcm_io.mask_names(0b100001) == ["LA", "RA"]
     assert lcm_io.mask_names(-1) == list(lcm_io.DRIVE_NAMES)   # int8 -1: every drive
     # The schema's constants agree with the generated classes.

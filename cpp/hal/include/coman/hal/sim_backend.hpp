@@ -23,6 +23,13 @@ class SimBackend final : public Backend {
   }
   bool lockstep() const override { return true; }
   void on_phase(Phase p) override { plant_->set_phase(p); }
+  bool phase_switch_remaps_state() const override { return plant_->kind() == sim::PlantKind::Reduced; }
+  // A plant whose state went non-finite cannot be stepped on: the run must end.
+  const char* fatal_error() const override {
+    return plant_->truth().fall_reason == sim::FallReason::NonFinite
+               ? "the simulated plant's state went non-finite (its integrator diverged)"
+               : nullptr;
+  }
   sim::Plant& plant() { return *plant_; }
 
  private:
