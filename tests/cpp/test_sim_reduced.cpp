@@ -442,3 +442,45 @@ TEST(ReducedPlant, LargePushIsAFallAndThePlantStops) {
 }
 
 }  // namespace
+
+// Issue 10, item 9: with the link friction 1.5 x Table 3 the default 1 ms velocity-Verlet
+// step diverged (c h = 1.11 on the swing ankle: beyond the explicit scheme's stable range)
+// and the daemon then ran on a non-finite plant.  The plant now takes enough substeps for
+// the models it is given, and refuses an explicit step outside the stable range.  Check
+// on the passive robot (0 V, so the stored energy can only fall: friction and the motors'
+// damping dissipate, nothing supplies power): single support, the swing ankle kicked.
+TEST(ReducedPlant, StepStaysStableForTheFrictionTheConfigAccepts) {
+  for (double scale : {1.0, 1.5, 4.0}) {
+    ComanConfig cfg = load_coman_config(coman::test::source_path("config/coman.yaml"));
+    cfg.sea.N *= scale;
+    auto models = build_coman_models(cfg, load_urdf(cfg.robot.urdf_path));
+    const StiffRates r = stiff_rates(*models);
+    PlantOptions o;
+    o.fall = coman::test::no_fall();
+    ReducedPlant p(models, o);
+    std::printf("[N x %.1f] friction rate %.1f /s, spring frequency %.1f rad/s: %d substep(s) of %.3g ms, c h = %.3f\n",
+                scale, r.damping, r.omega, p.substeps(), 1e3 * p.internal_step(), r.damping * p.internal_step());
+    EXPECT_LE(r.damping * p.internal_step(), kMaxDampingStep);
+    if (scale == 1.0) EXPECT_EQ(p.substeps(), 1);   // the stock robot keeps its 1 ms step
+    InitialState s;
+    s.phase = Phase::LSS;
+    s.qdot[kRA] = 2.0;
+    p.reset(s);
+    double e_prev = p.energy(), e_max_rise = 0.0;
+    for (int k = 0; k < 2000; ++k) {
+      p.step(Vec6::Zero());
+      const double e = p.energy();
+      ASSERT_TRUE(std::isfinite(e)) << "N x " << scale << " at tick " << k;
+      e_max_rise = std::max(e_max_rise, e - e_prev);
+      e_prev = e;
+    }
+    EXPECT_FALSE(p.fallen());
+    // Integration error may lend a little energy per step, not grow it.
+    EXPECT_LT(e_max_rise, 1e-3) << "N x " << scale;
+    if (scale > 1.0) {
+      PlantOptions fixed = o;
+      fixed.internal_step = 1e-3;
+      EXPECT_THROW(ReducedPlant(models, fixed), OptionsError) << "N x " << scale;
+    }
+  }
+}

@@ -2,9 +2,11 @@
 // sensor model (counter-based Gaussian noise, quantisation, one-tick delay), fall checks.
 #include "coman/sim/plant.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <sstream>
 
+#include "coman/core/planar_dynamics.hpp"
 #include "coman/sim/contact_plant.hpp"
 #include "coman/sim/reduced_plant.hpp"
 
@@ -176,15 +178,57 @@ void validate(const PlantOptions& o) {
   need_nonnegative("contact.tangential_damping", c.tangential_damping);
 }
 
+StiffRates stiff_rates(const ComanModels& models) {
+  StiffRates r;
+  for (const FlexibleJointModel* fm : {&models.ds, &models.lss}) {   // RSS mirrors LSS
+    const int n = fm->nq();
+    PlanarData data(fm->rigid);
+    const VecN q = VecN::Zero(n);
+    const Eigen::MatrixXd M = mass_matrix(fm->rigid, data, q);
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n), N = Eigen::MatrixXd::Zero(n, n);
+    for (int i = 0; i < kNumDrives; ++i) {
+      const int j = fm->drive_joint[i];
+      K(j, j) += fm->P[i];
+    }
+    for (int j = 0; j < n; ++j) N(j, j) = fm->N[j];
+    // Eigenvalues of M^-1 X: the generalised symmetric problem X v = lambda M v.
+    const Eigen::VectorXd ec = Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd>(N, M, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd ew = Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd>(K, M, Eigen::EigenvaluesOnly).eigenvalues();
+    r.damping = std::max(r.damping, ec.maxCoeff());
+    r.omega = std::max(r.omega, std::sqrt(std::max(0.0, ew.maxCoeff())));
+    // Motor side: J theta'' = -D theta' - P theta + ...
+    for (int i = 0; i < kNumDrives; ++i) {
+      r.damping = std::max(r.damping, fm->D[i] / fm->J[i]);
+      r.omega = std::max(r.omega, std::sqrt(fm->P[i] / fm->J[i]));
+    }
+  }
+  return r;
+}
+
+bool stable_step(const StiffRates& r, double h) {
+  return r.damping * h <= kMaxDampingStep && r.omega * h <= kMaxOmegaStep;
+}
+
 Plant::Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, PlantKind kind,
              double default_step, Integrator default_integrator)
     : models_(std::move(models)), opt_(o) {
   if (!models_) throw OptionsError("plant: models must not be null");
   validate(opt_);
-  // Default: the largest step not above the plant's default that divides the period.
+  // Default: the largest step not above the plant's default that divides the period, and
+  // small enough for the link friction and the springs of these models (docs/sim.md).
+  const StiffRates rates = stiff_rates(*models_);
   substeps_ = opt_.internal_step > 0.0
                   ? substeps_of(opt_.io_period, opt_.internal_step)
                   : std::max(1, static_cast<int>(std::ceil(opt_.io_period / default_step - 1e-9)));
+  if (opt_.internal_step > 0.0 && !stable_step(rates, opt_.io_period / substeps_)) {
+    std::ostringstream m;
+    m << "internal_step: " << opt_.internal_step << " s is outside the explicit integrators' stable range for "
+      << "these models (fastest link-friction rate " << rates.damping << " /s and spring frequency " << rates.omega
+      << " rad/s need h <= " << std::min(kMaxDampingStep / rates.damping, kMaxOmegaStep / rates.omega)
+      << " s); use a smaller step or 0 (automatic)";
+    throw OptionsError(m.str());
+  }
+  while (!opt_.internal_step && !stable_step(rates, opt_.io_period / substeps_) && substeps_ < 1000) ++substeps_;
   h_ = opt_.io_period / substeps_;   // exact division of the period
   integrator_ = opt_.integrator == Integrator::Default ? default_integrator : opt_.integrator;
   st_.kind = kind;

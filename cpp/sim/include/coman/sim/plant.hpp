@@ -115,6 +115,21 @@ struct PlantOptions {
 // Throws OptionsError naming the field.
 void validate(const PlantOptions& o);
 
+// The fastest rates of the models an explicit step must resolve: the largest eigenvalue of
+// M^-1 N (link friction over link inertia; D / J on the motor side), 1/s, and the highest
+// undamped frequency sqrt(lambda_max(M^-1 P)) (sqrt(P / J) on the motor side), rad/s, at
+// the upright posture.  A plant's fixed step h is stable (velocity Verlet, semi-implicit
+// Euler on x'' = -c x' - w^2 x) when c h <= kMaxDampingStep and w h <= kMaxOmegaStep
+// (docs/sim.md "Step size and stability"); with internal_step 0 the plant takes enough
+// substeps, an explicit internal_step outside is refused.
+struct StiffRates {
+  double damping = 0.0;   // 1/s
+  double omega = 0.0;     // rad/s
+};
+StiffRates stiff_rates(const ComanModels& models);
+inline constexpr double kMaxDampingStep = 0.75, kMaxOmegaStep = 0.8;
+bool stable_step(const StiffRates& r, double h);
+
 // --- Inputs besides the voltages ---------------------------------------------------------
 // An external force on the upper body, fixed in world direction, active for
 // start <= t < start + duration.
