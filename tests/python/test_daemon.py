@@ -47,7 +47,7 @@ def test_robot_hal_against_a_stand_in_robot():
     assert r["rc"] == 0, r["stderr"]
     assert r["commands"] > 1000
     assert r["max_volts"] <= 24.0
-    assert r["mode_before"] == 1 and r["faults_before"] & 2 == 0     # hold, not stale
+    assert r["mode_before"] == 1 and r["faults_before"] & 2 == 0, (r["faults_before"], r["stderr"])  # hold, not stale
     assert r["mode_after"] == 4 and r["faults_after"] & 2            # safe, FAULT_SENSOR_STALE
     # Over 1000 commands answer frames the stand-in sent, never an older one than the command
     # before it, and once the stand-in stops the commands answer its final frame (a lost
