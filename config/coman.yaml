@@ -1,7 +1,7 @@
 # COMAN sagittal model and series-elastic actuator parameters.
 # Every vector is per drive, in the robot's drive order (= `robot.joints`), which is the
 # column order of the paper's Tables 6-8: LA LK LH RH RK RA.
-# Values are referred to the link side.  Sources: ../shared/coman-parameters.md.
+# Values are referred to the link side.  Sources: docs/parameters.md.
 
 robot:
   urdf: ../models/coman_sagittal.urdf   # relative to this file

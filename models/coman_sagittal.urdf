@@ -6,7 +6,7 @@
   angle turns the child's -z axis backwards (hip extension, knee flexion, ankle plantar-
   flexion of the foot relative to the shank).  All joints at zero = upright, straight legs.
 
-  Sources (see ../shared/coman-parameters.md, docs/model.md):
+  Sources (see docs/parameters.md, docs/model.md):
    - masses, pitch inertias (y entry, about the CoM), heights 0.062/0.201/0.226/0.301 m:
      paper Table 2 (one leg's values; "2*m" in the table means two legs).
    - CoM heights of thigh/shank/foot: public COMAN URDF (iit-coman-ros-pkg legs.urdf.xacro);

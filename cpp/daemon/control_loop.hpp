@@ -1,4 +1,4 @@
-// One tick of coman_daemon (shared/architecture.md): read the HAL, check the frame, apply
+// One tick of coman_daemon (docs/daemon.md): read the HAL, check the frame, apply
 // the operator's inbox, pick the reference of the mode, run the phase's controller, pass
 // the safety chain (joint-limit soft stop, saturation, per-tick slew limit), write the
 // HAL and queue the records for the I/O thread.  No allocation, lock or I/O here (the

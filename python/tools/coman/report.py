@@ -241,7 +241,7 @@ def write_report(folder: Path, runs: list) -> None:
            "- Gains: the paper prints none. A and C are set so the stability theorems hold against our "
            "alpha; B comes from `coman tune` (docs/controllers.md).",
            "- The walking trajectory follows `coman trajectory` (docs/trajectory.md); the paper's gait "
-           "numbers do not close (coman-parameters.md).",
+           "numbers do not close (docs/parameters.md).",
            "- Every controller here gets the exact tracking feed-forward of eqs. (C1)-(C2) computed on "
            "the same model the simulator integrates, so the feedback laws differ less than on the "
            "robot, where model error leaves more for the feedback to do; B's bandwidths are "
