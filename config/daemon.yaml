@@ -63,6 +63,9 @@ watchdog:
 realtime:
   priority: 80                    # SCHED_FIFO priority when allowed
   cpu: 1                          # CPU affinity of the loop thread (-1: none)
+  io_cpu: 0                       # CPU affinity of the I/O thread (-1: none), not the loop's
+  pacing: frames                  # robot HAL: frames (each tick starts on the robot's sensor frame,
+                                  # the command goes out at once) | clock (the loop's own 1 kHz)
   require: false                  # --require-rt: refuse to start without SCHED_FIFO/mlockall
 
 log:

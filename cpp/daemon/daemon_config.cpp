@@ -120,9 +120,11 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.sensor_timeout = number(c, child(c, w, "watchdog", "sensor_timeout"), "watchdog.sensor_timeout");
   d.safe_damping = number(c, child(c, w, "watchdog", "safe_damping"), "watchdog.safe_damping");
   const YAML::Node rt = child(c, r, "", "realtime");
-  check_known(c, rt, "realtime", {"priority", "cpu", "require"});
+  check_known(c, rt, "realtime", {"priority", "cpu", "io_cpu", "pacing", "require"});
   d.rt_priority = static_cast<int>(number(c, child(c, rt, "realtime", "priority"), "realtime.priority"));
   d.rt_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "cpu"), "realtime.cpu"));
+  d.io_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "io_cpu"), "realtime.io_cpu"));
+  d.pacing = text(c, child(c, rt, "realtime", "pacing"), "realtime.pacing");
   d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
   const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
@@ -171,6 +173,10 @@ void validate(const DaemonConfig& d) {
   range("watchdog.safe_damping", d.safe_damping, 0.0, 100.0, s);
   range("realtime.priority", d.rt_priority, 1, 99, s);
   range("realtime.cpu", d.rt_cpu, -1, 1023, s);
+  range("realtime.io_cpu", d.io_cpu, -1, 1023, s);
+  if (d.io_cpu >= 0 && d.io_cpu == d.rt_cpu)
+    throw std::runtime_error(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
+  one_of("realtime.pacing", d.pacing, {"frames", "clock"}, s);
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
   one_of("walk.switch_on", d.switch_on, {"schedule", "forces"}, s);
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
@@ -215,7 +221,8 @@ std::string to_yaml(const DaemonConfig& d) {
     << d.bound_K_j1.hi << "]\n  K_j2: [" << d.bound_K_j2.lo << ", " << d.bound_K_j2.hi << "]\n"
     << "watchdog:\n  command_timeout: " << d.command_timeout << "\n  damp_after: " << d.damp_after
     << "\n  sensor_timeout: " << d.sensor_timeout << "\n  safe_damping: " << d.safe_damping << "\n"
-    << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu
+    << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu << "\n  io_cpu: " << d.io_cpu
+    << "\n  pacing: " << d.pacing
     << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
     << "walk:\n  switch_on: " << d.switch_on << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window

@@ -45,6 +45,8 @@ struct DaemonConfig {
   Bounds bound_K_m1{0.0, 400.0}, bound_K_m2{0.0, 20.0}, bound_K_j1{-400.0, 400.0}, bound_K_j2{-20.0, 20.0};
   double command_timeout = 1.0, damp_after = 2.0, sensor_timeout = 0.005, safe_damping = 0.0;
   int rt_priority = 80, rt_cpu = 1;
+  int io_cpu = 0;                  // CPU affinity of the I/O thread (-1: none); kept off rt_cpu
+  std::string pacing = "frames";   // robot HAL: frames (tick on each sensor frame) | clock
   bool require_rt = false;
   std::string log_path;
   // Walking: phase switching (FSM of Fig. 6) and the switching condition (eqs. 24-27).

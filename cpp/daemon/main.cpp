@@ -263,7 +263,7 @@ int main(int argc, char** argv) {
     }
     loop.set_mode_local(parse_mode(cfg.initial_mode), 0);
     if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
-    rr = run_loop(loop, *queues, cfg, paced, g_stop);
+    rr = run_loop(loop, *queues, cfg, paced, g_stop, robot && cfg.pacing == "frames" ? &hal : nullptr);
   });
   rt.join();
   io.stop_and_flush();

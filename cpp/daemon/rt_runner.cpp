@@ -55,10 +55,13 @@ RtSetup setup_thread(int priority, int cpu) {
 }
 
 RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool paced,
-                   const std::atomic<bool>& stop) {
+                   const std::atomic<bool>& stop, hal::Hal* frames) {
   const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / cfg.rate_hz + 0.5);
   const std::int64_t max_ticks =
       cfg.duration > 0 ? static_cast<std::int64_t>(cfg.duration * cfg.rate_hz + 0.5) : -1;
+  // Robot-paced: a tick starts when the robot's next frame arrives, or half a period after
+  // it was due (the tick then runs on the old frame and the staleness check counts on).
+  const std::int64_t frame_wait_ns = period_ns + period_ns / 2;
   RunResult rr;
   std::int64_t next = mono_ns() + period_ns;
   std::int64_t prev_start = -1;
@@ -83,7 +86,12 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
     ++tick;
     const std::int64_t t1 = mono_ns();
     std::int64_t missed = 0;
-    if (paced) {
+    if (frames) {
+      if (!frames->wait_for_frame(t0 + frame_wait_ns)) {
+        missed = 1;   // the robot's frame was late by more than half a period
+        rr.misses += 1;
+      }
+    } else if (paced) {
       next += period_ns;
       const std::int64_t after = mono_ns();
       if (after > next) {   // overrun: count and skip the deadlines already passed

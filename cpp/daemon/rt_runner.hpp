@@ -1,5 +1,6 @@
 // Runs the control loop at a fixed rate on absolute deadlines (clock_nanosleep with
-// TIMER_ABSTIME): overruns are counted and the schedule skips ahead.  Unpaced (the
+// TIMER_ABSTIME): overruns are counted and the schedule skips ahead; or, robot-paced, on
+// the arrival of each sensor frame.  Unpaced (the
 // simulator in lockstep with --realtime off) it runs as fast as the I/O thread keeps up,
 // with simulated time.  Real-time set-up (SCHED_FIFO, mlockall, stack prefault, CPU
 // affinity) is tried and reported; it never silently fails.
@@ -31,7 +32,10 @@ struct RunResult {
 };
 
 // stop: set by the signal handler; the loop then ramps the voltages to zero and returns.
+// frames: non-null for a robot-paced loop (realtime.pacing: frames with the robot HAL):
+// each tick starts when the HAL's next frame arrives (or 1.5 periods after the last tick
+// started: a missed deadline), instead of on the loop's own clock.
 RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool paced,
-                   const std::atomic<bool>& stop);
+                   const std::atomic<bool>& stop, hal::Hal* frames = nullptr);
 
 }  // namespace coman::daemon

@@ -40,6 +40,13 @@ class Backend {
   // Non-null when the backend cannot go on (a simulated plant whose state went
   // non-finite): the loop goes safe and the run ends.  Text for the operator.
   virtual const char* fatal_error() const { return nullptr; }
+  // Robot-paced loops: blocks until a frame newer than the ones taken by the last read
+  // arrives or CLOCK_MONOTONIC reaches deadline_ns; true when one arrived.  Backends
+  // without frames of their own return false at once (the runner then paces by its clock).
+  virtual bool wait_for_frame(std::int64_t deadline_ns) {
+    (void)deadline_ns;
+    return false;
+  }
   // True when on_phase() remaps the state the frames report (the reduced simulator's
   // switched models), so consecutive frames across a switch are not comparable.
   virtual bool phase_switch_remaps_state() const { return false; }
@@ -135,6 +142,7 @@ class Hal {
     if (backend_->phase_switch_remaps_state()) checker_.reset();
   }
   const char* fatal_error() const { return backend_->fatal_error(); }
+  bool wait_for_frame(std::int64_t deadline_ns) { return backend_->wait_for_frame(deadline_ns); }
 
  private:
   void sync_counts();
@@ -159,6 +167,7 @@ class IdleBackend final : public Backend {
   std::uint8_t check_skipped(FrameChecker& c) override { return reader_->check_skipped(c); }
   const char* fatal_error() const override { return reader_->fatal_error(); }
   bool phase_switch_remaps_state() const override { return reader_->phase_switch_remaps_state(); }
+  bool wait_for_frame(std::int64_t deadline_ns) override { return reader_->wait_for_frame(deadline_ns); }
   Backend& inner() { return *reader_; }
 
  private:
