@@ -8,6 +8,7 @@
 
 #include "coman/core/coman_models.hpp"
 #include "coman/core/errors.hpp"
+#include "coman/core/gains.hpp"
 #include "test_support.hpp"
 
 using namespace coman;
@@ -161,6 +162,33 @@ TEST_F(BadInput, MissingFiles) {
     EXPECT_HAS(std::string(e.what()), "missing.urdf");
     EXPECT_HAS(std::string(e.what()), "cannot open");
   }
+}
+
+// A folder where a file belongs: the error names the path and the mistake (std::ifstream
+// opens a folder and only fails on the first read, "basic_filebuf::underflow ...").
+TEST_F(BadInput, FolderForAFile) {
+  const fs::path folder = dir_ / "a_folder";
+  fs::create_directories(folder);
+  auto config_error = [](auto&& load) -> std::string {
+    try {
+      load();
+    } catch (const ConfigError& e) {
+      return e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "wrong exception type: " << e.what();
+      return "";
+    }
+    ADD_FAILURE() << "no exception";
+    return "";
+  };
+  for (const std::string& m : {config_error([&] { load_coman_models(folder.string()); }),
+                               config_error([&] { load_gains(folder.string()); })}) {
+    EXPECT_HAS(m, folder.string());
+    EXPECT_HAS(m, "is a folder, expected a file");
+  }
+  replace_once(config_, "urdf: robot.urdf", "urdf: a_folder");
+  const std::string m = load_error<ModelError>();
+  EXPECT_HAS(m, "a_folder: cannot open URDF file (is a folder, expected a file)");
 }
 
 TEST(DampingVariant, PaperTable3SelectsPrintedMotorDamping) {
