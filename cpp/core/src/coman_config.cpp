@@ -49,14 +49,7 @@ Vec6* sea_field(SeaParams& s, int i) {
 
 ComanConfig load_coman_config(const std::string& path, const std::string& variant) {
   Ctx c{path};
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot open configuration file");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ": malformed YAML: " + e.what());
-  }
+  const YAML::Node root = yaml_fields::load_yaml_file(path, "configuration file");
   if (!root || !root.IsMap()) throw ConfigError(path + ": expected a YAML mapping at top level");
 
   ComanConfig cfg;

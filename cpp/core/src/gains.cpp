@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "coman/core/errors.hpp"
+#include "coman/core/yaml_fields.hpp"
 
 namespace coman {
 
@@ -95,14 +96,7 @@ PhaseGains mirror_gains(const PhaseGains& g) {
 }
 
 GainSet load_gains(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot open gains file");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ": malformed YAML: " + e.what());
-  }
+  const YAML::Node root = yaml_fields::load_yaml_file(path, "gains file");
   if (!root.IsMap()) throw ConfigError(path + ": expected a mapping with DS, RSS, LSS");
   for (const auto& kv : root) {
     const std::string k = kv.first.as<std::string>();

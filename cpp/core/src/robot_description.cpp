@@ -8,6 +8,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "coman/core/errors.hpp"
+#include "coman/core/input_file.hpp"
 
 namespace coman {
 
@@ -42,6 +43,8 @@ bool finite3(const urdf::Vector3& v) {
 }  // namespace
 
 RobotDescription load_urdf(const std::string& path) {
+  if (const std::string why = unreadable_file_reason(path); !why.empty())
+    fail(path, "cannot open URDF file (" + why + ")");
   std::ifstream in(path);
   if (!in) fail(path, "cannot open URDF file");
   std::stringstream buf;

@@ -11,8 +11,26 @@
 #include <yaml-cpp/yaml.h>
 
 #include "coman/core/errors.hpp"
+#include "coman/core/input_file.hpp"
 
 namespace coman::yaml_fields {
+
+// The YAML document of file path, described as `what` ("gains file") in errors: a
+// ConfigError "<path>: cannot open <what> (is a folder, expected a file)", "<path>:
+// malformed YAML: ..." or "<path>: cannot read <what>: ...".
+inline YAML::Node load_yaml_file(const std::string& path, const std::string& what) {
+  if (const std::string why = unreadable_file_reason(path); !why.empty())
+    throw ConfigError(path + ": cannot open " + what + " (" + why + ")");
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot open " + what);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": malformed YAML: " + e.what());
+  } catch (const std::ios_base::failure& e) {   // a read error after a successful open
+    throw ConfigError(path + ": cannot read " + what + ": " + e.what());
+  }
+}
 
 struct Ctx {
   std::string file;
