@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 #include <yaml-cpp/yaml.h>
 
+#include "coman/core/input_file.hpp"
 #include "coman/core/yaml_fields.hpp"
 
 namespace coman::daemon {
@@ -40,14 +43,7 @@ void one_of(const std::string& key, const std::string& v, std::initializer_list<
 
 DaemonConfig load_daemon_config(const std::string& path) {
   Ctx c{path};
-  YAML::Node r;
-  try {
-    r = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(path + ": cannot open daemon configuration");
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": malformed YAML: " + e.what());
-  }
+  const YAML::Node r = yaml_fields::load_yaml_file(path, "daemon configuration");
   if (!r.IsMap()) c.fail("<top level>", "expected a mapping");
   check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "tracking",
                          "initial_mode", "lcm", "limits", "watchdog", "realtime", "log", "walk"});
@@ -55,6 +51,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.source = path;
   d.robot_config = resolve_path(path, text(c, child(c, r, "", "robot_config"), "robot_config"));
   d.gains = resolve_path(path, text(c, child(c, r, "", "gains"), "gains"));
+  // The files it names are checked here, so the error names the key as well as the path.
+  for (const auto& [key, file] : {std::pair{"robot_config", &d.robot_config}, std::pair{"gains", &d.gains}})
+    if (const std::string why = unreadable_file_reason(*file); !why.empty()) c.fail(key, *file + ": " + why);
   d.hal = text(c, child(c, r, "", "hal"), "hal");
   const YAML::Node sim = child(c, r, "", "sim");
   check_known(c, sim, "sim", {"plant", "realtime", "initial_phase"});
@@ -151,6 +150,21 @@ void validate(const DaemonConfig& d) {
   if (!(d.alpha_cop > 0.0 && d.alpha_cop < 1.0))
     throw std::runtime_error(s + ": walk.alpha_cop: expected 0 < alpha_CoP < 1 (eq. 27)");
   if (d.lcm_url.empty()) throw std::runtime_error(s + ": lcm.url: expected a non-empty LCM URL");
+  // Every channel its own name: a name given twice would carry two message types (or the
+  // daemon's own output back into one of its inputs).
+  const Channels& ch = d.channels;
+  const std::pair<const char*, const std::string*> names[] = {
+      {"state", &ch.state},     {"ft", &ch.ft},           {"command", &ch.command},
+      {"status", &ch.status},   {"operator", &ch.op},     {"reference", &ch.reference},
+      {"gains", &ch.gains},     {"gains_ack", &ch.gains_ack},
+      {"robot_sensors", &ch.robot_sensors},               {"robot_ft", &ch.robot_ft},
+      {"robot_command", &ch.robot_command},               {"walk", &ch.walk}};
+  for (std::size_t i = 0; i < std::size(names); ++i)
+    for (std::size_t j = i + 1; j < std::size(names); ++j)
+      if (*names[i].second == *names[j].second)
+        throw std::runtime_error(s + ": lcm.channels." + names[i].first + " and lcm.channels." +
+                                 names[j].first + ": both '" + *names[i].second +
+                                 "', expected a channel name of its own for each");
 }
 
 std::string to_yaml(const DaemonConfig& d) {

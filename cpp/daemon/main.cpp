@@ -10,6 +10,7 @@
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
 // 1 for any other failure.
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -18,7 +19,9 @@
 #include <thread>
 #include <vector>
 
+#include "coman/core/coman_models.hpp"
 #include "coman/core/errors.hpp"
+#include "coman/core/sensor_frame.hpp"
 #include "coman/hal/robot_backend.hpp"
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
@@ -60,6 +63,20 @@ const char* kHelp =
     "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
     "  --print-config       print the effective configuration and exit\n";
 
+// The balance set-point is refused here as the I/O thread refuses CMD_SET_SETPOINT over
+// LCM: every angle within the URDF limits of its joint (the LSS model is in drive order).
+void check_setpoint(const Vec6& q, const ComanModels& m) {
+  const PlanarModel& l = m.lss.rigid;
+  for (int i = 0; i < kNumDrives; ++i) {
+    if (q[i] >= l.lower[i] && q[i] <= l.upper[i]) continue;
+    std::ostringstream o;
+    o << "--setpoint: " << kDriveNames[i] << " (" << l.joint_names[i] << ") " << q[i]
+      << " rad is outside the joint limits [" << l.lower[i] << ", " << l.upper[i] << "] rad of "
+      << m.robot.source;
+    usage_error(o.str());
+  }
+}
+
 Mode parse_mode(const std::string& s) {
   if (s == "idle") return Mode::Idle;
   if (s == "hold") return Mode::Hold;
@@ -95,6 +112,7 @@ int main(int argc, char** argv) {
       char* end = nullptr;
       const double x = std::strtod(s.c_str(), &end);
       if (s.empty() || *end != '\0') usage_error(a + ": expected a number, got '" + s + "'");
+      if (!std::isfinite(x)) usage_error(a + ": expected a finite number, got '" + s + "'");
       return x;
     };
     if (a == "--help" || a == "-h") {
@@ -122,7 +140,12 @@ int main(int argc, char** argv) {
       int n = 0;
       while (std::getline(ss, item, ',')) {
         if (n >= 6) usage_error("--setpoint: expected 6 comma-separated angles");
-        setpoint[n++] = number(item);
+        char* end = nullptr;
+        const double x = std::strtod(item.c_str(), &end);
+        if (item.empty() || *end != '\0' || !std::isfinite(x))
+          usage_error("--setpoint: " + std::string(kDriveNames[n]) + ": expected a finite angle in rad, got '" +
+                      item + "'");
+        setpoint[n++] = x;
       }
       if (n != 6) usage_error("--setpoint: expected 6 comma-separated angles (LA LK LH RH RK RA)");
     } else if (a == "--duration") {
@@ -140,8 +163,10 @@ int main(int argc, char** argv) {
       if (f.size() == 5) p.direction = Vec2(f[3], f[4]);
       pushes.push_back(p);
     } else if (a == "--sensor-noise") {
-      noise_seed = static_cast<long long>(number(val()));
-      if (noise_seed < 0) usage_error("--sensor-noise: expected a seed >= 0");
+      const double seed = number(val());
+      if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
+        usage_error("--sensor-noise: expected an integer seed >= 0");
+      noise_seed = static_cast<long long>(seed);
     } else if (a == "--trajectory") {
       cfg.trajectory = val();
     } else if (a == "--switch-on") {
@@ -180,6 +205,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
     return 2;
   }
+  check_setpoint(setpoint, *models);
 
   // The HAL.
   hal::SensorMailbox robot_sensors;

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "coman/core/input_file.hpp"
 #include "coman/core/sensor_frame.hpp"
 
 namespace coman::daemon {
@@ -14,6 +15,8 @@ const char* kCols[] = {"t", "phase"};
 }  // namespace
 
 Trajectory Trajectory::load(const std::string& path) {
+  if (const std::string why = unreadable_file_reason(path); !why.empty())
+    throw std::runtime_error(path + ": cannot open trajectory file (" + why + ")");
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open trajectory file");
   Trajectory tr;
