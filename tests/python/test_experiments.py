@@ -114,7 +114,7 @@ def test_unknown_controller_is_refused(tmp_path):
     r = subprocess.run([sys.executable, "-m", "coman.cli", "experiment", "walk", "--controllers", "A,X",
                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "--controllers: unknown controller 'X'" in r.stderr
-    assert "Traceback" not in r.stderr and not list((tmp_path / "logs").iterdir())
+    assert "Traceback" not in r.stderr and not (tmp_path / "logs").exists()   # refused before any run
 
 
 def test_main_job_writes_logs_and_report(tmp_path):

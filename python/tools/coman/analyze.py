@@ -10,6 +10,7 @@ import sys
 import numpy as np
 
 from . import logs
+from .cli_types import existing_file
 from .msgs import controller_status_t, operator_command_t
 
 HELP = "metrics of coman_daemon runs from their LCM logs (Tables 9 and 10 quantities)"
@@ -97,7 +98,7 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
 
 
 def add_arguments(p):
-    p.add_argument("logs", nargs="+", help="LCM event logs written by coman_daemon --log")
+    p.add_argument("logs", nargs="+", type=existing_file, help="LCM event logs written by coman_daemon --log")
     p.add_argument("--json", action="store_true")
 
 

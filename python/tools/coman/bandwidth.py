@@ -4,22 +4,22 @@ as the paper's Tables 6-8 with the paper's values beside ours, and a Bode plot."
 from __future__ import annotations
 
 import json
-from pathlib import Path
-
 import numpy as np
 
 from . import gains_io, load_models, paper
 from .linear_analysis import DRIVES, frequency_response, link_bandwidths_hz, to_drive_order
 
 from .cli_args import add_model_arguments
+from .cli_types import existing_file, output_file
 
 HELP = "link-side bandwidths of controllers A, B, C (Tables 6-8) and a Bode plot"
 
 
 def add_arguments(p):
     add_model_arguments(p)
-    p.add_argument("--gains", help="gains file (default config/gains.yaml)")
-    p.add_argument("--plot", help="write a Bode plot PNG here")
+    p.add_argument("--gains", type=existing_file, help="gains file (default config/gains.yaml)")
+    p.add_argument("--plot", type=output_file,
+                   help="write a Bode plot PNG here (in an existing folder)")
     p.add_argument("--json", action="store_true")
 
 
@@ -58,7 +58,6 @@ def bode_plot(models, gains, path):
     axes[0, 0].legend(fontsize=6, ncol=3)
     fig.suptitle("Link-side closed loops (A solid, B dashed, C dotted), linearised at the stance")
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -12,13 +12,14 @@ import numpy as np
 from . import _core, gains_io, load_models, paper
 
 from .cli_args import add_model_arguments
+from .cli_types import existing_file
 
 HELP = "stability criteria (Theorems 1, 2, 4, 5) for the gains in use, beside Table 4; exit 1 on failure"
 
 
 def add_arguments(p):
     add_model_arguments(p)
-    p.add_argument("--gains", help="gains file (default config/gains.yaml)")
+    p.add_argument("--gains", type=existing_file, help="gains file (default config/gains.yaml)")
     p.add_argument("--alpha", choices=["sup", "stance"], default="sup",
                    help="alpha over the joint-limit box (eq. 6, default) or at the stance only")
     p.add_argument("--json", action="store_true")

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import analyze, logs
+from .cli_types import comma_choices, output_dir, positive_int
 from .daemon_proc import daemon_binary
 
 HELP = "run the paper's experiments (step, push, walk, all) through coman_daemon on the simulator"
@@ -37,14 +38,18 @@ PUSH_START = 1.0      # s
 
 def add_arguments(p):
     p.add_argument("which", choices=["step", "push", "walk", "all"])
-    p.add_argument("--out", help="output folder (default out/experiment-<time>)")
-    p.add_argument("--plants", default=None, help="walk: comma list of reduced, contact")
-    p.add_argument("--controllers", default="A,B,C")
-    p.add_argument("--trials", type=int, default=None, help="walk trials per controller")
-    p.add_argument("--preset", default=None, help="walk trajectory preset (paper, short)")
+    p.add_argument("--out", type=output_dir,
+                   help="output folder, created if missing (default out/experiment-<time>)")
+    p.add_argument("--plants", type=comma_choices(("reduced", "contact"), "plant"), default=None,
+                   help="walk: comma list of reduced, contact")
+    p.add_argument("--controllers", type=comma_choices(("A", "B", "C"), "controller"), default="A,B,C")
+    p.add_argument("--trials", type=positive_int, default=None, help="walk trials per controller")
+    p.add_argument("--preset", choices=("paper", "short", "long"), default=None,
+                   help="walk trajectory preset (default short; paper with --full)")
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
+                   help="runs in parallel (default: the number of cores)")
 
 
 def _daemon(args, log):

@@ -76,9 +76,11 @@ def load_config(path=None) -> LcmConfig:
 
     p = Path(path) if path else default_daemon_config()
     try:
-        doc = yaml.safe_load(p.read_text())
+        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
     except OSError as e:
         raise ConfigError(f"{p}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{p}: not a text (UTF-8 YAML) daemon configuration") from None
     except yaml.YAMLError as e:
         raise ConfigError(f"{p}: not valid YAML: {e}") from None
     sec = (doc or {}).get("lcm") if isinstance(doc, dict) else None
@@ -94,6 +96,10 @@ def load_config(path=None) -> LcmConfig:
     for k, v in ch.items():
         if not isinstance(v, str) or not v:
             raise ConfigError(f"{p}: lcm.channels.{k}: not a channel name")
+        same = [o for o, c in channels.items() if c == v]
+        if same:     # the daemon refuses it too: one channel would carry two message types
+            raise ConfigError(f"{p}: lcm.channels.{k}: same channel {v!r} as "
+                              f"lcm.channels.{same[0]} (every channel needs its own name)")
         channels[str(k)] = v
     for k in ("state", "status", "gains", "gains_ack"):
         if k not in channels:

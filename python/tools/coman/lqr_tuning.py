@@ -17,7 +17,7 @@ import scipy.linalg as sla
 import scipy.optimize as so
 import yaml
 
-from . import _core
+from . import ConfigError, _core
 from .linear_analysis import controllability_defect, lqr, lqr_cost
 
 GAIN_KEYS = ("K_j1", "K_m1", "K_j2", "K_m2")
@@ -28,41 +28,44 @@ class TuningError(RuntimeError):
 
 
 def load_weights(path, phase: str, model) -> tuple[np.ndarray, np.ndarray]:
-    """Q (2(n+6) square) and R (6x6) for a phase from config/lqr.yaml."""
+    """Q (2(n+6) square) and R (6x6) for a phase from config/lqr.yaml; ConfigError naming
+    the file and the key otherwise."""
     try:
-        with open(path) as f:
+        with open(path, encoding="utf-8") as f:
             doc = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise ValueError(f"{path}: cannot open LQR weights file") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot open LQR weights file ({e.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a text (UTF-8 YAML) LQR weights file") from None
     except yaml.YAMLError as e:
-        raise ValueError(f"{path}: malformed YAML: {e}") from None
+        raise ConfigError(f"{path}: malformed YAML: {e}") from None
     if not isinstance(doc, dict) or phase not in doc:
-        raise ValueError(f"{path}: {phase}: missing (required)")
+        raise ConfigError(f"{path}: {phase}: missing (required)")
     w = doc[phase]
     if not isinstance(w, dict):
-        raise ValueError(f"{path}: {phase}: expected a mapping of weights")
+        raise ConfigError(f"{path}: {phase}: expected a mapping of weights")
     n = model.dof
     sizes = {"Q_q": n, "Q_theta": 6, "Q_qdot": n, "Q_thetadot": 6, "R": 6}
     for k in w:
         if k not in sizes:
-            raise ValueError(f"{path}: {phase}.{k}: unknown weight ({', '.join(sizes)})")
+            raise ConfigError(f"{path}: {phase}.{k}: unknown weight ({', '.join(sizes)})")
     vals = {}
     for k, size in sizes.items():
         if k not in w:
-            raise ValueError(f"{path}: {phase}.{k}: missing (required)")
+            raise ConfigError(f"{path}: {phase}.{k}: missing (required)")
         v = w[k]
         try:
             arr = np.full(size, float(v)) if np.isscalar(v) else np.asarray(v, float)
         except (TypeError, ValueError):
-            raise ValueError(f"{path}: {phase}.{k}: expected a number or {size} numbers, "
-                             f"got {v!r}") from None
+            raise ConfigError(f"{path}: {phase}.{k}: expected a number or {size} numbers, "
+                              f"got {v!r}") from None
         if arr.shape != (size,):
-            raise ValueError(f"{path}: {phase}.{k}: expected a number or {size} numbers")
+            raise ConfigError(f"{path}: {phase}.{k}: expected a number or {size} numbers")
         if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-            raise ValueError(f"{path}: {phase}.{k}: weights must be finite and >= 0")
+            raise ConfigError(f"{path}: {phase}.{k}: weights must be finite and >= 0")
         vals[k] = arr
     if np.any(vals["R"] <= 0):
-        raise ValueError(f"{path}: {phase}.R: must be > 0 (R positive definite)")
+        raise ConfigError(f"{path}: {phase}.R: must be > 0 (R positive definite)")
     Q = np.diag(np.concatenate([vals["Q_q"], vals["Q_theta"], vals["Q_qdot"], vals["Q_thetadot"]]))
     return Q, np.diag(vals["R"])
 

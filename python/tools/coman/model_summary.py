@@ -10,17 +10,18 @@ import numpy as np
 from . import load_models, paper
 
 from .cli_args import add_model_arguments
+from .cli_types import positive_float, positive_int
 
 HELP = "model summary: DOF, mass, alpha (eq. 6), lambda_min(T_S)/lambda_min(T_D) vs Table 4"
 
 
 def add_arguments(p):
     add_model_arguments(p)
-    p.add_argument("--km1", type=float, default=paper.IMPLIED_KM1["SS"],
+    p.add_argument("--km1", type=positive_float, default=paper.IMPLIED_KM1["SS"],
                    help="single-support motor position gain K_m1 in V/rad (default %(default)s)")
-    p.add_argument("--km1-ds", type=float, default=paper.IMPLIED_KM1["DS"],
+    p.add_argument("--km1-ds", type=positive_float, default=paper.IMPLIED_KM1["DS"],
                    help="double-support motor position gain K_m1_0 in V/rad (default %(default)s)")
-    p.add_argument("--starts", type=int, default=256, help="random starts of the alpha search")
+    p.add_argument("--starts", type=positive_int, default=256, help="random starts of the alpha search")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 

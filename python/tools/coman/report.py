@@ -13,18 +13,48 @@ import numpy as np
 
 from . import DRIVES, analyze, check, gains_io, load_models, logs, paper
 from .bandwidth import bandwidths
+from .cli_types import existing_dir
+from .errors import InputError
 
 HELP = "write the Markdown/HTML report of an experiment folder (coman experiment ... --out DIR)"
 
 
 def add_arguments(p):
-    p.add_argument("folder", help="an experiment folder holding runs.json and logs/")
+    p.add_argument("folder", type=existing_dir, help="an experiment folder holding runs.json and logs/")
+
+
+# The keys of each run the report reads (coman experiment writes them).
+RUN_KEYS = {"step": ("log", "plant", "controller", "metrics"),
+            "push": ("log", "plant", "controller", "force_N", "push_duration_s"),
+            "walk": ("log", "plant", "controller", "metrics")}
+
+
+def read_runs(folder: Path) -> list:
+    """The runs of an experiment folder's runs.json; InputError naming the file and the run
+    when it is not what `coman experiment` writes."""
+    path = Path(folder) / "runs.json"
+    try:
+        runs = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise InputError(f"{path}: not valid JSON ({e})") from None
+    if not isinstance(runs, list):
+        raise InputError(f"{path}: expected a list of runs (as coman experiment writes), "
+                         f"got {type(runs).__name__}")
+    for i, r in enumerate(runs):
+        kind = r.get("experiment") if isinstance(r, dict) else None
+        if kind not in RUN_KEYS:
+            raise InputError(f"{path}: run {i}: expected an object with experiment step, push "
+                             "or walk")
+        missing = [k for k in RUN_KEYS[kind] if k not in r]
+        if missing:
+            raise InputError(f"{path}: run {i} ({kind}): missing {', '.join(missing)}")
+    return runs
 
 
 def run(args) -> int:
     folder = Path(args.folder)
     try:
-        runs = json.loads((folder / "runs.json").read_text())
+        runs = read_runs(folder)
     except FileNotFoundError:
         print(f"coman report: {folder / 'runs.json'}: not found (run coman experiment first)", file=sys.stderr)
         return 2

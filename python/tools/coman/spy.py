@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from . import ConfigError, lcm_io, lcm_schema
+from .cli_types import existing_file
 
 HELP = "lcm-spy with the COMAN types on its class path (--check: verify them headless)"
 
@@ -31,7 +32,7 @@ JCHART2D_JAR = "/usr/share/java/jchart2d.jar"   # lcm-spy's plots (Debian libjch
 
 
 def add_arguments(p):
-    p.add_argument("--config", help="daemon configuration for the LCM URL (default config/daemon.yaml)")
+    p.add_argument("--config", type=existing_file, help="daemon configuration for the LCM URL (default config/daemon.yaml)")
     p.add_argument("--lcm-url", help="LCM URL (default lcm.url of the configuration)")
     p.add_argument("--check", action="store_true",
                    help="verify headless that lcm-spy decodes every type; no window")

@@ -24,6 +24,9 @@ from scipy.interpolate import make_interp_spline
 from scipy.linalg import solve_discrete_are
 
 from . import DRIVES, load_models
+from .cli_types import (existing_file, finite_float, nonnegative_float, nonnegative_int,
+                        output_file, positive_float, positive_int)
+from .errors import InputError
 
 HELP = "walking pattern generator (ZMP preview control + planar IK): q..q4 at 1 kHz as CSV"
 
@@ -111,7 +114,7 @@ def step_advances(p: GaitParams):
     support foot); the last swing closes the feet side by side (advance 0)."""
     n, s = p.steps, p.step_length
     if n < 2:
-        raise ValueError("--steps must be at least 2 (one step and the closing step)")
+        raise InputError("--steps must be at least 2 (one step and the closing step)")
     if n == 2:
         a = p.distance if p.distance is not None else s / 2
         return [a, 0.0]
@@ -408,7 +411,7 @@ def plan(models, p: GaitParams):
     phases = build_schedule(p)
     T = phases[-1]["t1"]
     if not 0.0 < p.com_height_drop < kin.reach:
-        raise ValueError("--com-height-drop must be between 0 and the leg length")
+        raise InputError("--com-height-drop must be between 0 and the leg length")
     hip_z = kin.foot + kin.reach - p.com_height_drop
 
     # geometric pre-check: with the hips at hip_z the ankles can be at most `span` apart
@@ -689,26 +692,39 @@ def write_csv(res, s, path):
     body = [f"{row[0]:.10g},{ph}," + ",".join(f"{v:.10g}" for v in row[1:])
             for row, ph in zip(num, res["phase"])]
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text("\n".join(header_lines(res, s) + [",".join(columns())] + body) + "\n")
     tmp.replace(path)
 
 
 def read_csv(path):
-    """(columns, phase array, numeric array without the phase column) of a trajectory file."""
-    lines = Path(path).read_text().splitlines()
+    """(columns, phase array, numeric array without the phase column) of a trajectory file;
+    InputError naming the file (and the line) when it is not one."""
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a trajectory file: not text (UTF-8 CSV)") from None
     i = 0
     while i < len(lines) and lines[i].startswith("#"):
         i += 1
     if i == len(lines):
-        raise ValueError(f"{path}: not a trajectory file: "
+        raise InputError(f"{path}: not a trajectory file: "
                          + ("empty" if not lines else "only comment lines, no column header"))
     cols = lines[i].split(",")
-    rows = [l.split(",") for l in lines[i + 1:] if l]
+    rows, num = [], []
+    for k, line in enumerate(lines[i + 1:], start=i + 2):
+        if not line:
+            continue
+        r = line.split(",")
+        try:
+            if len(r) != len(cols):
+                raise ValueError(f"{len(r)} columns, the header has {len(cols)}")
+            num.append([float(v) for j, v in enumerate(r) if j != 1])
+        except ValueError as e:
+            raise InputError(f"{path}:{k}: not a trajectory row: {e}") from None
+        rows.append(r)
     phase = np.array([r[1] for r in rows])
-    num = np.array([[float(v) for j, v in enumerate(r) if j != 1] for r in rows])
-    return cols, phase, num
+    return cols, phase, np.array(num)
 
 
 # ----------------------------------------------------------------------------------------
@@ -718,33 +734,35 @@ def read_csv(path):
 def add_arguments(p):
     p.add_argument("--preset", choices=sorted(PRESETS), default="paper",
                    help="gait parameter set (default %(default)s); options below override it")
-    p.add_argument("--step-length", type=float, help="nominal step (foot-to-foot advance), m")
-    p.add_argument("--steps", type=int,
+    p.add_argument("--step-length", type=positive_float, help="nominal step (foot-to-foot advance), m")
+    p.add_argument("--steps", type=positive_int,
                    help="number of swings, including the start and stop steps and the closing step")
-    p.add_argument("--distance", type=float,
+    p.add_argument("--distance", type=nonnegative_float,
                    help="CoM travel, m: sets the start and stop steps (0: half steps, the "
                    "default except for the paper preset)")
-    p.add_argument("--step-period", type=float, help="single + double support duration, s")
-    p.add_argument("--ds-fraction", type=float, help="double-support share of the step period")
-    p.add_argument("--initial-ds", type=float, help="standing (DS) time before the first step, s")
-    p.add_argument("--final-ds", type=float, help="standing (DS) time after the closing step, s")
-    p.add_argument("--clearance", type=float, help="swing-sole height at mid-swing, m")
-    p.add_argument("--com-height-drop", type=float,
+    p.add_argument("--step-period", type=positive_float, help="single + double support duration, s")
+    p.add_argument("--ds-fraction", type=finite_float, help="double-support share of the step period")
+    p.add_argument("--initial-ds", type=positive_float, help="standing (DS) time before the first step, s")
+    p.add_argument("--final-ds", type=positive_float, help="standing (DS) time after the closing step, s")
+    p.add_argument("--clearance", type=positive_float, help="swing-sole height at mid-swing, m")
+    p.add_argument("--com-height-drop", type=finite_float,
                    help="hips lowered below the straight-leg stance (knee bend), m")
-    p.add_argument("--zmp-offset", type=float, default=0.02,
+    p.add_argument("--zmp-offset", type=finite_float, default=0.02,
                    help="ZMP reference ahead of the ankle, m (default 0.02: centre of the sole)")
-    p.add_argument("--rate", type=float, default=1000.0, help="output sample rate, Hz")
-    p.add_argument("--limit-margin", type=float, default=0.05,
+    p.add_argument("--rate", type=positive_float, default=1000.0, help="output sample rate, Hz")
+    p.add_argument("--limit-margin", type=nonnegative_float, default=0.05,
                    help="required distance to every joint limit, rad")
-    p.add_argument("--zmp-margin", type=float, default=0.01,
+    p.add_argument("--zmp-margin", type=nonnegative_float, default=0.01,
                    help="required ZMP distance to the support polygon's edges, m")
-    p.add_argument("--min-knee", type=float, default=0.1,
+    p.add_argument("--min-knee", type=nonnegative_float, default=0.1,
                    help="required knee flexion (distance from the straight-knee singularity), rad")
-    p.add_argument("--dynamics-filter", type=int, default=4,
+    p.add_argument("--dynamics-filter", type=nonnegative_int, default=4,
                    help="passes of the multibody ZMP correction (Kajita 2003 section IV); "
                    "0: the LIPM preview plan only (default %(default)s)")
-    p.add_argument("--config", help="robot configuration (default config/coman.yaml)")
-    p.add_argument("--output", help="CSV file to write (nothing is written without it)")
+    p.add_argument("--config", type=existing_file,
+                   help="robot configuration (default config/coman.yaml)")
+    p.add_argument("--output", type=output_file,
+                   help="CSV file to write, in an existing folder (nothing is written without it)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
@@ -764,13 +782,13 @@ def params_from_args(args) -> GaitParams:
                    min_knee=args.min_knee, dynamics_filter=args.dynamics_filter)
     for name in ("step_period", "initial_ds", "final_ds", "rate"):
         if not getattr(p, name) > 0:
-            raise ValueError(f"--{name.replace('_', '-')} must be positive")
+            raise InputError(f"--{name.replace('_', '-')} must be positive")
     if not 0.0 < p.ds_fraction < 1.0:
-        raise ValueError("--ds-fraction must be between 0 and 1")
+        raise InputError("--ds-fraction must be between 0 and 1")
     if p.step_length <= 0 or p.clearance <= 0:
-        raise ValueError("--step-length and --clearance must be positive")
+        raise InputError("--step-length and --clearance must be positive")
     if p.dynamics_filter < 0:
-        raise ValueError("--dynamics-filter must be 0 or more")
+        raise InputError("--dynamics-filter must be 0 or more")
     return p
 
 

@@ -15,22 +15,26 @@ from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
 from .cli_args import add_model_arguments
+from .cli_types import existing_file, nonnegative_float, output_file, positive_int
+from .errors import InputError
 
 HELP = "LQR tuning of controller B (PPDD) with two decentralisations; verified before writing"
 
 
 def add_arguments(p):
     add_model_arguments(p)
-    p.add_argument("--weights", help="LQR weights file (default config/lqr.yaml)")
-    p.add_argument("--gains", help="gains file whose A and C blocks are kept (default config/gains.yaml)")
-    p.add_argument("--output", help="write the gain set here (nothing is written without it)")
+    p.add_argument("--weights", type=existing_file, help="LQR weights file (default config/lqr.yaml)")
+    p.add_argument("--gains", type=existing_file, help="gains file whose A and C blocks are kept (default config/gains.yaml)")
+    p.add_argument("--output", type=output_file,
+                   help="write the gain set here (nothing is written without it)")
     p.add_argument("--method", choices=["structured", "truncate"], default="structured",
                    help="which decentralisation is written (both are computed and reported)")
-    p.add_argument("--trajectory", help="a `coman trajectory` file (its rows of each phase) or rows "
+    p.add_argument("--trajectory", type=existing_file, help="a `coman trajectory` file (its rows of each phase) or rows "
                    "of 6 drive-order angles (CSV, .npy): linearise at each (every --stride-th row) "
                    "instead of the stance")
-    p.add_argument("--stride", type=int, default=1)
-    p.add_argument("--eig-tol", type=float, default=1e-6,
+    p.add_argument("--stride", type=positive_int, default=1,
+                   help="use every STRIDE-th row of --trajectory (default 1)")
+    p.add_argument("--eig-tol", type=nonnegative_float, default=1e-6,
                    help="closed-loop eigenvalues must have real part < -EIG_TOL (1/s)")
     p.add_argument("--fit-table7", action="store_true",
                    help="fit per-joint Q_q weights towards Table 7 within 23 V (prints them)")
@@ -54,14 +58,14 @@ def _points(args, model):
                 ix = [num_cols.index(f"q_{d}") for d in DRIVES]
                 rows = num[phase == model.name][:, ix] if len(phase) else np.empty((0, 6))
                 if rows.size == 0:
-                    raise ValueError(f"no rows in phase {model.name}")
+                    raise InputError(f"no rows in phase {model.name}")
             else:
                 rows = np.loadtxt(path, delimiter=",", ndmin=2)
     except (OSError, ValueError, IndexError) as e:
-        raise ValueError(f"{path}: cannot read configurations ({e})") from None
-    rows = np.atleast_2d(rows)[:: max(args.stride, 1)]
+        raise InputError(f"{path}: cannot read configurations ({e})") from None
+    rows = np.atleast_2d(rows)[:: args.stride]
     if rows.shape[1] != 6 or not np.all(np.isfinite(rows)):
-        raise ValueError(f"{path}: expected rows of 6 finite drive-order angles (LA..RA)")
+        raise InputError(f"{path}: expected rows of 6 finite drive-order angles (LA..RA)")
     St = model.S.T
     counts = St.sum(axis=1)
     return [(St @ r) / counts for r in rows]
