@@ -52,6 +52,7 @@ COMAN_CASES = {
     "monitor --config binary": (["monitor", "--config", "{bin}"], ["{bin}"]),
     "report garbage runs.json": (["report", "{garbage}"], ["{garbage}/runs.json", "JSON"]),
     "report runs.json not a list": (["report", "{notlist}"], ["{notlist}/runs.json", "list"]),
+    "report run of no kind": (["report", "{nokind}"], ["{nokind}/runs.json", "run 0"]),
 }
 
 
@@ -71,8 +72,11 @@ def paths(tmp_path, repo):
     n = tmp_path / "notlist"
     n.mkdir()
     (n / "runs.json").write_text('{"runs": 3}')
+    k = tmp_path / "nokind"
+    k.mkdir()
+    (k / "runs.json").write_text('[{"experiment": ["walk"], "log": "x"}]')
     return {"dir": str(d), "file": str(f), "bin": str(b), "badyaml": str(y), "garbage": str(g),
-            "notlist": str(n), "tmp": str(tmp_path), "gains": str(repo / "config" / "gains.yaml")}
+            "notlist": str(n), "nokind": str(k), "tmp": str(tmp_path), "gains": str(repo / "config" / "gains.yaml")}
 
 
 def run_main(argv, capsys):

@@ -4,6 +4,7 @@ as the paper's Tables 6-8 with the paper's values beside ours, and a Bode plot."
 from __future__ import annotations
 
 import json
+
 import numpy as np
 
 from . import gains_io, load_models, paper

@@ -11,7 +11,6 @@ import time
 
 from . import _core, lcm_io
 from .cli_types import existing_file, positive_float
-from .errors import InputError
 
 HELP = "send a gains file to the running daemon (gains push FILE)"
 
@@ -26,8 +25,8 @@ def add_arguments(p):
     push = sub.add_parser("push", help="publish every phase/controller of FILE and wait for the acks",
                           description=__doc__)
     push.add_argument("file", type=existing_file, help="gains file (the format of config/gains.yaml)")
-    push.add_argument("--config", type=existing_file, help="daemon configuration for the LCM URL and channels "
-                                       "(default config/daemon.yaml)")
+    push.add_argument("--config", type=existing_file,
+                      help="daemon configuration for the LCM URL and channels (default config/daemon.yaml)")
     push.add_argument("--lcm-url", help="LCM URL (default lcm.url of the configuration)")
     push.add_argument("--timeout", type=positive_float, default=2.0,
                       help="seconds to wait for each acknowledgement (default 2)")
@@ -120,9 +119,7 @@ def push(lc, gains: dict, *, channel: str, ack_channel: str, timeout: float = 2.
 
 def run(args) -> int:
     if args.gains_action != "push":
-        raise InputError(f"unknown gains action {args.gains_action!r}")
-    if not args.timeout > 0:     # also checked by its type; push() may be called from code
-        raise InputError("--timeout must be positive")
+        raise ValueError(f"unknown gains action {args.gains_action!r}")   # argparse allows push only
     gains = _core.load_gains(str(args.file))   # validates; ConfigError -> exit 2 in cli
     cfg = lcm_io.load_config(args.config)
     lc = lcm_io.open_lcm(args.lcm_url or cfg.url)

@@ -16,20 +16,20 @@ from collections import deque
 import numpy as np
 
 from . import lcm_io
-from .cli_types import existing_file, nonnegative_float
+from .cli_types import existing_file, nonnegative_float, positive_float
 from .errors import InputError
 
 HELP = "live status of the running daemon (phase, mode, timing, faults) in the terminal"
 
 
 def add_arguments(p):
-    p.add_argument("--config", type=existing_file, help="daemon configuration for the LCM URL and channels "
-                                    "(default config/daemon.yaml)")
+    p.add_argument("--config", type=existing_file,
+                   help="daemon configuration for the LCM URL and channels (default config/daemon.yaml)")
     p.add_argument("--lcm-url", help="LCM URL (default lcm.url of the configuration)")
     p.add_argument("--state", action="store_true", help="also show the state channel (joint_state_t)")
     p.add_argument("--plain", action="store_true", help="one line per status message, no screen refresh")
     p.add_argument("--count", type=int, metavar="N", help="exit after N status messages")
-    p.add_argument("--timeout", type=float, metavar="S",
+    p.add_argument("--timeout", type=positive_float, metavar="S",
                    help="exit 2 when no status message arrives for S seconds")
     p.add_argument("--refresh", type=nonnegative_float, default=10.0, metavar="HZ",
                    help="screen refreshes per second at most (default 10; 0: no limit)")
@@ -239,8 +239,6 @@ def monitor(lc, status_channel: str, state_channel: str | None = None, *, count=
 def run(args) -> int:
     if args.count is not None and args.count < 1:
         raise InputError("--count must be at least 1")
-    if args.timeout is not None and not args.timeout > 0:
-        raise InputError("--timeout must be positive")
     cfg = lcm_io.load_config(args.config)
     url = args.lcm_url or cfg.url
     lc = lcm_io.open_lcm(url)

@@ -42,7 +42,7 @@ def read_runs(folder: Path) -> list:
                          f"got {type(runs).__name__}")
     for i, r in enumerate(runs):
         kind = r.get("experiment") if isinstance(r, dict) else None
-        if kind not in RUN_KEYS:
+        if not isinstance(kind, str) or kind not in RUN_KEYS:
             raise InputError(f"{path}: run {i}: expected an object with experiment step, push "
                              "or walk")
         missing = [k for k in RUN_KEYS[kind] if k not in r]
