@@ -37,9 +37,11 @@ class IoThread {
   std::int64_t published() const { return published_.load(); }
   std::int64_t logged() const { return logged_.load(); }
 
+  // One received datagram (LCM's callback; public so the tests can feed bytes without a bus).
+  void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
  private:
   void run();
-  void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   int drain();
   void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
                    const std::string& reason);

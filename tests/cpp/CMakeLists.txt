@@ -29,3 +29,8 @@ if(TARGET coman_sim)
   coman_test(test_cop_estimate test_cop_estimate.cpp)
   target_link_libraries(test_cop_estimate PRIVATE coman_sim)
 endif()
+if(TARGET coman_daemon_lib)
+  # Inbound messages: the reported killers and a structure-aware fuzzer of every inbound type.
+  coman_test(test_inbound_fuzz test_inbound_fuzz.cpp)
+  target_link_libraries(test_inbound_fuzz PRIVATE coman_daemon_lib)
+endif()
