@@ -16,7 +16,6 @@
 #include "coman/operator_command_t.hpp"
 #include "coman/voltage_command_t.hpp"
 #include "coman/walk_state_t.hpp"
-#include "coman/core/gains.hpp"
 
 namespace coman::daemon {
 
@@ -42,39 +41,13 @@ static_assert(controller_status_t::FAULT_SENSOR_NONFINITE == static_cast<int>(kF
               controller_status_t::FAULT_FALL == static_cast<int>(kFaultFall) &&
               controller_status_t::FAULT_SWITCH_CONDITION == static_cast<int>(kFaultSwitchCondition));
 
-namespace {
-
-template <class M>
-bool decode(const lcm::ReceiveBuffer* b, M& m) {
-  return m.decode(b->data, 0, static_cast<int>(b->data_size)) == static_cast<int>(b->data_size);
-}
-
-bool finite(const double* x, int n) {
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(x[i])) return false;
-  return true;
-}
-
-Vec6 vec6(const double* x) { return Vec6(Eigen::Map<const Vec6>(x)); }
-Vec6 vec6(const std::vector<double>& x) { return Vec6(Eigen::Map<const Vec6>(x.data())); }
-
-// Gains validation (shapes are fixed by the type): what a gains file would be checked for.
-std::string check_gains(const gains_update_t& g) {
-  if (g.phase < 0 || g.phase > 2) return "phase must be 0 (DS), 1 (LSS) or 2 (RSS)";
-  if (g.controller < 0 || g.controller > 2) return "controller must be 0 (A), 1 (B) or 2 (C)";
-  PhaseGains p;
-  p.K_m1 = vec6(g.K_m1);
-  p.K_m2 = vec6(g.K_m2);
-  p.K_j1 = vec6(g.K_j1);
-  p.K_j2 = vec6(g.K_j2);
-  return check_phase_gains(static_cast<ControllerType>(g.controller), p);
-}
-
-}  // namespace
-
 IoThread::IoThread(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models, Queues& q,
                    hal::SensorMailbox* rs, hal::CommandQueue* rc)
-    : cfg_(cfg), models_(std::move(models)), q_(q), robot_sensors_(rs), robot_commands_(rc) {}
+    : cfg_(cfg), models_(std::move(models)), q_(q), robot_sensors_(rs), robot_commands_(rc) {
+  // Joint limits in drive order: the LSS model's order is the drive order.
+  setpoint_limits_.lower = models_->lss.rigid.lower;
+  setpoint_limits_.upper = models_->lss.rigid.upper;
+}
 
 IoThread::~IoThread() {
   if (thread_.joinable()) stop_and_flush();
@@ -119,84 +92,32 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
     log_->writeEvent(&ev);
     logged_.fetch_add(1, std::memory_order_relaxed);
   }
+  // Decoding and every check live in inbound.cpp (pure functions, never throwing); here
+  // only the routing, the reject counts and the gains acknowledgement.
   const Channels& c = cfg_.channels;
-  if (ch == c.op) {
-    operator_command_t m;
-    if (!decode(rb, m) || !finite(m.setpoint, 6) || m.command < kCmdHeartbeat || m.command > kCmdReset ||
-        (m.command == kCmdSetMode && (m.mode < 0 || m.mode > static_cast<int>(Mode::Damp))) ||
-        (m.command == kCmdSetController && (m.controller < 0 || m.controller > 2)))
-      return reject();
-    if (m.command == kCmdSetSetpoint) {
-      const auto& l = models_->lss.rigid;
-      for (int i = 0; i < 6; ++i)
-        if (m.setpoint[i] < l.lower[i] || m.setpoint[i] > l.upper[i]) return reject();
-    }
-    InboundMsg in;
-    in.kind = InboundMsg::kOperator;
-    in.utime = m.utime;
-    in.seq = m.seq;
-    in.command = m.command;
-    in.mode = m.mode;
-    in.controller = m.controller;
-    in.tracking = m.tracking;
-    in.setpoint = vec6(m.setpoint);
-    if (!q_.inbox.push(in)) reject();
-  } else if (ch == c.reference) {
-    joint_reference_t m;
-    if (!decode(rb, m) || !finite(m.q, 6) || !finite(m.qd, 6) || !finite(m.qdd, 6) ||
-        !finite(m.q3, 6) || !finite(m.q4, 6) || m.phase < 0 || m.phase > 2)
-      return reject();
-    InboundMsg in;
-    in.kind = InboundMsg::kReference;
-    in.utime = m.utime;
-    in.seq = m.seq;
-    in.reference.q = vec6(m.q);
-    in.reference.qd = vec6(m.qd);
-    in.reference.qdd = vec6(m.qdd);
-    in.reference.q3 = vec6(m.q3);
-    in.reference.q4 = vec6(m.q4);
-    in.phase = m.phase;
-    if (!q_.inbox.push(in)) reject();
+  const void* data = rb->data;
+  const std::size_t size = rb->data_size;
+  InboundMsg in;
+  if (ch == c.op || ch == c.reference) {
+    const Verdict v = ch == c.op ? decode_operator(data, size, setpoint_limits_, in) : decode_reference(data, size, in);
+    if (!v.ok()) return reject(v.reason);
+    if (!q_.inbox.push(in)) reject(Reject::kInboxFull);
   } else if (ch == c.gains) {
-    gains_update_t m;
-    if (!decode(rb, m)) return reject();
-    const std::string why = check_gains(m);
-    if (!why.empty()) {
-      reject();
-      publish_ack(m.utime, m.seq, false, why);
+    const Verdict v = decode_gains(data, size, in);
+    if (!v.ok()) {
+      reject(v.reason);
+      if (v.decoded) publish_ack(in.utime, in.seq, false, v.why);   // a refused request is answered
       return;
     }
-    InboundMsg in;
-    in.kind = InboundMsg::kGains;
-    in.utime = m.utime;
-    in.seq = m.seq;
-    in.gains_phase = m.phase;
-    in.gains_controller = m.controller;
-    in.gains.K_m1 = vec6(m.K_m1);
-    in.gains.K_m2 = vec6(m.K_m2);
-    in.gains.K_j1 = vec6(m.K_j1);
-    in.gains.K_j2 = vec6(m.K_j2);
-    if (!q_.inbox.push(in)) {
-      publish_ack(m.utime, m.seq, false, "daemon inbox full, try again");
-    }
+    if (!q_.inbox.push(in)) publish_ack(in.utime, in.seq, false, "daemon inbox full, try again");
   } else if (robot_sensors_ && ch == c.robot_sensors) {
-    joint_state_t m;
-    if (!decode(rb, m) || m.num_joints != 6) return reject();
-    robot_frame_.utime = m.utime;
-    robot_frame_.seq = m.seq;
-    robot_frame_.q = vec6(m.q);
-    robot_frame_.qdot = vec6(m.qdot);
-    robot_frame_.theta = vec6(m.theta);
-    robot_frame_.theta_dot = vec6(m.theta_dot);
-    robot_frame_.tau = vec6(m.tau);
+    const Verdict v = decode_joint_state(data, size, robot_frame_);
+    if (!v.ok()) return reject(v.reason);
     robot_have_state_ = true;
     robot_sensors_->write(robot_frame_);   // non-finite values are caught by the Hal wrapper
   } else if (robot_sensors_ && ch == c.robot_ft) {
-    force_torque_t m;
-    if (!decode(rb, m)) return reject();
-    robot_frame_.ft_left = Eigen::Map<const Wrench>(m.left);
-    robot_frame_.ft_right = Eigen::Map<const Wrench>(m.right);
-    robot_ft_seq_ = m.seq;
+    const Verdict v = decode_force_torque(data, size, robot_frame_, robot_ft_seq_);
+    if (!v.ok()) return reject(v.reason);
     if (robot_have_state_) robot_sensors_->write(robot_frame_);
   }
 }

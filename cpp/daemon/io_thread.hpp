@@ -13,6 +13,7 @@
 #include "coman/core/coman_models.hpp"
 #include "coman/hal/robot_backend.hpp"
 #include "daemon_config.hpp"
+#include "inbound.hpp"
 #include "messages.hpp"
 
 namespace lcm {
@@ -45,10 +46,11 @@ class IoThread {
   int drain();
   void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
                    const std::string& reason);
-  void reject() { q_.rejected.fetch_add(1, std::memory_order_relaxed); }
+  void reject(Reject r) { q_.count_reject(r); }
 
   DaemonConfig cfg_;
   std::shared_ptr<const ComanModels> models_;
+  SetpointLimits setpoint_limits_;   // the URDF joint limits, drive order
   Queues& q_;
   hal::SensorMailbox* robot_sensors_;
   hal::CommandQueue* robot_commands_;

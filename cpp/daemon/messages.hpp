@@ -9,6 +9,7 @@
 #include "coman/core/reference.hpp"
 #include "coman/core/sensor_frame.hpp"
 #include "coman/hal/lockfree.hpp"
+#include "inbound_reject.hpp"
 
 namespace coman::daemon {
 
@@ -82,7 +83,14 @@ struct Queues {
   hal::SpscQueue<StatusRecord, 64> status;     // loop -> I/O
   hal::SpscQueue<AckRecord, 64> acks;          // loop -> I/O
   std::atomic<std::int64_t> rejected{0};       // messages the I/O thread refused
+  std::atomic<std::int64_t> rejected_by[kRejectReasons]{};   // the same, per Reject reason
   std::atomic<std::int64_t> dropped_records{0};// records the loop could not queue
+
+  // I/O thread only: one refused message, counted in the total and under its reason.
+  void count_reject(Reject r) {
+    rejected.fetch_add(1, std::memory_order_relaxed);
+    rejected_by[static_cast<int>(r)].fetch_add(1, std::memory_order_relaxed);
+  }
 };
 
 }  // namespace coman::daemon

@@ -81,6 +81,7 @@ TEST(InboundRegression, OperatorTrajectoryLengthZeroIsRejectedNotThrown) {
   ASSERT_EQ(b.size(), 80u);
   EXPECT_NO_THROW(r.feed(r.cfg.channels.op, b));
   EXPECT_EQ(r.q->rejected.load(), 1);
+  EXPECT_EQ(r.q->rejected_by[static_cast<int>(Reject::kBadLength)].load(), 1);
   InboundMsg in;
   EXPECT_FALSE(r.q->inbox.pop(in));
 }
@@ -91,11 +92,13 @@ TEST(InboundRegression, OperatorTrajectoryLengthNegativeIsRejectedNotThrown) {
     EXPECT_NO_THROW(r.feed(r.cfg.channels.op, killer_operator(len))) << len;
   }
   EXPECT_EQ(r.q->rejected.load(), 3);
+  EXPECT_EQ(r.q->rejected_by[static_cast<int>(Reject::kBadLength)].load(), 3);
 }
 
 TEST(InboundRegression, JointNameLengthZeroIsRejectedNotThrown) {
   IoRig r;
   EXPECT_NO_THROW(r.feed(r.cfg.channels.robot_sensors, killer_joint_state()));
   EXPECT_EQ(r.q->rejected.load(), 1);
+  EXPECT_EQ(r.q->rejected_by[static_cast<int>(Reject::kBadLength)].load(), 1);
   EXPECT_FALSE(r.sensors.has_value());
 }

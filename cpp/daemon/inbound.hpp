@@ -1,0 +1,52 @@
+// Raw LCM payloads of the daemon's inbound channels -> the values the loop takes, checked.
+// Pure functions of the bytes (and the joint limits); they never throw and never read past
+// `size`.  Every length and count field is checked against the type's layout before the
+// generated decoder runs, because lcm-gen's C++ decoder trusts them: a string length of 0
+// or below makes it call std::string::assign with length -1 (std::length_error, and signed
+// overflow for INT32_MIN), a negative count resizes a vector to 2^64-1.  The decoder then
+// runs inside a catch-all anyway.  Order of checks, first failure wins:
+//   size >= 8 and the fingerprint -> the layout (fixed fields present, each string length
+//   >= 1 and inside the message with its NUL last, num_joints == 6, no bytes after the last
+//   field) -> the generated decode -> finiteness -> codes (command, mode, controller,
+//   phase, booleans 0/1) -> ranges (set-points inside the URDF joint limits, gains).
+// Sensor frames are not checked for finiteness or range here: a NaN from the robot is a
+// sensor fault the Hal wrapper must see (safe mode in the same tick), not a bad message.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "coman/core/sensor_frame.hpp"
+#include "inbound_reject.hpp"
+#include "messages.hpp"
+
+namespace coman::daemon {
+
+struct Verdict {
+  Reject reason = Reject::kNone;
+  std::string why;        // names the type, the field and what was expected ("" when accepted)
+  bool decoded = false;   // the bytes decoded into the type (utime and seq are readable)
+  bool ok() const { return reason == Reject::kNone; }
+};
+
+// The limits an operator set-point is checked against, drive order (rad): the URDF joint
+// limits (the LSS model's order is the drive order).
+struct SetpointLimits {
+  Vec6 lower = Vec6::Zero(), upper = Vec6::Zero();
+};
+
+// operator_command_t -> InboundMsg kOperator.  `out` is written only when accepted.
+Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits& limits, InboundMsg& out);
+// joint_reference_t -> InboundMsg kReference.
+Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out);
+// gains_update_t -> InboundMsg kGains.  When rejected with `decoded` set, out.utime and
+// out.seq hold the request's, so the refusal can be acknowledged with `why`.
+Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out);
+// joint_state_t (robot HAL) -> frame.utime, seq, q, qdot, theta, theta_dot, tau; the
+// other fields of `frame` are left alone, and all of it when rejected.
+Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& frame);
+// force_torque_t (robot HAL) -> frame.ft_left, ft_right and its seq.
+Verdict decode_force_torque(const void* data, std::size_t size, SensorFrame& frame, std::int64_t& seq);
+
+}  // namespace coman::daemon
