@@ -2,6 +2,7 @@
 
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <exception>
 
 #include "coman/core/gains.hpp"
@@ -87,9 +88,13 @@ class Layout {
     if (static_cast<std::size_t>(len) > left())
       return fail(v, Reject::kBadLength, field(name, index) + ": string length " + std::to_string(len) +
                                              " past the end of the message (" + std::to_string(left()) + " bytes left)");
+    const std::uint8_t* s = p_ + pos_;
     pos_ += static_cast<std::size_t>(len);
-    if (p_[pos_ - 1] != 0)
+    if (s[len - 1] != 0)
       return fail(v, Reject::kBadString, field(name, index) + ": string does not end in its NUL terminator");
+    // A NUL inside would make the C decoder (strlen) and the C++ one (the length) disagree.
+    if (std::memchr(s, 0, static_cast<std::size_t>(len - 1)) != nullptr)
+      return fail(v, Reject::kBadString, field(name, index) + ": string has a NUL before its end");
     return true;
   }
   // Nothing may follow the last field.

@@ -6,7 +6,7 @@
 // overflow for INT32_MIN), a negative count resizes a vector to 2^64-1.  The decoder then
 // runs inside a catch-all anyway.  Order of checks, first failure wins:
 //   size >= 8 and the fingerprint -> the layout (fixed fields present, each string length
-//   >= 1 and inside the message with its NUL last, num_joints == 6, no bytes after the last
+//   >= 1 and inside the message with its NUL last and none before, num_joints == 6, no bytes after the last
 //   field) -> the generated decode -> finiteness -> codes (command, mode, controller,
 //   phase, booleans 0/1) -> ranges (set-points inside the URDF joint limits, gains).
 // Sensor frames are not checked for finiteness or range here: a NaN from the robot is a

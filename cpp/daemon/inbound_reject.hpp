@@ -12,7 +12,7 @@ enum class Reject : std::uint8_t {
   kFingerprint,    // not the type the channel carries
   kBadLength,      // a length or count field out of range: string length <= 0 or past the end,
                    // num_joints other than 6, a message over 2^31-1 bytes
-  kBadString,      // a string whose last byte is not its NUL terminator
+  kBadString,      // a string whose last byte is not its NUL terminator, or with a NUL inside
   kTrailingBytes,  // longer than the layout: bytes after the last field
   kDecode,         // the generated decoder refused or threw (the checks above should leave none)
   kNonFinite,      // NaN or infinity in a field that must be finite
