@@ -109,3 +109,12 @@ add_executable(bench_walk bench_walk.cpp)
 target_link_libraries(bench_walk PRIVATE coman_daemon_lib coman_sim benchmark::benchmark)
 target_compile_definitions(bench_walk PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # end coman_sim
+
+# Fuzz driver of the daemon's inbound decoders (plain executable; docs/performance.md,
+# "Inbound fuzzing"): the fuzzer of tests/cpp/test_inbound_fuzz, 1e6 messages by default.
+if(TARGET coman_daemon_lib)
+  add_executable(fuzz_inbound fuzz_inbound.cpp)
+  target_include_directories(fuzz_inbound PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)   # inbound_fuzz.hpp
+  target_link_libraries(fuzz_inbound PRIVATE coman_daemon_lib)
+  target_compile_definitions(fuzz_inbound PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
