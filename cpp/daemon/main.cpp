@@ -15,6 +15,7 @@
 #include <cstring>
 #include <iostream>
 #include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -278,5 +279,11 @@ int main(int argc, char** argv) {
                static_cast<long long>(io.published()), static_cast<long long>(io.logged()),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
+  // Which checks the rejected messages failed (cpp/daemon/inbound_reject.hpp).
+  std::string by_reason;
+  for (int i = 1; i < kRejectReasons; ++i)
+    if (const long long n = queues->rejected_by[i].load())
+      by_reason += std::string(" ") + reject_name(static_cast<Reject>(i)) + "=" + std::to_string(n);
+  if (!by_reason.empty()) std::fprintf(stderr, "coman_daemon: rejected by reason:%s\n", by_reason.c_str());
   return 0;
 }
