@@ -1,14 +1,16 @@
 // Raw LCM payloads of the daemon's inbound channels -> the values the loop takes, checked.
-// Pure functions of the bytes (and the joint limits); they never throw and never read past
-// `size`.  Every length and count field is checked against the type's layout before the
-// generated decoder runs, because lcm-gen's C++ decoder trusts them: a string length of 0
+// Pure functions of the bytes (and the joint limits): nothing a message holds makes them
+// throw (only memory exhaustion could, std::bad_alloc) and they never read past `size`.
+// Every length and count field is checked against the type's layout before the generated
+// decoder runs, because lcm-gen's C++ decoder trusts them: a string length of 0
 // or below makes it call std::string::assign with length -1 (std::length_error, and signed
 // overflow for INT32_MIN), a negative count resizes a vector to 2^64-1.  The decoder then
 // runs inside a catch-all anyway.  Order of checks, first failure wins:
 //   size >= 8 and the fingerprint -> the layout (fixed fields present, each string length
-//   >= 1 and inside the message with its NUL last and none before, num_joints == 6, no bytes after the last
-//   field) -> the generated decode -> finiteness -> codes (command, mode, controller,
-//   phase, booleans 0/1) -> ranges (set-points inside the URDF joint limits, gains).
+//   >= 1 and inside the message, its NUL last and none before, num_joints == 6, no bytes
+//   after the last field) -> the generated decode -> finiteness -> codes (command, mode,
+//   controller, phase, booleans 0/1) -> ranges (set-points inside the URDF joint limits,
+//   gains).
 // Sensor frames are not checked for finiteness or range here: a NaN from the robot is a
 // sensor fault the Hal wrapper must see (safe mode in the same tick), not a bad message.
 #pragma once
