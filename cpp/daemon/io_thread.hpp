@@ -13,6 +13,7 @@
 #include "coman/core/coman_models.hpp"
 #include "coman/hal/robot_backend.hpp"
 #include "daemon_config.hpp"
+#include "inbound.hpp"
 #include "messages.hpp"
 
 namespace lcm {
@@ -37,16 +38,19 @@ class IoThread {
   std::int64_t published() const { return published_.load(); }
   std::int64_t logged() const { return logged_.load(); }
 
+  // One received datagram (LCM's callback; public so the tests can feed bytes without a bus).
+  void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
  private:
   void run();
-  void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   int drain();
   void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
                    const std::string& reason);
-  void reject() { q_.rejected.fetch_add(1, std::memory_order_relaxed); }
+  void reject(Reject r) { q_.count_reject(r); }
 
   DaemonConfig cfg_;
   std::shared_ptr<const ComanModels> models_;
+  SetpointLimits setpoint_limits_;   // the URDF joint limits, drive order
   Queues& q_;
   hal::SensorMailbox* robot_sensors_;
   hal::CommandQueue* robot_commands_;

@@ -37,3 +37,8 @@ if(TARGET coman_daemon_lib)
   coman_test(test_hmac test_hmac.cpp)
   target_link_libraries(test_hmac PRIVATE coman_daemon_lib)
 endif()
+if(TARGET coman_daemon_lib)
+  # Inbound messages: the reported killers and a structure-aware fuzzer of every inbound type.
+  coman_test(test_inbound_fuzz test_inbound_fuzz.cpp)
+  target_link_libraries(test_inbound_fuzz PRIVATE coman_daemon_lib)
+endif()
