@@ -195,10 +195,14 @@ def test_tune_along_a_trajectory_file(tmp_path, models):
     r = coman_cli("trajectory", "--preset", "short", "--output", str(traj))
     assert r.returncode == 0, r.stderr
     r = coman_cli("tune", "--trajectory", str(traj), "--stride", "400", "--json")
-    assert r.returncode == 0, r.stdout + r.stderr
     rep = json.loads(r.stdout)
-    assert rep["verified"]
     assert all(rep["phases"][p]["stable"] for p in ("DS", "LSS", "RSS"))
+    # The stable set designed along this walk is not one the daemon may load: its RSS
+    # motor-velocity gain goes negative and its verification step needs more than 24 V, so
+    # tune refuses to call it verified (issue 13) and says why.
+    assert r.returncode == (0 if rep["verified"] else 1), r.stderr
+    if not rep["verified"]:
+        assert "would be refused" in r.stderr or "beyond the" in r.stderr, r.stderr
     # The design and its verification ran at the file's points, not at the stance: the
     # reported worst eigenvalue is the worst over those points (LSS: its own rows, with
     # the mirrored gains), and the structured cost is summed over them.
@@ -218,3 +222,30 @@ def test_tune_along_a_trajectory_file(tmp_path, models):
             K = _core.structured_feedback(m, g)
             cost = sum(la.lqr_cost(*_core.linearize(m, q, True), Q, R, K)[0] for q in pts)
             assert rep["phases"][phase]["cost_structured"] == pytest.approx(cost, rel=1e-9)
+
+
+def test_tune_never_writes_a_set_check_or_the_daemon_would_refuse(tmp_path, repo):
+    """Issue 13: with Q_q x 1.5 `coman tune` exited 0 and wrote a set in which
+    RSS.B.K_m1[5] <= 0, which `coman check` then refused; it also wrote sets whose
+    verification step needs 36-140 V.  Now it either refuses (exit 1, nothing written,
+    the reason named) or writes a set `coman check` loads."""
+    import yaml
+    w = yaml.safe_load((repo / "config" / "lqr.yaml").read_text())
+    for phase in ("DS", "RSS"):
+        w[phase]["Q_q"] = [1.5 * x for x in w[phase]["Q_q"]]
+    wf = tmp_path / "lqr.yaml"
+    wf.write_text(yaml.safe_dump(w))
+    for method in ("structured", "truncate"):
+        out = tmp_path / f"gains-{method}.yaml"
+        r = coman_cli("tune", "--weights", str(wf), "--method", method, "--output", str(out))
+        if r.returncode == 0:
+            assert out.exists()
+            c = coman_cli("check", "--gains", str(out))
+            assert "expected a gain > 0" not in c.stderr, c.stderr
+            _core.load_gains(str(out))
+        else:
+            assert r.returncode == 1
+            assert "nothing written" in r.stderr and not out.exists()
+            assert ("would be refused" in r.stderr or "beyond the" in r.stderr
+                    or "unstable" in r.stderr or "gamma_LQR" in r.stderr), r.stderr
+        print(method, r.returncode, r.stderr.strip()[-300:])

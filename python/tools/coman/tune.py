@@ -121,16 +121,35 @@ def run(args) -> int:
         r.update({"max_real_eig": worst, "stable": stable, "lambda_min_gamma_lqr": gl,
                   "bandwidth_hz": bw.tolist(), "paper_bandwidth_hz": paper.TABLE7_PPDD[phase],
                   "step_peak_voltage": vpk})
-        if not stable or not gl > 0:
+        vmax = float(m.voltage_limit)
+        r["voltage_limit"] = vmax
+        if not stable or not gl > 0 or vpk > vmax:
             ok = False
+    # What `coman check` and the daemon will read: the file through the C++ loader, its rules
+    # (K_m1, K_m2 > 0, finite, no gain a controller does not use) applied to every block.
+    refusal = _loader_refusal(new)
+    report["loader_refusal"] = refusal
+    if refusal:
+        ok = False
     report["verified"] = ok
     if args.json:
         print(json.dumps(report, indent=2))
     else:
         _print(report)
     if not ok:
-        print("coman tune: the gain set fails verification (unstable closed loop or "
-              "lambda_min(gamma_LQR) <= 0); nothing written", file=sys.stderr)
+        why = []
+        for phase, r in report["phases"].items():
+            if "stable" in r and not r["stable"]:
+                why.append(f"{phase}: unstable closed loop (max Re(eig) {r['max_real_eig']:.3g} 1/s)")
+            if "lambda_min_gamma_lqr" in r and not r["lambda_min_gamma_lqr"] > 0:
+                why.append(f"{phase}: lambda_min(gamma_LQR) = {r['lambda_min_gamma_lqr']:.3g} <= 0")
+            if "step_peak_voltage" in r and r["step_peak_voltage"] > r["voltage_limit"]:
+                why.append(f"{phase}: the verification step needs {r['step_peak_voltage']:.1f} V, "
+                           f"beyond the {r['voltage_limit']:g} V limit")
+        if refusal:
+            why.append(f"the gains file would be refused: {refusal}")
+        print("coman tune: the gain set fails verification; nothing written: " + "; ".join(why),
+              file=sys.stderr)
         return 1
     if args.output:
         gains_io.save(new, args.output,
@@ -139,6 +158,21 @@ def run(args) -> int:
         if not args.json:
             print(f"wrote {args.output}")
     return 0
+
+
+def _loader_refusal(gains: dict) -> str:
+    """'' when the gains file built from `gains` loads (the rules every reader applies),
+    else the loader's reason."""
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "gains.yaml"
+        gains_io.save(gains, f, "coman tune: verification copy")
+        try:
+            _core.load_gains(str(f))
+        except _core.ConfigError as e:
+            return str(e).replace(str(f) + ": ", "")
+    return ""
 
 
 def _print(r):
