@@ -7,6 +7,11 @@ import numpy as np
 import pytest
 
 
+def coman_gains():
+    from coman import gains_io
+    return gains_io.load()
+
+
 def coman(*args):
     return subprocess.run([sys.executable, "-m", "coman.cli", *args], capture_output=True,
                           text=True, timeout=300)
@@ -49,7 +54,8 @@ def table_rows(stdout):
         if l.startswith(("DS ", "LSS", "RSS")):
             cols = l.split("|")
             k, lam, _paper = cols[2].split()
-            rows[l.split()[0]] = (float(k), float(lam), cols[3].strip())
+            k4, lam4 = cols[4].split()
+            rows[l.split()[0]] = (float(k), float(lam), cols[3].strip(), float(k4), float(lam4))
     return rows
 
 
@@ -59,23 +65,33 @@ def test_model_table_and_km1_option(models):
     assert "68.0360" in r.stdout and "51.2735" in r.stdout and "74.6880" in r.stdout
     default = table_rows(r.stdout)
     assert set(default) == {"DS", "LSS", "RSS"}
-    # Default: the gains Table 4 implies, 33 V/rad in DS and 27 V/rad in single support.
-    assert default["DS"][0] == 33.0 and default["LSS"][0] == default["RSS"][0] == 27.0
-    assert default["DS"][2] == "yes (T_D)" and default["RSS"][2] == "NO (T_S)"
-    # A stiffer single support and a softer double support swap the criterion's verdicts:
-    # lambda_min(T_S) 144.0 > alpha_SS 123.9, lambda_min(T_D) 40.4 < alpha_DS 67.6.
-    r = coman("model", "--km1", "60", "--km1-ds", "10")
+    # Default: the gains in use (controller A of config/gains.yaml: 33 V/rad in DS, 55 in
+    # single support), as `coman check` evaluates them, so the two agree (issue 13: model
+    # said "NO" at Table 4's 27 V/rad while check said "ok" at 55).  Table 4's implied
+    # K_m1 (33 / 27) and its lambda_min(T) sit beside: 27 V/rad fails Theorem 1 here.
+    gains = coman_gains()
+    assert default["DS"][0] == min(gains["DS"]["A"]["K_m1"]) == 33.0
+    assert default["LSS"][0] == default["RSS"][0] == min(gains["RSS"]["A"]["K_m1"]) == 55.0
+    assert default["DS"][2] == "yes (T_D)" and default["RSS"][2] == "yes (T_S)"
+    assert default["DS"][3] == 33.0 and default["LSS"][3] == default["RSS"][3] == 27.0
+    assert default["RSS"][4] < 123.9        # lambda_min(T_S) at 27 V/rad < alpha_SS
+    chk = json.loads(coman("check", "--json").stdout)
+    for name in ("DS", "RSS"):
+        assert chk["criteria"][name]["lambda_min_T"] == pytest.approx(default[name][1], abs=1e-4)
+    # Softer gains than the file's flip the criterion's verdicts: lambda_min(T_D) 40.4 <
+    # alpha_DS 67.6 at 10 V/rad, lambda_min(T_S) < alpha_SS 123.9 at 20 V/rad.
+    r = coman("model", "--km1", "20", "--km1-ds", "10")
     assert r.returncode == 0, r.stderr
     assert "68.0360" in r.stdout and "51.2735" in r.stdout and "74.6880" in r.stdout
     rows = table_rows(r.stdout)
     assert set(rows) == {"DS", "LSS", "RSS"}
-    for name, k in (("DS", 10.0), ("LSS", 60.0), ("RSS", 60.0)):
+    for name, k in (("DS", 10.0), ("LSS", 20.0), ("RSS", 20.0)):
         assert rows[name][0] == k
         lam = np.linalg.eigvalsh(models.model(name).stiffness_matrix(k)).min()
         assert rows[name][1] == pytest.approx(lam, abs=1e-4)
-        assert abs(rows[name][1] - default[name][1]) > 30.0
+        assert abs(rows[name][1] - default[name][1]) > 10.0
     assert rows["DS"][2] == "NO (T_D)"
-    assert rows["LSS"][2] == rows["RSS"][2] == "yes (T_S)"
+    assert rows["LSS"][2] == rows["RSS"][2] == "NO (T_S)"
 
 
 def test_bad_config_is_a_clear_error(tmp_path, config_path):
