@@ -11,7 +11,9 @@ N = 1000          # ticks at 1 kHz
 ERR = np.array([0.02, 0.01, 0.005, 0.005, 0.01, 0.02])   # |q - q_d| per drive
 
 
-def synthetic(path, n=N, skip=(), extra=()):
+def synthetic(path, n=N, skip=(), extra=(), missing=None):
+    """missing: channel -> ticks whose event on that channel is left out."""
+    missing = missing or {}
     log = lcm.EventLog(str(path), "w", overwrite=True)
     for k in range(1, n + 1):
         t = k * 1000
@@ -38,7 +40,7 @@ def synthetic(path, n=N, skip=(), extra=()):
         ws.switching_margin = 0.02
         ws.volts_jump = 0.5 if k in (400, 700) else 0.0
         for ch, m in (("COMAN_STATE", js), ("COMAN_VOLTAGE", vc), ("COMAN_WALK", ws)):
-            if ch not in skip:
+            if ch not in skip and k not in missing.get(ch, ()):
                 log.write_event(t, ch, m.encode())
         if k % 20 == 0:
             s = controller_status_t()
@@ -106,3 +108,53 @@ def test_cli_reports_bad_log_without_traceback(tmp_path):
     junk.write_bytes(b"\x00" * 40)
     r = subprocess.run([sys.executable, "-m", "coman.cli", "analyze", str(junk)], capture_output=True, text=True)
     assert r.returncode == 2 and "not an LCM event log" in r.stderr and "Traceback" not in r.stderr
+
+
+GAPS = {"COMAN_STATE": set(range(101, 111)) | {500, 700},
+        "COMAN_VOLTAGE": set(range(101, 111)) | {500},
+        "COMAN_WALK": set(range(101, 111)) | {500}}
+
+
+def test_missing_ticks_are_counted_and_located(tmp_path):
+    m = analyze.metrics(logs.read(synthetic(tmp_path / "gaps.lcmlog", missing=GAPS)))
+    g = m["log_gaps"]
+    assert g["missing_ticks"] == 12 and g["expected_ticks"] == N
+    assert g["per_channel"] == {"COMAN_STATE": 12, "COMAN_VOLTAGE": 11, "COMAN_WALK": 11}
+    assert g["ranges"] == [[101, 110], [500, 500], [700, 700]]
+    assert g["after_s"] == pytest.approx([0.1, 0.499, 0.699])   # the tick before each gap
+    assert m["ticks"] == N - 12           # the analysis uses the ticks that have all three
+    complete = analyze.metrics(logs.read(synthetic(tmp_path / "full.lcmlog")))["log_gaps"]
+    assert complete["missing_ticks"] == 0 and complete["ranges"] == []
+
+
+def test_cli_warns_about_gaps_in_text_and_json(tmp_path):
+    import json, subprocess, sys
+    path = synthetic(tmp_path / "gaps.lcmlog", missing=GAPS)
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "analyze", str(path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "12 of 1000 ticks missing" in r.stdout and "seq 101-110" in r.stdout
+    assert "12 of 1000 ticks missing" in r.stderr          # a warning, also when stdout is parsed
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "analyze", "--json", str(path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and json.loads(r.stdout)["log_gaps"]["missing_ticks"] == 12
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "analyze", str(synthetic(tmp_path / "ok.lcmlog"))],
+                       capture_output=True, text=True)
+    assert "missing" not in r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("suffix", [".gz", ".xz"])
+def test_compressed_logs_read_transparently(tmp_path, suffix):
+    import gzip, lzma
+    plain = synthetic(tmp_path / "s.lcmlog", missing=GAPS)
+    packed = tmp_path / ("s.lcmlog" + suffix)
+    packed.write_bytes((gzip if suffix == ".gz" else lzma).compress(plain.read_bytes()))
+    a, b = logs.read(plain), logs.read(packed)
+    assert b.path == str(packed)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.volts, b.volts) and a.channels == b.channels
+    ma, mb = analyze.metrics(a), analyze.metrics(b)
+    ma.pop("log"), mb.pop("log")
+    assert ma == mb
+    bad = tmp_path / ("bad.lcmlog" + suffix)
+    bad.write_bytes(packed.read_bytes()[:-20])
+    with pytest.raises(logs.LogError, match=r"bad\.lcmlog" + suffix.replace(".", r"\.") + ": .*compressed"):
+        logs.read(bad)
