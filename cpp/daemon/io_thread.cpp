@@ -41,8 +41,15 @@ static_assert(controller_status_t::FAULT_SENSOR_NONFINITE == static_cast<int>(kF
               controller_status_t::FAULT_CONTROLLER == static_cast<int>(kFaultController) &&
               controller_status_t::FAULT_FALL == static_cast<int>(kFaultFall) &&
               controller_status_t::FAULT_SWITCH_CONDITION == static_cast<int>(kFaultSwitchCondition));
+static_assert(controller_status_t::LOG_OFF == static_cast<int>(LogState::Off) &&
+              controller_status_t::LOG_WRITING == static_cast<int>(LogState::Writing) &&
+              controller_status_t::LOG_CAPPED == static_cast<int>(LogState::Capped) &&
+              controller_status_t::LOG_FAILED == static_cast<int>(LogState::Failed));
 
 namespace {
+
+// Inbound messages handled between two drains of the loop's records.
+constexpr int kMaxInboundPerDrain = 256;
 
 template <class M>
 bool decode(const lcm::ReceiveBuffer* b, M& m) {
@@ -80,45 +87,61 @@ IoThread::~IoThread() {
   if (thread_.joinable()) stop_and_flush();
 }
 
+namespace {
+// The ring between the I/O thread and the log writer.  A paced run at 1 kHz logs about
+// 1 MB/s (four messages a tick; `coman_daemon --realtime on --duration 10 --log F` prints the
+// bytes), so 16 MiB rides out a disk that stalls for several seconds before any event is
+// dropped (and counted).
+constexpr std::size_t kLogRingBytes = 16u << 20;
+
+std::int64_t wall_utime() {   // the clock LCM stamps received messages with
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
 void IoThread::start() {
   lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
   if (!lcm_->good()) throw std::runtime_error("lcm.url: cannot open LCM with '" + cfg_.lcm_url + "'");
   if (!cfg_.log_path.empty()) {
-    log_ = std::make_unique<lcm::LogFile>(cfg_.log_path, "w");
-    if (!log_->good()) throw std::runtime_error("log.path: cannot write LCM log '" + cfg_.log_path + "'");
+    log_ = std::make_unique<EventLogWriter>(cfg_.log_path, static_cast<std::int64_t>(cfg_.log_max_bytes),
+                                            kLogRingBytes);
+    log_->open();
+    // Paced as main.cpp decides (robot HAL or --realtime on): never wait for the disk.
+    // Unpaced, simulated time waits for the I/O thread anyway: wait for the writer too.
+    log_waits_ = !(cfg_.hal == "robot" || cfg_.realtime);
   }
-  // Logging records every channel; otherwise only the inbound ones are received (the
-  // daemon's own ~4 kHz of outbound traffic would be decoded for nothing).
-  std::string pattern = ".*";
-  if (!log_) {
-    const Channels& c = cfg_.channels;
-    pattern.clear();
-    for (const std::string* ch : {&c.op, &c.reference, &c.gains, &c.robot_sensors, &c.robot_ft}) {
-      if (!pattern.empty()) pattern += "|";
-      for (char x : *ch) {   // a literal channel name inside the regex
-        if (!std::isalnum(static_cast<unsigned char>(x)) && x != '_') pattern += '\\';
-        pattern += x;
-      }
+  // Only the inbound channels: the log is written from the daemon's own records, and the
+  // daemon's ~4 kHz of outbound traffic would only be decoded for nothing (docs/daemon.md).
+  const Channels& c = cfg_.channels;
+  std::string pattern;
+  for (const std::string* ch : {&c.op, &c.reference, &c.gains, &c.robot_sensors, &c.robot_ft}) {
+    if (!pattern.empty()) pattern += "|";
+    for (char x : *ch) {   // a literal channel name inside the regex
+      if (!std::isalnum(static_cast<unsigned char>(x)) && x != '_') pattern += '\\';
+      pattern += x;
     }
-    pattern = "(" + pattern + ")";   // LCM anchors the whole pattern
   }
+  pattern = "(" + pattern + ")";   // LCM anchors the whole pattern
   lcm_->subscribeFunction(pattern, +[](const lcm::ReceiveBuffer* rb, const std::string& ch, IoThread* self) {
     self->on_message(rb, ch);
   }, this);
   thread_ = std::thread([this] { run(); });
 }
 
+template <class M>
+void IoThread::emit(const std::string& channel, const M& m, bool closing) {
+  const int n = m.getEncodedSize();
+  if (enc_.size() < static_cast<std::size_t>(n)) enc_.resize(static_cast<std::size_t>(n));
+  m.encode(enc_.data(), 0, n);
+  lcm_->publish(channel, enc_.data(), static_cast<unsigned int>(n));
+  published_.fetch_add(1, std::memory_order_relaxed);
+  if (log_) log_->write(wall_utime(), channel, enc_.data(), static_cast<std::size_t>(n), log_waits_, closing);
+}
+
 void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
-  if (log_) {
-    lcm::LogEvent ev;
-    ev.eventnum = log_events_++;
-    ev.timestamp = rb->recv_utime;
-    ev.channel = ch;
-    ev.datalen = static_cast<int32_t>(rb->data_size);
-    ev.data = rb->data;
-    log_->writeEvent(&ev);
-    logged_.fetch_add(1, std::memory_order_relaxed);
-  }
+  // Inbound: logged as received, whatever the checks below make of it.
+  if (log_) log_->write(rb->recv_utime, ch, rb->data, rb->data_size, log_waits_);
   const Channels& c = cfg_.channels;
   if (ch == c.op) {
     operator_command_t m;
@@ -208,7 +231,7 @@ void IoThread::publish_ack(std::int64_t utime, std::int64_t request_seq, bool ac
   m.request_seq = request_seq;
   m.accepted = accepted;
   m.reason = reason;
-  lcm_->publish(cfg_.channels.gains_ack, &m);
+  emit(cfg_.channels.gains_ack, m);
 }
 
 int IoThread::drain() {
@@ -238,7 +261,7 @@ int IoThread::drain() {
       js.theta_dot[i] = t.frame.theta_dot[i];
       js.tau[i] = t.frame.tau[i];
     }
-    lcm_->publish(c.state, &js);
+    emit(c.state, js);
     force_torque_t ft;
     ft.utime = t.utime;
     ft.seq = t.seq;
@@ -246,7 +269,7 @@ int IoThread::drain() {
       ft.left[i] = t.frame.ft_left[i];
       ft.right[i] = t.frame.ft_right[i];
     }
-    lcm_->publish(c.ft, &ft);
+    emit(c.ft, ft);
     vc.utime = t.utime;
     vc.seq = t.seq;
     vc.sensor_seq = t.frame.seq;
@@ -256,7 +279,7 @@ int IoThread::drain() {
       vc.slew_limited[i] = (t.slew_limited >> i) & 1u;
     }
     vc.mode = t.mode;
-    lcm_->publish(c.command, &vc);
+    emit(c.command, vc);
     walk_state_t ws;
     ws.utime = t.utime;
     ws.seq = t.seq;
@@ -274,7 +297,7 @@ int IoThread::drain() {
     ws.support_sole_x = t.support_sole_x;
     ws.switching_margin = t.margin;
     ws.volts_jump = t.jump;
-    lcm_->publish(c.walk, &ws);
+    emit(c.walk, ws);
     n += 4;
   }
   StatusRecord s;
@@ -304,7 +327,15 @@ int IoThread::drain() {
     m.rejected_messages = s.rejected_messages;
     m.sensor_gaps = s.sensor_gaps;
     m.saturated_mask = static_cast<int8_t>(s.saturated_mask);
-    lcm_->publish(c.status, &m);
+    // The record's completeness, as of this message (the loop does not see the log).
+    m.dropped_records = q_.dropped_records.load(std::memory_order_relaxed);
+    const LogCounts lc = log_counts();
+    m.log_state = static_cast<int8_t>(lc.state);
+    m.log_events = lc.events;
+    m.log_bytes = lc.bytes;
+    m.log_events_dropped = lc.dropped;
+    m.log_events_unwritten = lc.unwritten;
+    emit(c.status, m, lc.state == LogState::Capped);   // a capped log ends with this status
     ++n;
   }
   AckRecord a;
@@ -327,19 +358,19 @@ int IoThread::drain() {
       m.saturated.assign(6, false);
       m.slew_limited.assign(6, false);
       m.mode = 0;
-      lcm_->publish(c.robot_command, &m);
+      emit(c.robot_command, m);
       ++n;
     }
   }
-  published_.fetch_add(n, std::memory_order_relaxed);
   return n;
 }
 
 void IoThread::run() {
   while (!stop_.load(std::memory_order_acquire)) {
     lcm_->handleTimeout(1);
-    // Keep handling while messages are pending, then publish what the loop queued.
-    while (lcm_->handleTimeout(0) > 0) {
+    // Handle what is pending, but a bounded number, so that a flood of inbound messages
+    // cannot keep the loop's records from being published (and the tick queue from filling).
+    for (int k = 0; k < kMaxInboundPerDrain && lcm_->handleTimeout(0) > 0; ++k) {
     }
     drain();
   }
@@ -348,14 +379,12 @@ void IoThread::run() {
 void IoThread::stop_and_flush() {
   stop_.store(true, std::memory_order_release);
   if (thread_.joinable()) thread_.join();
-  // Publish everything still queued, then receive (and log) until the bus is quiet.
-  drain();
-  auto quiet_since = std::chrono::steady_clock::now();
-  while (std::chrono::steady_clock::now() - quiet_since < std::chrono::milliseconds(100)) {
-    if (lcm_->handleTimeout(10) > 0) quiet_since = std::chrono::steady_clock::now();
-    if (drain() > 0) quiet_since = std::chrono::steady_clock::now();
+  // The loop has stopped: publish and log everything it queued, waiting for the log
+  // writer if need be (nothing is real-time any more), then write out the log.
+  log_waits_ = true;
+  while (drain() > 0) {
   }
-  if (log_) log_.reset();
+  if (log_) log_->close();
 }
 
 }  // namespace coman::daemon

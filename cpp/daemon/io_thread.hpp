@@ -1,23 +1,26 @@
-// The daemon's I/O thread: all LCM traffic and the event log.  It subscribes to every
-// channel (so the log holds every channel on the bus, the daemon's own included), checks
-// and decodes inbound messages (rejecting malformed, wrong-fingerprint, wrong-length and
-// non-finite ones, counted), hands valid ones to the loop through the inbox, and turns
-// the loop's records into LCM messages.  Never touched by the real-time thread.
+// The daemon's I/O thread: all LCM traffic and the event log.  It subscribes to the inbound
+// channels only, checks and decodes inbound messages (rejecting malformed, wrong-fingerprint,
+// wrong-length and non-finite ones, counted), hands valid ones to the loop through the
+// inbox, and turns the loop's records into LCM messages.  The log is fed in-process: each
+// outbound message is encoded once, published and queued for the log writer, and each
+// inbound one is queued as received (event_log.hpp), so the log does not depend on what the
+// bus loops back.  Never touched by the real-time thread.
 #pragma once
 
 #include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "coman/core/coman_models.hpp"
 #include "coman/hal/robot_backend.hpp"
 #include "daemon_config.hpp"
+#include "event_log.hpp"
 #include "messages.hpp"
 
 namespace lcm {
 class LCM;
-class LogFile;
 class ReceiveBuffer;
 }  // namespace lcm
 
@@ -31,11 +34,12 @@ class IoThread {
   ~IoThread();
   // Throws std::runtime_error when LCM or the log cannot be opened.
   void start();
-  // Drains every queued record, waits for the bus to go quiet, closes the log.
+  // Publishes (and logs) every queued record, then writes out and closes the log.
   void stop_and_flush();
 
   std::int64_t published() const { return published_.load(); }
-  std::int64_t logged() const { return logged_.load(); }
+  // The log's counters (all zero, state Off, without a log).
+  LogCounts log_counts() const { return log_ ? log_->counts() : LogCounts{}; }
 
  private:
   void run();
@@ -44,6 +48,10 @@ class IoThread {
   void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
                    const std::string& reason);
   void reject() { q_.rejected.fetch_add(1, std::memory_order_relaxed); }
+  // Encodes m once into enc_, publishes it and queues the same bytes for the log.
+  // closing: m reports that the log is capped (EventLogWriter::write).
+  template <class M>
+  void emit(const std::string& channel, const M& m, bool closing = false);
 
   DaemonConfig cfg_;
   std::shared_ptr<const ComanModels> models_;
@@ -51,11 +59,13 @@ class IoThread {
   hal::SensorMailbox* robot_sensors_;
   hal::CommandQueue* robot_commands_;
   std::unique_ptr<lcm::LCM> lcm_;
-  std::unique_ptr<lcm::LogFile> log_;
+  std::unique_ptr<EventLogWriter> log_;
+  // Unpaced runs (simulated time) wait for the log writer rather than drop events.
+  bool log_waits_ = false;
+  std::vector<unsigned char> enc_;   // encoding buffer, reused
   std::thread thread_;
   std::atomic<bool> stop_{false};
-  std::atomic<std::int64_t> published_{0}, logged_{0};
-  std::int64_t log_events_ = 0;
+  std::atomic<std::int64_t> published_{0};
   SensorFrame robot_frame_;
   bool robot_have_state_ = false;
   std::int64_t robot_ft_seq_ = -1;
