@@ -53,7 +53,10 @@ realtime:
   require: false                  # --require-rt: refuse to start without SCHED_FIFO/mlockall
 
 log:
-  path: ""                        # LCM event log of every channel ("" = none; --log FILE)
+  path: ""                        # LCM event log of what the daemon publishes and receives
+                                  # ("" = none; --log FILE; docs/daemon.md)
+  max_bytes: 2147483648           # bytes (2 GiB): logging stops there, control goes on
+                                  # (--log-max-bytes); at least 65536
 
 walk:                             # phase switching (paper Fig. 6) and eqs. (24)-(27)
   switch_on: schedule             # schedule: at the trajectory's t_d (the reduced plant has no

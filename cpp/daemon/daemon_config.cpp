@@ -113,8 +113,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.max_switch_delay = number(c, child(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
   d.alpha_cop = number(c, child(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
   const YAML::Node lg = child(c, r, "", "log");
-  check_known(c, lg, "log", {"path"});
+  check_known(c, lg, "log", {"path", "max_bytes"});
   d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
+  d.log_max_bytes = number(c, child(c, lg, "log", "max_bytes"), "log.max_bytes");
   validate(d);
   return d;
 }
@@ -150,6 +151,14 @@ void validate(const DaemonConfig& d) {
   range("walk.max_switch_delay", d.max_switch_delay, 0.0, 1.0, s);
   if (!(d.alpha_cop > 0.0 && d.alpha_cop < 1.0))
     throw std::runtime_error(s + ": walk.alpha_cop: expected 0 < alpha_CoP < 1 (eq. 27)");
+  // Below 64 KiB a log holds a few ticks only: a mistake rather than a cap.
+  if (!(d.log_max_bytes >= 65536.0 && d.log_max_bytes <= 9.0e15 && d.log_max_bytes == std::floor(d.log_max_bytes))) {
+    std::ostringstream got;
+    got.precision(17);
+    got << d.log_max_bytes;
+    throw std::runtime_error(s + ": log.max_bytes (--log-max-bytes): expected a whole number of bytes from 65536 "
+                             "(64 KiB) to 9e15, got " + got.str());
+  }
   if (d.lcm_url.empty()) throw std::runtime_error(s + ": lcm.url: expected a non-empty LCM URL");
 }
 
@@ -182,7 +191,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "walk:\n  switch_on: " << d.switch_on << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop << "\n"
-    << "log:\n  path: \"" << d.log_path << "\"\n"
+    << "log:\n  path: \"" << d.log_path << "\"\n  max_bytes: " << static_cast<long long>(d.log_max_bytes) << "\n"
     << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
   return o.str();
 }

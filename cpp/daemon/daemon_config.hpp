@@ -35,6 +35,9 @@ struct DaemonConfig {
   int rt_priority = 80, rt_cpu = 1;
   bool require_rt = false;
   std::string log_path;
+  // Size cap of the event log, bytes (a whole number): a run whose plant diverges must not
+  // fill the disk.  2 GiB holds over half an hour of a paced 1 kHz run.
+  double log_max_bytes = 2147483648.0;
   // Walking: phase switching (FSM of Fig. 6) and the switching condition (eqs. 24-27).
   std::string switch_on = "schedule";   // schedule | forces
   double unload_fraction = 0.2;         // DS -> SS when the lifting foot carries less

@@ -4,7 +4,8 @@
 //                [--realtime on|off] [--rate HZ] [--controller A|B|C]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on schedule|forces] [--push M,T0,DT[,DX,DZ]]
-//                [--sensor-noise SEED] [--log FILE] [--lcm-url URL] [--require-rt] [--print-config]
+//                [--sensor-noise SEED] [--log FILE] [--log-max-bytes N] [--lcm-url URL]
+//                [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
@@ -53,7 +54,8 @@ const char* kHelp =
     "  --duration S         run S seconds of loop time, then shut down cleanly\n"
     "  --trajectory FILE    walking trajectory (coman trajectory) played in walk mode\n"
     "  --switch-on schedule|forces   phase switching (overrides walk.switch_on)\n"
-    "  --log FILE           record every LCM channel to an event log\n"
+    "  --log FILE           LCM event log of what the daemon publishes and receives\n"
+    "  --log-max-bytes N    stop logging (not controlling) at N bytes (overrides log.max_bytes)\n"
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
@@ -148,6 +150,8 @@ int main(int argc, char** argv) {
       cfg.switch_on = val();
     } else if (a == "--log") {
       cfg.log_path = val();
+    } else if (a == "--log-max-bytes") {
+      cfg.log_max_bytes = number(val());
     } else if (a == "--lcm-url") {
       cfg.lcm_url = val();
     } else if (a == "--require-rt") {
@@ -267,15 +271,23 @@ int main(int argc, char** argv) {
   rt.join();
   io.stop_and_flush();
   if (rt_status == 3) return 3;
+  // The run summary: what was controlled, and how complete its record is (docs/daemon.md).
+  const LogCounts lc = io.log_counts();
+  const std::string log_summary =
+      cfg.log_path.empty()
+          ? std::string("no log")
+          : "log " + cfg.log_path + ": " + std::to_string(lc.events) + " events, " + std::to_string(lc.bytes) +
+                " bytes written, " + std::to_string(lc.dropped) + " events dropped (log ring full), " +
+                std::to_string(lc.unwritten) + " not written (cap or write failure)";
   std::fprintf(stderr,
                "coman_daemon: stopped after %lld ticks (%s HAL, %s), %lld deadline misses, "
-               "%lld messages rejected, %lld records dropped, %lld published, %lld logged; "
+               "%lld messages rejected, %lld records dropped, %lld published; %s; "
                "%lld phase switches (largest voltage jump %.3f V, %lld switching-condition "
                "violations)\n",
                static_cast<long long>(rr.ticks), hal.name(), paced ? "paced" : "unpaced",
                static_cast<long long>(rr.misses), static_cast<long long>(queues->rejected.load()),
                static_cast<long long>(queues->dropped_records.load()),
-               static_cast<long long>(io.published()), static_cast<long long>(io.logged()),
+               static_cast<long long>(io.published()), log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
   return 0;

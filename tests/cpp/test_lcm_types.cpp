@@ -140,12 +140,24 @@ TEST(LcmTypes, ControllerStatus) {
   m.rejected_messages = 11;
   m.sensor_gaps = 12;
   m.saturated_mask = 0x21;
+  m.dropped_records = 13;
+  m.log_state = coman::controller_status_t::LOG_CAPPED;
+  m.log_events = 1LL << 33;
+  m.log_bytes = 1LL << 41;
+  m.log_events_dropped = 14;
+  m.log_events_unwritten = 15;
   const auto d = round_trip(m);
   EXPECT_EQ(d.phase, coman::controller_status_t::PHASE_RSS);
   EXPECT_EQ(d.fault_flags, 8 | 256);
   EXPECT_EQ(d.ticks, 1LL << 40);
   EXPECT_EQ(d.saturated_mask, 0x21);
   EXPECT_EQ(d.switching_margin, -0.004);
+  EXPECT_EQ(d.dropped_records, 13);
+  EXPECT_EQ(d.log_state, 2);
+  EXPECT_EQ(d.log_events, 1LL << 33);
+  EXPECT_EQ(d.log_bytes, 1LL << 41);
+  EXPECT_EQ(d.log_events_dropped, 14);
+  EXPECT_EQ(d.log_events_unwritten, 15);
 }
 
 TEST(LcmTypes, OperatorCommand) {

@@ -44,6 +44,7 @@ def test_paced_30s_over_udp_logs_every_tick_during_an_inbound_storm(tmp_path):
     assert r["rc"] == 0, r["stderr"]
     assert r["sent"] >= 99000 and r["storm_s"] < 11.0      # the storm happened (10 kHz, 10 s)
     s = summary(r["stderr"])
+    print(r["stderr"].strip().splitlines()[-1])
     assert s["dropped_records"] == 0 and s["log_events_dropped"] == 0 and s["log_events_unwritten"] == 0
     d = _core.read_daemon_log(str(log))
     n = s["ticks"]
@@ -60,7 +61,9 @@ def test_paced_30s_over_udp_logs_every_tick_during_an_inbound_storm(tmp_path):
     last = st[-1]
     assert last.dropped_records == 0 and last.log_events_dropped == 0 and last.log_events_unwritten == 0
     assert last.log_state == controller_status_t.LOG_WRITING
-    assert all(b.log_bytes > a.log_bytes for a, b in zip(st, st[1:]))
+    # Counts as of each status: they never go back, and the last is close to the file's.
+    assert all(b.log_bytes >= a.log_bytes and b.log_events >= a.log_events for a, b in zip(st, st[1:]))
+    assert 0.99 * s["log_bytes"] < last.log_bytes <= s["log_bytes"]
     # The inbound garbage is in the log as received, and the daemon refused each one.
     received = d["channels"].get("COMAN_COMMAND", 0)
     assert received > 0.5 * r["sent"]
@@ -80,6 +83,13 @@ def test_size_cap_stops_logging_says_so_and_keeps_controlling(tmp_path):
     assert 0 < log.stat().st_size == s["log_bytes"] <= cap
     d = _core.read_daemon_log(str(log))                       # whole events only
     assert np.array_equal(d["state_seq"], np.arange(1, len(d["state_seq"]) + 1))
+    # The capped log says so itself: it ends with the status that reports the cap.
+    st = [controller_status_t.decode(b) for b in d["status_raw"]]
+    assert st[-1].log_state == controller_status_t.LOG_CAPPED
+    assert {x.log_state for x in st[:-1]} == {controller_status_t.LOG_WRITING}
+    a = subprocess.run([sys.executable, "-m", "coman.cli", "analyze", str(log)], capture_output=True,
+                       text=True, timeout=60)
+    assert a.returncode == 0 and "stopped logging at log.max_bytes" in a.stdout, a.stdout + a.stderr
     last = r["last"]
     assert last["log_state"] == controller_status_t.LOG_CAPPED
     assert last["log_events_unwritten"] > 0 and last["log_bytes"] == s["log_bytes"]

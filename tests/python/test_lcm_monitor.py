@@ -25,7 +25,8 @@ def status(seq):
         period_max_us=1020.0, jitter_p99_us=4.5, compute_p50_us=11.0, compute_p99_us=19.5,
         compute_max_us=33.0, deadline_misses=2, ticks=seq * 20,
         fault_flags=st.FAULT_WATCHDOG | st.FAULT_FALL, rejected_messages=5, sensor_gaps=1,
-        saturated_mask=0b100001)
+        saturated_mask=0b100001, dropped_records=2, log_state=st.LOG_CAPPED, log_events=seq * 80,
+        log_bytes=seq * 16000, log_events_dropped=4, log_events_unwritten=9)
 
 
 @pytest.fixture
@@ -54,7 +55,8 @@ def test_plain_lines_and_malformed_counted(lc):
         for part in ("phase=LSS", "mode=BALANCE", "ctrl=B", "tracking=on", "cop=+0.0125",
                      "margin=-0.002", "sat=LA|RA", "period=1000.0/1004.5/1020.0us",
                      "jitter_p99=4.5us", "compute=11.0/19.5/33.0us", "faults=WATCHDOG|FALL",
-                     "rejected=5", "gaps=1"):
+                     "rejected=5", "gaps=1", "records_dropped=2", "log=CAPPED", "log_dropped=4",
+                     "log_unwritten=9"):
             assert part in ln, (part, ln)
     assert "malformed=0" in lines[0] and "malformed=4" in lines[1]
     assert "state_seq=44" in lines[1]
@@ -77,7 +79,8 @@ def test_screen_names_and_refresh(lc):
     screen = "\n".join(mon.screen("memq://", color=False))
     for part in ("phase      LSS", "mode BALANCE", "controller B (tracking on)", "x +0.0125 m (valid)",
                  "saturated  LA LK LH RH RK RA", "faults     WATCHDOG FALL", "deadline misses 2 / 40 ticks",
-                 "rejected   by daemon 5", f"malformed here {STATUS} 1, {STATE} 0"):
+                 "rejected   by daemon 5", f"malformed here {STATUS} 1, {STATE} 0",
+                 "record     loop records dropped 2   log CAPPED 160 events 0.0 MB   dropped 4   not written 9"):
         assert part in screen, (part, screen)
 
 

@@ -99,6 +99,7 @@ class Monitor:
             "controller": lcm_io.name_of(st, "CONTROLLER_", s.controller),
             "faults": lcm_io.flag_names(s.fault_flags, st, "FAULT_"),
             "saturated": lcm_io.mask_names(s.saturated_mask),
+            "log": lcm_io.name_of(st, "LOG_", s.log_state),
         }
 
     def plain_line(self, s) -> str:
@@ -114,7 +115,9 @@ class Monitor:
                 f"compute={s.compute_p50_us:.1f}/{s.compute_p99_us:.1f}/{s.compute_max_us:.1f}us "
                 f"misses={s.deadline_misses}/{s.ticks} "
                 f"faults={'|'.join(n['faults']) or '-'} rejected={s.rejected_messages} "
-                f"gaps={s.sensor_gaps} malformed={malformed}"
+                f"gaps={s.sensor_gaps} malformed={malformed} records_dropped={s.dropped_records} "
+                f"log={n['log']} log_events={s.log_events} log_bytes={s.log_bytes} "
+                f"log_dropped={s.log_events_dropped} log_unwritten={s.log_events_unwritten}"
                 + (f" state_seq={self.state.seq}" if self.state is not None else ""))
 
     def screen(self, url: str = "", color: bool = True) -> list:
@@ -148,6 +151,13 @@ class Monitor:
                 "faults     " + (hi(" ".join(n["faults"]), "31") if n["faults"] else "none"),
                 f"rejected   by daemon {s.rejected_messages}   sensor gaps {s.sensor_gaps}   "
                 f"malformed here " + ", ".join(f"{c} {k}" for c, k in self.malformed.items()),
+                # The daemon's record: anything lost or not written is red.
+                "record     loop records dropped "
+                + hi(str(s.dropped_records), "31" if s.dropped_records else "0")
+                + "   log " + hi(n["log"], "0" if n["log"] in ("WRITING", "OFF") else "31")
+                + f" {s.log_events} events {s.log_bytes / 1e6:.1f} MB   dropped "
+                + hi(str(s.log_events_dropped), "31" if s.log_events_dropped else "0")
+                + "   not written " + hi(str(s.log_events_unwritten), "31" if s.log_events_unwritten else "0"),
             ]
         if self.state_channel:
             js = self.state
