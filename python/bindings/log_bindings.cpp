@@ -1,6 +1,7 @@
 // Fast reading of coman_daemon's LCM event logs into numpy arrays (coman analyze): the
 // event-log framing parsed here, the messages decoded with the generated C++ types.
 // Errors (not an LCM log, truncated, undecodable) raise ValueError naming file and event.
+// A log in memory (a compressed one, decompressed by coman.logs) is read the same way.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -55,10 +56,31 @@ void decode_or_throw(M& m, const unsigned char* data, std::uint32_t len, const s
                           M::getTypeName());
 }
 
+// A view of the log's bytes.
+struct Bytes {
+  const unsigned char* p;
+  std::size_t n;
+  std::size_t size() const { return n; }
+  const unsigned char* data() const { return p; }
+};
+
+py::dict parse_log(const Bytes& buf, const std::string& path);
+
 py::dict read_log(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw py::value_error(path + ": no such log file");
   std::vector<unsigned char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse_log(Bytes{buf.data(), buf.size()}, path);
+}
+
+py::dict read_log_bytes(const py::bytes& data, const std::string& name) {
+  char* p = nullptr;
+  Py_ssize_t n = 0;
+  if (PyBytes_AsStringAndSize(data.ptr(), &p, &n) != 0) throw py::error_already_set();
+  return parse_log(Bytes{reinterpret_cast<const unsigned char*>(p), static_cast<std::size_t>(n)}, name);
+}
+
+py::dict parse_log(const Bytes& buf, const std::string& path) {
   std::map<std::string, std::int64_t> counts;
   Cols st, vc, ws, ftc;
   std::vector<py::object> status;
@@ -150,4 +172,6 @@ void bind_logs(py::module_& m) {
   m.def("read_daemon_log", &read_log, py::arg("path"),
         "coman_daemon's LCM event log as numpy arrays (COMAN_STATE, COMAN_VOLTAGE, COMAN_WALK, "
         "raw COMAN_STATUS); ValueError naming the file and event on a bad log");
+  m.def("read_daemon_log_bytes", &read_log_bytes, py::arg("data"), py::arg("name"),
+        "read_daemon_log on a log held in memory (bytes); errors name `name`");
 }

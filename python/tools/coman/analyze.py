@@ -1,15 +1,16 @@
 """Metrics of daemon runs from their LCM logs: per-joint average tracking error (Table 9),
 X-CoM mean, final and gradient errors (Table 10), CoM height, voltage peaks and saturation
 (Fig. 12), phase switches and their voltage jumps, CoP against the support polygon, loop
-statistics."""
+statistics, and how complete the log is: ticks missing from it (sequence gaps) and what
+the daemon reported losing or not writing.  An incomplete log is analysed (over the ticks
+it has) with a warning."""
 from __future__ import annotations
 
-import json
 import sys
 
 import numpy as np
 
-from . import logs
+from . import lcm_io, logs, strict_json
 from .msgs import controller_status_t, operator_command_t
 
 HELP = "metrics of coman_daemon runs from their LCM logs (Tables 9 and 10 quantities)"
@@ -59,6 +60,34 @@ def metrics(run: logs.RunLog) -> dict:
                        "compute_p99_us": float(np.median([s.compute_p99_us for s in run.status])),
                        "rejected_messages": int(last.rejected_messages),
                        "fault_flags": int(last.fault_flags)}
+        # What the daemon said about its own record, as of its last logged status.
+        out["record"] = {"dropped_records": int(last.dropped_records),
+                         "log_state": lcm_io.name_of(controller_status_t, "LOG_", last.log_state),
+                         "log_events_dropped": int(last.log_events_dropped),
+                         "log_events_unwritten": int(last.log_events_unwritten)}
+    out["log_gaps"] = run.gaps
+    return out
+
+
+def completeness_warnings(m: dict) -> list:
+    """Sentences on what is missing from the log of metrics m (empty: complete)."""
+    out = []
+    g = m.get("log_gaps") or {}
+    if g.get("missing_ticks"):
+        where = ", ".join(f"seq {a}" if a == b else f"seq {a}-{b}" for a, b in g["ranges"][:5])
+        more = f" and {len(g['ranges']) - 5} more gaps" if len(g["ranges"]) > 5 else ""
+        chans = ", ".join(f"{c} {n}" for c, n in g["per_channel"].items() if n)
+        out.append(f"log incomplete: {g['missing_ticks']} of {g['expected_ticks']} ticks missing "
+                   f"({chans}) at {where}{more}; the metrics use the ticks present")
+    r = m.get("record") or {}
+    if r.get("log_state") == "CAPPED":
+        out.append(f"the daemon stopped logging at log.max_bytes: the run went on after the log's "
+                   f"end ({r['log_events_unwritten']} events not written by then)")
+    elif r.get("log_state") == "FAILED":
+        out.append("the daemon's log writes failed: the run went on after the log's end")
+    if r.get("dropped_records") or r.get("log_events_dropped"):
+        out.append(f"the daemon reported {r['dropped_records']} loop records dropped and "
+                   f"{r['log_events_dropped']} log events dropped")
     return out
 
 
@@ -109,8 +138,10 @@ def run(args) -> int:
         except logs.LogError as e:
             print(f"coman analyze: {e}", file=sys.stderr)
             return 2
+        for w in completeness_warnings(results[-1]):
+            print(f"coman analyze: warning: {path}: {w}", file=sys.stderr)
     if args.json:
-        print(json.dumps(results if len(results) > 1 else results[0], indent=2))
+        print(strict_json.dumps(results if len(results) > 1 else results[0], indent=2))
         return 0
     for r in results:
         je, xe = r["joint_error_rad"], r["xcom_error_mm"]
@@ -121,4 +152,6 @@ def run(args) -> int:
               f"gradient {xe['gradient_mm_per_s']:.2f} mm/s")
         print(f"  phase switches: controller-output jump up to {r['switches']['max_voltage_jump_V']:.3f} V, "
               f"applied to the motors (bumpless transfer) up to {r['switches']['max_applied_jump_V']:.3f} V")
+        for w in completeness_warnings(r):
+            print(f"  WARNING: {w}")
     return 0
