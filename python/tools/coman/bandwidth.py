@@ -3,12 +3,11 @@ flexible-joint model about the stance) for controllers A, B, C in DS, RSS and LS
 as the paper's Tables 6-8 with the paper's values beside ours, and a Bode plot."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from . import gains_io, load_models, paper
+from . import gains_io, load_models, paper, strict_json
 from .linear_analysis import DRIVES, frequency_response, link_bandwidths_hz, to_drive_order
 
 from .cli_args import add_model_arguments
@@ -70,7 +69,7 @@ def run(args) -> int:
     if args.plot:
         bode_plot(models, gains, args.plot)
     if args.json:
-        print(json.dumps({"damping_variant": models.sea["variant"], "bandwidth_hz": b,
+        print(strict_json.dumps({"damping_variant": models.sea["variant"], "bandwidth_hz": b,
                           "plot": args.plot}, indent=2))
         return 0
     for ctrl, r in b.items():

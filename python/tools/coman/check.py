@@ -5,11 +5,10 @@ Section 6.1, with a verdict for the conditions of Theorems 1, 2, 4 and 5.  Exit 
 when any condition fails."""
 from __future__ import annotations
 
-import json
 
 import numpy as np
 
-from . import _core, gains_io, load_models, paper
+from . import _core, gains_io, load_models, paper, strict_json
 
 from .cli_args import add_model_arguments
 
@@ -63,7 +62,7 @@ def run(args) -> int:
     ok = all(r["stiffness_condition"] and r["dissipation_condition"] and r["lqr_condition"]
              for r in c.values())
     if args.json:
-        print(json.dumps({"gains": str(args.gains or gains_io.default_gains_path()),
+        print(strict_json.dumps({"gains": str(args.gains or gains_io.default_gains_path()),
                           "damping_variant": models.sea["variant"], "alpha_mode": args.alpha,
                           "criteria": c, "all_conditions_hold": ok}, indent=2))
         return 0 if ok else 1

@@ -3,11 +3,10 @@ the smallest eigenvalue of the overall stiffness T_S (eq. 9) / T_D (eq. 13), bes
 paper's Table 4."""
 from __future__ import annotations
 
-import json
 
 import numpy as np
 
-from . import load_models, paper
+from . import load_models, paper, strict_json
 
 from .cli_args import add_model_arguments
 
@@ -54,7 +53,7 @@ def run(args) -> int:
     models = load_models(args.config, args.damping_variant)
     s = summarise(models, args.km1, args.km1_ds, args.starts)
     if args.json:
-        print(json.dumps(s, indent=2))
+        print(strict_json.dumps(s, indent=2))
         return 0
     print(f"config: {s['config']}  (damping variant: {s['damping_variant']})")
     print(f"urdf:   {s['urdf']}")

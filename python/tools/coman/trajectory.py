@@ -13,7 +13,6 @@ anything is written: exit status 1 and nothing written when a check fails.
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 from dataclasses import asdict, dataclass
@@ -23,7 +22,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.linalg import solve_discrete_are
 
-from . import DRIVES, load_models
+from . import DRIVES, load_models, strict_json
 
 HELP = "walking pattern generator (ZMP preview control + planar IK): q..q4 at 1 kHz as CSV"
 
@@ -805,12 +804,12 @@ def run(args) -> int:
         s, failures = summarise(res, models, preset)
     except PlanningError as e:
         if args.json:
-            print(json.dumps({"ok": False, "error": str(e)}, indent=2))
+            print(strict_json.dumps({"ok": False, "error": str(e)}, indent=2))
         print(f"coman trajectory: refused: {e}; nothing written", file=sys.stderr)
         return 1
     if failures:
         if args.json:
-            print(json.dumps({**s, "errors": failures, "written": None}, indent=2))
+            print(strict_json.dumps({**s, "errors": failures, "written": None}, indent=2))
         for f in failures:
             print(f"coman trajectory: refused: {f}", file=sys.stderr)
         print("coman trajectory: nothing written", file=sys.stderr)
@@ -821,7 +820,7 @@ def run(args) -> int:
         written = str(args.output)
     s["written"] = written
     if args.json:
-        print(json.dumps(s, indent=2))
+        print(strict_json.dumps(s, indent=2))
     else:
         _print_text(s, written)
     return 0

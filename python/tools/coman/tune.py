@@ -5,12 +5,11 @@ truncation (a, the paper's way) and by structured optimisation of the same cost 
 verify the closed loop of what is written and refuse to write an unstable set."""
 from __future__ import annotations
 
-import json
 import sys
 
 import numpy as np
 
-from . import DRIVES, _core, gains_io, load_models, paper, trajectory
+from . import DRIVES, _core, gains_io, load_models, paper, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -121,7 +120,7 @@ def run(args) -> int:
             ok = False
     report["verified"] = ok
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(strict_json.dumps(report, indent=2))
     else:
         _print(report)
     if not ok:
