@@ -118,15 +118,51 @@ def test_unknown_controller_is_refused(tmp_path):
 
 
 def test_main_job_writes_logs_and_report(tmp_path):
-    cli("experiment", "all", "--trials", "1", "--controllers", "A,B", "--out", tmp_path)
+    """The main job with compressed logs (scripts/run --full's choice): the report is drawn
+    from the .lcmlog.gz files and says they are complete."""
+    cli("experiment", "all", "--trials", "1", "--controllers", "A,B", "--logs", "compressed", "--out", tmp_path)
     assert (tmp_path / "report.md").stat().st_size > 2000
     assert (tmp_path / "report.html").read_text().startswith("<!doctype html>")
     text = (tmp_path / "report.md").read_text()
-    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5"):
+    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 20 runs"):
         assert needle in text
     # step, 5 force pushes, 5 speed shoves on each plant, one walk per controller and plant
-    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2 * 5 + 2 * 2
+    assert len(list((tmp_path / "logs").glob("*.lcmlog.gz"))) == 1 + 5 + 2 * 5 + 2 * 2
+    assert not list((tmp_path / "logs").glob("*.lcmlog"))
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
+
+
+def _strict(text):
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_step_with_compressed_and_without_logs(tmp_path):
+    import gzip
+    from pathlib import Path
+    from coman import strict_json
+    c = tmp_path / "compressed"
+    r = cli("experiment", "step", "--logs", "compressed", "--out", c)
+    assert "logs (compressed): 1 files" in r.stdout
+    run = _strict((c / "runs.json").read_text())[0]
+    log = Path(run["log"])
+    assert log.name == "step_A_reduced.lcmlog.gz" and [p.name for p in (c / "logs").iterdir()] == [log.name]
+    assert run["metrics"]["log_gaps"]["missing_ticks"] == 0 and run["metrics"]["ticks"] >= 4000
+    plain = tmp_path / "plain.lcmlog"
+    plain.write_bytes(gzip.decompress(log.read_bytes()))
+    from_plain = strict_json.finite(analyze.metrics(logs.read(plain)))
+    from_plain["log"] = str(log)
+    assert from_plain == run["metrics"]                     # the same numbers as from the plain log
+    n = tmp_path / "none"
+    r = cli("experiment", "step", "--logs", "none", "--out", n)
+    assert "deleted after the analysis" in r.stdout
+    run_n = _strict((n / "runs.json").read_text())[0]
+    assert run_n["log"] is None and not list((n / "logs").iterdir())
+    assert run_n["metrics"]["joint_error_rad"] == run["metrics"]["joint_error_rad"]   # deterministic
+    rep = subprocess.run([sys.executable, "-m", "coman.cli", "report", str(n)], capture_output=True,
+                         text=True, timeout=120)
+    assert rep.returncode == 2 and "--logs none" in rep.stderr and "Traceback" not in rep.stderr
 
 
 def test_force_driven_phase_switching_on_the_contact_plant(tmp_path):

@@ -8,12 +8,17 @@ an LCM log:
          (Tables 9, 10, Figs. 9-15), on the reduced and contact plants
   all    step + push + walk, then `coman report` (the README's main job; short by default,
          --full for the paper's 10 trials of the paper preset on both plants)
-Runs execute in parallel on the available cores and print progress."""
+Runs execute in parallel on the available cores and print progress.
+--logs: full keeps each run's log as the daemon wrote it; compressed gzips it right after
+the run (coman analyze and report read .lcmlog.gz directly; the default with --full);
+none deletes the logs once they are analysed (runs.json and, for all, the report): the
+analysis works from logs only, so they are written and analysed, then not kept."""
 from __future__ import annotations
 
 import concurrent.futures as cf
-import json
+import gzip
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -21,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analyze, logs
+from . import analyze, logs, strict_json
 from .daemon_proc import daemon_binary
 
 HELP = "run the paper's experiments (step, push, walk, all) through coman_daemon on the simulator"
@@ -45,14 +50,32 @@ def add_arguments(p):
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--logs", choices=LOG_MODES, default=None,
+                   help="full: keep the LCM logs as written; compressed: gzip each after its run; "
+                        "none: delete them once analysed (default: full, compressed with --full)")
 
 
-def _daemon(args, log):
+LOG_MODES = ("full", "compressed", "none")
+
+
+def compress(log: Path) -> Path:
+    """log -> log.gz (gzip level 6: about 4x smaller for 0.3 s per 10 MB log), plain deleted."""
+    packed = log.with_name(log.name + ".gz")
+    with open(log, "rb") as src, gzip.open(packed, "wb", compresslevel=6) as dst:
+        shutil.copyfileobj(src, dst, 1 << 20)
+    log.unlink()
+    return packed
+
+
+def _daemon(args, log, keep):
+    """Runs the daemon with its log at `log`; returns the summary line and the log's path
+    as kept (log.gz when keep is 'compressed')."""
     cmd = [str(daemon_binary()), "--lcm-url", "memq://", "--log", str(log), *map(str, args)]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     if r.returncode != 0:
         raise RuntimeError(f"coman_daemon {' '.join(map(str, args))}: exit {r.returncode}: {r.stderr.strip()}")
-    return r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""
+    summary = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""
+    return summary, (compress(log) if keep == "compressed" else log)
 
 
 def _parallel(jobs, n_workers, label):
@@ -66,11 +89,11 @@ def _parallel(jobs, n_workers, label):
     return results
 
 
-def run_step(out: Path):
+def run_step(out: Path, keep: str = "full"):
     log = out / "logs" / "step_A_reduced.lcmlog"
-    _daemon(["--plant", "reduced", "--controller", "A", "--mode", "balance", "--setpoint",
-             ",".join(map(str, STEP)), "--duration", "4"], log)
-    return [{"experiment": "step", "controller": "A", "plant": "reduced", "log": str(log)}]
+    summary, log = _daemon(["--plant", "reduced", "--controller", "A", "--mode", "balance", "--setpoint",
+                            ",".join(map(str, STEP)), "--duration", "4"], log, keep)
+    return [{"experiment": "step", "controller": "A", "plant": "reduced", "log": str(log), "daemon": summary}]
 
 
 def shove_force_per_speed() -> float:
@@ -88,14 +111,14 @@ def shove_force_per_speed() -> float:
     return probe / float(np.abs(np.asarray(log["com_vel"])[:, 0]).max())
 
 
-def run_push(out: Path, jobs: int):
+def run_push(out: Path, jobs: int, keep: str = "full"):
     def one(series, plant, F, dur, v0):
         log = out / "logs" / f"push_{series}_{F:.3g}N_{dur:g}s_A_{plant}.lcmlog"
-        _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--duration", "6",
-                 "--push", f"{F},{PUSH_START},{dur}"], log)
+        summary, log = _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--duration", "6",
+                                "--push", f"{F},{PUSH_START},{dur}"], log, keep)
         return {"experiment": "push", "series": series, "controller": "A", "plant": plant,
                 "force_N": F, "push_start_s": PUSH_START, "push_duration_s": dur,
-                "v0_target_m_s": v0, "log": str(log)}
+                "v0_target_m_s": v0, "log": str(log), "daemon": summary}
     # The paper's forces as hand pushes; then shoves sized for the paper's initial CoM
     # speeds (the same force on both plants): 5-25 N cannot give 0.6 m/s (docs/experiments.md).
     todo = [("forces", "contact", F, PUSH_DURATION, None) for F in PUSH_FORCES]
@@ -114,14 +137,14 @@ def make_trajectory(out: Path, preset: str) -> Path:
     return path
 
 
-def run_walk(out: Path, jobs: int, plants, controllers, trials, preset):
+def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full"):
     traj = make_trajectory(out, preset)
     todo = [(p, c, k) for p in plants for c in controllers for k in range(trials)]
 
     def one(p, c, k):
         log = out / "logs" / f"walk_{c}_{p}_{k:02d}.lcmlog"
-        summary = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
-                           "--sensor-noise", 1000 + k], log)
+        summary, log = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
+                                "--sensor-noise", 1000 + k], log, keep)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
                 "log": str(log), "daemon": summary}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
@@ -142,33 +165,46 @@ def run(args) -> int:
             return 2
     trials = args.trials or (10 if args.full else 2)
     preset = args.preset or ("paper" if args.full else "short")
+    keep = args.logs or ("compressed" if args.full else "full")
     runs = []
     t0 = time.time()
     try:
         if args.which in ("step", "all"):
             print("step: 0.3 rad set-point steps, double support, controller A", flush=True)
-            runs += run_step(out)
+            runs += run_step(out, keep)
         if args.which in ("push", "all"):
             print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant) and "
                   f"shoves for CoM speeds {PUSH_SPEEDS} m/s (both plants), controller A", flush=True)
-            runs += run_push(out, args.jobs)
+            runs += run_push(out, args.jobs, keep)
         if args.which in ("walk", "all"):
             print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}",
                   flush=True)
-            runs += run_walk(out, args.jobs, plants, controllers, trials, preset)
+            runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1
+    incomplete = 0
     for r in runs:
         try:
             r["metrics"] = analyze.metrics(logs.read(r["log"]))
         except logs.LogError as e:
             print(f"coman experiment: {e}", file=sys.stderr)
             return 1
-    (out / "runs.json").write_text(json.dumps(runs, indent=1))
-    print(f"{len(runs)} runs in {time.time() - t0:.1f} s; results: {out / 'runs.json'}")
+        for w in analyze.completeness_warnings(r["metrics"]):
+            print(f"coman experiment: warning: {r['log']}: {w}", file=sys.stderr)
+            incomplete += 1
+    sizes = [Path(r["log"]).stat().st_size for r in runs]
+    print(f"logs ({keep}): {len(runs)} files, {sum(sizes) / 1e6:.1f} MB in {out / 'logs'}"
+          + (", deleted after the analysis" if keep == "none" else "")
+          + (f"; {incomplete} completeness warnings" if incomplete else ""), flush=True)
     if args.which == "all":
         from . import report
         report.write_report(out, runs)
         print(f"report: {out / 'report.md'} (and report.html)")
+    if keep == "none":
+        for r in runs:
+            Path(r["log"]).unlink()
+            r["log"] = None          # analysed, not kept (--logs none)
+    (out / "runs.json").write_text(strict_json.dumps(runs, indent=1))
+    print(f"{len(runs)} runs in {time.time() - t0:.1f} s; results: {out / 'runs.json'}")
     return 0

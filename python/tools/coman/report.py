@@ -50,8 +50,37 @@ def _pct(better, worse):
     return 100.0 * (worse - better) / worse if worse else float("nan")
 
 
+def _num(x):
+    """A metric from runs.json: null (an undefined number, strict JSON) reads as NaN."""
+    return float("nan") if x is None else x
+
+
+def _completeness(runs: list) -> list:
+    """The report's section on how complete the logs behind it are (analyze's warnings)."""
+    rows, missing = [], 0
+    for r in runs:
+        m = r.get("metrics", {})
+        g = m.get("log_gaps") or {}
+        missing += g.get("missing_ticks", 0)
+        for w in analyze.completeness_warnings(m):
+            rows.append([Path(r["log"]).name, w])
+    md = ["## Log completeness", ""]
+    if not rows:
+        md += [f"Every log is complete: {len(runs)} runs, no tick missing, nothing dropped or left "
+               "unwritten by the daemon (`coman analyze` checks the sequence numbers of every tick's "
+               "records and the daemon's own counts).", ""]
+    else:
+        md += [f"{len(rows)} warnings, {missing} ticks missing in all; the numbers above use the ticks "
+               "present.", "", _table(["log", "warning"], rows), ""]
+    return md
+
+
 def write_report(folder: Path, runs: list) -> None:
     folder = Path(folder)
+    if any(r.get("log") is None for r in runs):
+        raise ValueError(f"{folder / 'runs.json'}: the logs were not kept (coman experiment --logs none) "
+                         "and the report's figures need them; run the experiment with --logs full or "
+                         "compressed")
     figs = folder / "figures"
     figs.mkdir(exist_ok=True)
     plt = _plt()
@@ -141,7 +170,7 @@ def write_report(folder: Path, runs: list) -> None:
             ms = [r["metrics"] for r in ws if r["controller"] == c]
             agg[c] = {"n": len(ms),
                       "joint": {j: float(np.mean([m["joint_error_rad"][j] for m in ms])) for j in ("ankle", "knee", "hip")},
-                      "xcom": {k: float(np.mean([m["xcom_error_mm"][k] for m in ms]))
+                      "xcom": {k: float(np.mean([_num(m["xcom_error_mm"][k]) for m in ms]))
                                for k in ("mean", "final", "gradient_mm_per_s", "final_over_travel_pct")},
                       "vpeak": float(np.max([m["voltage"]["peak_V"] for m in ms])),
                       "jump": float(np.max([m["switches"]["max_voltage_jump_V"] for m in ms])),
@@ -231,6 +260,7 @@ def write_report(folder: Path, runs: list) -> None:
         md += [f"![joints](figures/fig9_joints_{plant}.png)", "", f"![xcom](figures/fig14_xcom_{plant}.png)", "",
                f"![volts](figures/fig12_volts_{plant}.png)", "", f"![com](figures/fig10_com_{plant}.png)", "",
                f"![grf](figures/fig11_grf_{plant}.png)", ""]
+    md += _completeness(runs)
     md += ["## Where and why the numbers differ", "",
            "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
            "simulations (Tables 4, 6-8); ours come from the simulated robot of `cpp/sim` with the "
