@@ -1,4 +1,4 @@
-# Written by `coman tune` (controller B); A and C kept from /work/main/config/gains.yaml.
+# Written by `coman tune` (controller B); A and C kept from config/gains.yaml.
 # Per drive, drive order LA LK LH RH RK RA.  K_m1, K_j1 in V/rad; K_m2, K_j2 in V s/rad.
 DS:
   A:

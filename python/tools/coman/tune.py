@@ -6,10 +6,11 @@ verify the closed loop of what is written and refuse to write an unstable set.""
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from . import DRIVES, _core, gains_io, load_models, paper, strict_json, trajectory
+from . import DRIVES, _core, gains_io, load_models, paper, repo_root, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -130,10 +131,20 @@ def run(args) -> int:
     if args.output:
         gains_io.save(new, args.output,
                       "Written by `coman tune` (controller B); A and C kept from "
-                      f"{args.gains or gains_io.default_gains_path()}.")
+                      f"{_portable(args.gains or gains_io.default_gains_path())}.")
         if not args.json:
             print(f"wrote {args.output}")
     return 0
+
+
+def _portable(path) -> str:
+    """A path for a file header: relative to the repository inside it, else the file name
+    (a header must not name one machine's folders)."""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(repo_root().resolve()))
+    except ValueError:
+        return p.name
 
 
 def _print(r):
