@@ -144,7 +144,7 @@ def test_step_with_compressed_and_without_logs(tmp_path):
     from coman import strict_json
     c = tmp_path / "compressed"
     r = cli("experiment", "step", "--logs", "compressed", "--out", c)
-    assert "logs (compressed): 1 files" in r.stdout
+    assert "logs (compressed): 1 files" in r.stdout and "MB as the daemon wrote them" in r.stdout
     run = _strict((c / "runs.json").read_text())[0]
     log = Path(run["log"])
     assert log.name == "step_A_reduced.lcmlog.gz" and [p.name for p in (c / "logs").iterdir()] == [log.name]

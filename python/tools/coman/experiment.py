@@ -18,6 +18,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import gzip
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -56,10 +57,12 @@ def add_arguments(p):
 
 
 LOG_MODES = ("full", "compressed", "none")
+WRITTEN = re.compile(r"(\d+) bytes written")   # in the daemon's run summary line
 
 
 def compress(log: Path) -> Path:
-    """log -> log.gz (gzip level 6: about 4x smaller for 0.3 s per 10 MB log), plain deleted."""
+    """log -> log.gz, the plain log deleted.  gzip level 6: 1.7x (a noisy walk) to 4x smaller,
+    under a second per 10 MB log; xz gains 10-20 % more for two to three times the time."""
     packed = log.with_name(log.name + ".gz")
     with open(log, "rb") as src, gzip.open(packed, "wb", compresslevel=6) as dst:
         shutil.copyfileobj(src, dst, 1 << 20)
@@ -194,7 +197,9 @@ def run(args) -> int:
             print(f"coman experiment: warning: {r['log']}: {w}", file=sys.stderr)
             incomplete += 1
     sizes = [Path(r["log"]).stat().st_size for r in runs]
+    written = sum(int(m.group(1)) for r in runs for m in [WRITTEN.search(r.get("daemon", ""))] if m)
     print(f"logs ({keep}): {len(runs)} files, {sum(sizes) / 1e6:.1f} MB in {out / 'logs'}"
+          + (f" ({written / 1e6:.1f} MB as the daemon wrote them)" if keep == "compressed" else "")
           + (", deleted after the analysis" if keep == "none" else "")
           + (f"; {incomplete} completeness warnings" if incomplete else ""), flush=True)
     if args.which == "all":
