@@ -5,11 +5,10 @@ gains file, as `coman check` does) unless --km1 / --km1-ds name others; the K_m1
 Table 4 implies (27 V/rad in single support, 33 V/rad in double support) is shown beside."""
 from __future__ import annotations
 
-import json
 
 import numpy as np
 
-from . import gains_io, load_models, paper
+from . import gains_io, load_models, paper, strict_json
 
 from .cli_args import add_model_arguments
 from .cli_types import existing_file, positive_float, positive_int
@@ -68,7 +67,7 @@ def run(args) -> int:
     gains = gains_io.load(gains_file) if args.km1 is None or args.km1_ds is None else None
     s = summarise(models, args.km1, args.km1_ds, args.starts, gains, gains_file if gains else None)
     if args.json:
-        print(json.dumps(s, indent=2))
+        print(strict_json.dumps(s, indent=2))
         return 0
     print(f"config: {s['config']}  (damping variant: {s['damping_variant']})")
     print(f"urdf:   {s['urdf']}")

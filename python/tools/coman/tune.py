@@ -5,12 +5,12 @@ truncation (a, the paper's way) and by structured optimisation of the same cost 
 verify the closed loop of what is written and refuse to write an unstable set."""
 from __future__ import annotations
 
-import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from . import DRIVES, _core, gains_io, load_models, paper, trajectory
+from . import DRIVES, _core, gains_io, load_models, paper, repo_root, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -133,7 +133,7 @@ def run(args) -> int:
         ok = False
     report["verified"] = ok
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(strict_json.dumps(report, indent=2))
     else:
         _print(report)
     if not ok:
@@ -154,7 +154,7 @@ def run(args) -> int:
     if args.output:
         gains_io.save(new, args.output,
                       "Written by `coman tune` (controller B); A and C kept from "
-                      f"{args.gains or gains_io.default_gains_path()}.")
+                      f"{_portable(args.gains or gains_io.default_gains_path())}.")
         if not args.json:
             print(f"wrote {args.output}")
     return 0
@@ -173,6 +173,16 @@ def _loader_refusal(gains: dict) -> str:
         except _core.ConfigError as e:
             return str(e).replace(str(f) + ": ", "")
     return ""
+
+
+def _portable(path) -> str:
+    """A path for a file header: relative to the repository inside it, else the file name
+    (a header must not name one machine's folders)."""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(repo_root().resolve()))
+    except ValueError:
+        return p.name
 
 
 def _print(r):
