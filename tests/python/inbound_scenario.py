@@ -71,10 +71,12 @@ def main():
 
         t = threading.Thread(target=robot_io, daemon=True)
         t.start()
-        # As daemon_scenarios.robot(): a Python stand-in may pause up to 50 ms under load.
+        # A Python stand-in on a loaded machine can pause for a good fraction of a second;
+        # staleness is not what this scenario is about, so the sensor timeout is 0.5 s.
         cfgdir = Path(tempfile.mkdtemp())
         text = (repo_root() / "config" / "daemon.yaml").read_text()
-        text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.05")
+        assert "sensor_timeout: 0.005" in text
+        text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.5")
         text = text.replace("robot_config: coman.yaml", f"robot_config: {repo_root()}/config/coman.yaml")
         text = text.replace("gains: gains.yaml", f"gains: {repo_root()}/config/gains.yaml")
         (cfgdir / "daemon.yaml").write_text(text)
