@@ -107,7 +107,8 @@ TEST(InboundRegression, JointNameLengthZeroIsRejectedNotThrown) {
   EXPECT_NO_THROW(r.feed(r.cfg.channels.robot_sensors, killer_joint_state()));
   EXPECT_EQ(r.q->rejected.load(), 1);
   EXPECT_EQ(r.q->rejected_by[static_cast<int>(Reject::kBadLength)].load(), 1);
-  EXPECT_FALSE(r.sensors.has_value());
+  SensorFrame none;
+  EXPECT_FALSE(r.sensors.pop(none));   // nothing reached the HAL
 }
 
 // ---- the fuzzer ------------------------------------------------------------------------
@@ -235,7 +236,7 @@ TEST(InboundFuzz, NonFiniteSensorFramePassesToTheHal) {
   r.feed(r.cfg.channels.robot_sensors, fuzz::encode(m));
   EXPECT_EQ(r.q->rejected.load(), 0);
   SensorFrame f;
-  ASSERT_TRUE(r.sensors.read(f));
+  ASSERT_TRUE(r.sensors.pop(f));
   EXPECT_EQ(f.seq, 9);
   EXPECT_TRUE(std::isnan(f.q[2]));
   EXPECT_FALSE(f.all_finite());
