@@ -5,6 +5,13 @@
 #include <cmath>
 #include <cstring>
 #include <lcm/lcm-cpp.hpp>
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <stdexcept>
 
 #include "coman/controller_status_t.hpp"
@@ -62,10 +69,12 @@ IoThread::IoThread(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
   // Joint limits in drive order: the LSS model's order is the drive order.
   setpoint_limits_.lower = models_->lss.rigid.lower;
   setpoint_limits_.upper = models_->lss.rigid.upper;
+  wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);   // -1: the poll timeout alone paces
 }
 
 IoThread::~IoThread() {
   if (thread_.joinable()) stop_and_flush();
+  if (wake_fd_ >= 0) ::close(wake_fd_);
 }
 
 namespace {
@@ -294,13 +303,51 @@ int IoThread::drain() {
   return n;
 }
 
+void IoThread::wake() {
+  // The loop's thread, after queueing a robot command: one 8-byte write, never blocking.
+  const std::uint64_t one = 1;
+  if (wake_fd_ >= 0) {
+    const ssize_t n = ::write(wake_fd_, &one, sizeof one);
+    (void)n;   // EAGAIN: the counter is already non-zero, the I/O thread is being woken
+  }
+}
+
+void IoThread::pin_to_cpu() {
+  const int cpu = cfg_.io_cpu;
+  const int ncpu = static_cast<int>(std::thread::hardware_concurrency());
+  if (cpu < 0 || ncpu < 2 || cpu >= ncpu) return;   // one core: nothing to keep apart
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  const int e = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+  if (e != 0) std::fprintf(stderr, "coman_daemon: I/O thread affinity to CPU %d: %s\n", cpu, std::strerror(e));
+}
+
 void IoThread::run() {
+  pin_to_cpu();
+  // Event-driven: sleep until a datagram arrives or the loop has queued a robot command
+  // (wake()), at most 1 ms (the sim HAL's records are drained at least that often).
+  pollfd fds[2] = {{lcm_->getFileno(), POLLIN, 0}, {wake_fd_, POLLIN, 0}};
+  const bool pollable = fds[0].fd >= 0;
   while (!stop_.load(std::memory_order_acquire)) {
-    lcm_->handleTimeout(1);
+    bool inbound = false;
+    if (pollable) {
+      fds[0].revents = fds[1].revents = 0;
+      const int r = ::poll(fds, wake_fd_ >= 0 ? 2 : 1, 1);
+      inbound = r > 0 && (fds[0].revents & POLLIN);
+      if (r > 0 && (fds[1].revents & POLLIN)) {
+        std::uint64_t n = 0;
+        const ssize_t k = ::read(wake_fd_, &n, sizeof n);
+        (void)k;
+      }
+    } else {
+      inbound = lcm_->handleTimeout(1) > 0;
+    }
     // Handle what is pending, but a bounded number, so that a flood of inbound messages
     // cannot keep the loop's records from being published (and the tick queue from filling).
-    for (int k = 0; k < kMaxInboundPerDrain && lcm_->handleTimeout(0) > 0; ++k) {
-    }
+    if (inbound)
+      for (int k = 0; k < kMaxInboundPerDrain && lcm_->handleTimeout(0) > 0; ++k) {
+      }
     drain();
   }
 }

@@ -42,11 +42,16 @@ class IoThread {
   // The log's counters (all zero, state Off, without a log).
   LogCounts log_counts() const { return log_ ? log_->counts() : LogCounts{}; }
 
+  // Wakes the I/O thread to publish what the loop queued (a robot command) now instead of
+  // at its next poll timeout.  Real-time safe: one non-blocking write to an eventfd.
+  void wake();
+  static void wake_cb(void* self) { static_cast<IoThread*>(self)->wake(); }
   // One received datagram (LCM's callback; public so the tests can feed bytes without a bus).
   void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
 
  private:
   void run();
+  void pin_to_cpu();   // realtime.io_cpu, where the machine has more than one core
   int drain();
   void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
                    const std::string& reason);
@@ -68,6 +73,7 @@ class IoThread {
   bool log_waits_ = false;
   std::vector<unsigned char> enc_;   // encoding buffer, reused
   std::thread thread_;
+  int wake_fd_ = -1;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> published_{0};
   SensorFrame robot_frame_;

@@ -221,10 +221,13 @@ int main(int argc, char** argv) {
   hal::SensorMailbox robot_sensors;
   hal::CommandQueue robot_commands;
   std::unique_ptr<hal::Backend> backend;
+  hal::RobotBackend* robot_backend = nullptr;   // the robot HAL: wakes the I/O thread per command
   const bool robot = cfg.hal == "robot";
   try {
     if (robot) {
-      backend = std::make_unique<hal::RobotBackend>(robot_sensors, robot_commands);
+      auto rb = std::make_unique<hal::RobotBackend>(robot_sensors, robot_commands);
+      robot_backend = rb.get();
+      backend = std::move(rb);
     } else {
       sim::PlantOptions po;
       po.io_period = 1.0 / cfg.rate_hz;
@@ -264,6 +267,7 @@ int main(int argc, char** argv) {
   if (cfg.initial_mode == "walk" && trajectory.empty())
     usage_error("--mode walk needs --trajectory FILE");
   IoThread io(cfg, models, *queues, robot ? &robot_sensors : nullptr, robot ? &robot_commands : nullptr);
+  if (robot_backend) robot_backend->set_command_callback(&IoThread::wake_cb, &io);
   try {
     io.start();
   } catch (const std::exception& e) {

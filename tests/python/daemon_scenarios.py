@@ -150,12 +150,13 @@ def robot():
         t = threading.Thread(target=robot_io, daemon=True)
         t.start()
         time.sleep(0.3)
-        # A Python stand-in cannot promise 1 kHz under load: allow 50 ms between frames.
+        # A Python stand-in cannot promise 1 kHz on a loaded machine (seen to stall for over
+        # 50 ms beside other builds): allow 250 ms between frames.
         import tempfile
         from coman import repo_root
         cfgdir = Path(tempfile.mkdtemp())
         text = (repo_root() / "config" / "daemon.yaml").read_text()
-        text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.05")
+        text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.25")
         text = text.replace("robot_config: coman.yaml", f"robot_config: {repo_root()}/config/coman.yaml")
         text = text.replace("gains: gains.yaml", f"gains: {repo_root()}/config/gains.yaml")
         (cfgdir / "daemon.yaml").write_text(text)

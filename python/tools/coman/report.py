@@ -108,7 +108,7 @@ def _completeness(runs: list) -> list:
 def write_report(folder: Path, runs: list) -> None:
     folder = Path(folder)
     if any(r.get("log") is None for r in runs):
-        raise ValueError(f"{folder / 'runs.json'}: the logs were not kept (coman experiment --logs none) "
+        raise InputError(f"{folder / 'runs.json'}: the logs were not kept (coman experiment --logs none) "
                          "and the report's figures need them; run the experiment with --logs full or "
                          "compressed")
     figs = folder / "figures"
