@@ -18,6 +18,8 @@ initial_mode: hold                # idle | hold | balance | walk
 
 lcm:
   url: "udpm://239.255.76.67:7667?ttl=0"   # TTL 0: never leaves this host (--lcm-url)
+  auth_key_file: ""               # HMAC-SHA256 key (>= 16 bytes) commands must be signed with; for a
+                                  # bridge on a network with other users ("" = none; --auth-key-file)
   status_rate_hz: 50
   channels:
     state: COMAN_STATE            # joint_state_t, every tick

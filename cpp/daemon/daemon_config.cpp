@@ -66,8 +66,12 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.tracking = boolean(c, child(c, r, "", "tracking"), "tracking");
   d.initial_mode = text(c, child(c, r, "", "initial_mode"), "initial_mode");
   const YAML::Node lcm = child(c, r, "", "lcm");
-  check_known(c, lcm, "lcm", {"url", "status_rate_hz", "channels"});
+  check_known(c, lcm, "lcm", {"url", "status_rate_hz", "channels", "auth_key_file"});
   d.lcm_url = text(c, child(c, lcm, "lcm", "url"), "lcm.url");
+  if (lcm["auth_key_file"]) {
+    const std::string k = text(c, lcm["auth_key_file"], "lcm.auth_key_file", true);
+    d.auth_key_file = k.empty() ? "" : resolve_path(path, k);
+  }
   d.status_rate_hz = number(c, child(c, lcm, "lcm", "status_rate_hz"), "lcm.status_rate_hz");
   const YAML::Node ch = child(c, lcm, "lcm", "channels");
   check_known(c, ch, "lcm.channels", {"state", "ft", "command", "status", "operator", "reference", "gains",
@@ -225,7 +229,8 @@ std::string to_yaml(const DaemonConfig& d) {
     << "controller: " << d.controller << "\n"
     << "tracking: " << (d.tracking ? "true" : "false") << "\n"
     << "initial_mode: " << d.initial_mode << "\n"
-    << "lcm:\n  url: \"" << d.lcm_url << "\"\n  status_rate_hz: " << d.status_rate_hz << "\n  channels:\n"
+    << "lcm:\n  url: \"" << d.lcm_url << "\"\n  auth_key_file: \"" << d.auth_key_file << "\"\n  status_rate_hz: "
+    << d.status_rate_hz << "\n  channels:\n"
     << "    state: " << d.channels.state << "\n    ft: " << d.channels.ft << "\n    command: "
     << d.channels.command << "\n    status: " << d.channels.status << "\n    operator: " << d.channels.op
     << "\n    reference: " << d.channels.reference << "\n    gains: " << d.channels.gains

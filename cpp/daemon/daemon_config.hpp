@@ -2,6 +2,7 @@
 // by key; command-line overrides are applied on top and validated the same way.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 namespace coman::daemon {
@@ -27,6 +28,7 @@ struct DaemonConfig {
   bool tracking = true;
   std::string initial_mode = "hold";
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string auth_key_file;       // lcm.auth_key_file: HMAC-SHA256 key for commands ("" = none)
   double status_rate_hz = 50.0;
   Channels channels;
   double voltage = 24.0, slew_v_per_tick = 1.0, soft_stop_margin = 0.05, soft_stop_gain = 100.0,
@@ -60,6 +62,7 @@ struct DaemonConfig {
   double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
   double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
   // Command line only.
+  std::int64_t run_id = 0;         // --run-id: this run's id (0: a random one at start)
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM
   std::string trajectory;          // trajectory file for walk mode
 };

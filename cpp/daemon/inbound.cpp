@@ -11,6 +11,7 @@
 #include "coman/joint_reference_t.hpp"
 #include "coman/joint_state_t.hpp"
 #include "coman/operator_command_t.hpp"
+#include "hmac_sha256.hpp"
 
 namespace coman::daemon {
 
@@ -28,6 +29,8 @@ const char* reject_name(Reject r) {
     case Reject::kBadCode: return "bad_code";
     case Reject::kBadGains: return "bad_gains";
     case Reject::kInboxFull: return "inbox_full";
+    case Reject::kWrongRun: return "wrong_run";
+    case Reject::kBadMac: return "bad_mac";
     case Reject::kCount: break;
   }
   return "unknown";
@@ -154,12 +157,38 @@ constexpr std::size_t kDoubles6 = 6 * sizeof(double);
 
 }  // namespace
 
+Verdict with_origin(const Verdict& decoded, const void* data, std::size_t size, const Origin& o) {
+  if (!(decoded.ok() || decoded.decoded) || size < 32) return decoded;
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  std::uint64_t id = 0;
+  for (int i = 24; i < 32; ++i) id = (id << 8) | p[i];   // run_id: the third int64 after the fingerprint
+  const Verdict v = check_origin(data, size, static_cast<std::int64_t>(id), o);
+  return v.ok() ? decoded : v;
+}
+
+Verdict check_origin(const void* data, std::size_t size, std::int64_t run_id, const Origin& o) {
+  if (run_id != o.run_id)
+    return refuse(Reject::kWrongRun, "run_id " + std::to_string(run_id) + " is not this daemon's run (" +
+                                         std::to_string(o.run_id) + ")", true);
+  if (o.key.empty()) return Verdict{};
+  if (size < kMacBytes) return refuse(Reject::kBadMac, "no room for a mac", true);
+  // The mac is the message's last field: HMAC over the bytes before it and 32 zero bytes.
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  static const std::uint8_t zeros[kMacBytes] = {0};
+  const Sha256Digest d = hmac_sha256(o.key.data(), o.key.size(), p, size - kMacBytes, zeros, kMacBytes);
+  if (!digest_equal(d.data(), p + size - kMacBytes, kMacBytes))
+    return refuse(Reject::kBadMac, "mac does not verify with lcm.auth_key_file", true);
+  Verdict ok;
+  ok.decoded = true;
+  return ok;
+}
+
 Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits& limits, InboundMsg& out) {
   Verdict v;
   Layout w(data, size, "operator_command_t");
-  // utime, seq, command, mode, controller, tracking, setpoint[6], then the trajectory string.
-  if (!w.fingerprint(operator_command_t::getHash(), v) || !w.fixed(8 + 8 + 4 + kDoubles6, "the fixed fields", v) ||
-      !w.string("trajectory", -1, v) || !w.end(v))
+  // utime, seq, run_id, command, mode, controller, tracking, setpoint[6], trajectory, mac.
+  if (!w.fingerprint(operator_command_t::getHash(), v) || !w.fixed(8 + 8 + 8 + 4 + kDoubles6, "the fixed fields", v) ||
+      !w.string("trajectory", -1, v) || !w.fixed(kMacBytes, "mac", v) || !w.end(v))
     return v;
   operator_command_t m;
   if (!generated_decode(data, size, m, v)) return v;
@@ -183,6 +212,7 @@ Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits
   out.kind = InboundMsg::kOperator;
   out.utime = m.utime;
   out.seq = m.seq;
+  out.run_id = m.run_id;
   out.command = m.command;
   out.mode = m.mode;
   out.controller = m.controller;
@@ -194,8 +224,9 @@ Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits
 Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out) {
   Verdict v;
   Layout w(data, size, "joint_reference_t");
-  // utime, seq, q, qd, qdd, q3, q4, phase.
-  if (!w.fingerprint(joint_reference_t::getHash(), v) || !w.fixed(8 + 8 + 5 * kDoubles6 + 1, "the fixed fields", v) || !w.end(v))
+  // utime, seq, run_id, q, qd, qdd, q3, q4, phase, mac.
+  if (!w.fingerprint(joint_reference_t::getHash(), v) ||
+      !w.fixed(8 + 8 + 8 + 5 * kDoubles6 + 1 + kMacBytes, "the fixed fields", v) || !w.end(v))
     return v;
   joint_reference_t m;
   if (!generated_decode(data, size, m, v)) return v;
@@ -207,6 +238,7 @@ Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out) {
   out.kind = InboundMsg::kReference;
   out.utime = m.utime;
   out.seq = m.seq;
+  out.run_id = m.run_id;
   out.reference.q = vec6(m.q);
   out.reference.qd = vec6(m.qd);
   out.reference.qdd = vec6(m.qdd);
@@ -219,8 +251,9 @@ Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out) {
 Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out) {
   Verdict v;
   Layout w(data, size, "gains_update_t");
-  // utime, seq, phase, controller, K_m1, K_m2, K_j1, K_j2.
-  if (!w.fingerprint(gains_update_t::getHash(), v) || !w.fixed(8 + 8 + 2 + 4 * kDoubles6, "the fixed fields", v) || !w.end(v))
+  // utime, seq, run_id, phase, controller, K_m1, K_m2, K_j1, K_j2, mac.
+  if (!w.fingerprint(gains_update_t::getHash(), v) ||
+      !w.fixed(8 + 8 + 8 + 2 + 4 * kDoubles6 + kMacBytes, "the fixed fields", v) || !w.end(v))
     return v;
   gains_update_t m;
   if (!generated_decode(data, size, m, v)) return v;
@@ -228,6 +261,7 @@ Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out) {
   out.kind = InboundMsg::kGains;
   out.utime = m.utime;
   out.seq = m.seq;
+  out.run_id = m.run_id;
   // The texts are the gains_ack_t reasons (what a gains file would be refused for).
   if (m.phase < 0 || m.phase > 2) return refuse(Reject::kBadCode, "phase must be 0 (DS), 1 (LSS) or 2 (RSS)", true);
   if (m.controller < 0 || m.controller > 2) return refuse(Reject::kBadCode, "controller must be 0 (A), 1 (B) or 2 (C)", true);

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "coman/core/sensor_frame.hpp"
 #include "inbound_reject.hpp"
@@ -45,6 +46,21 @@ Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out);
 // gains_update_t -> InboundMsg kGains.  When rejected with `decoded` set, out.utime and
 // out.seq hold the request's, so the refusal can be acknowledged with `why`.
 Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out);
+// Where a command may come from (docs/daemon.md "Commands only from where they belong"):
+// this run's id, and with a key every command's HMAC-SHA256 must verify.
+struct Origin {
+  std::int64_t run_id = 0;
+  std::vector<std::uint8_t> key;   // lcm.auth_key_file's bytes; empty: no authentication
+};
+inline constexpr std::size_t kMacBytes = 32;
+// After a command decoded: its run id (the decoded field) and, with a key, its mac (the
+// message's last 32 bytes, computed over the message with them zeroed).
+Verdict check_origin(const void* data, std::size_t size, std::int64_t run_id, const Origin& o);
+// A command's verdict after its origin: when the bytes decoded (accepted, or refused for
+// their content), a wrong run id or a bad mac is the reason instead (such a message is not
+// this daemon's to judge or answer).  What the I/O thread applies to operator, reference and
+// gains messages.
+Verdict with_origin(const Verdict& decoded, const void* data, std::size_t size, const Origin& o);
 // joint_state_t (robot HAL) -> frame.utime, seq, q, qdot, theta, theta_dot, tau; the
 // other fields of `frame` are left alone, and all of it when rejected.
 Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& frame);

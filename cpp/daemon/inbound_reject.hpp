@@ -20,6 +20,8 @@ enum class Reject : std::uint8_t {
   kBadCode,        // unknown command / mode / controller / phase code, a boolean not 0 or 1
   kBadGains,       // gains that fail the validation of a gains file
   kInboxFull,      // valid, but the loop's bounded inbox was full
+  kWrongRun,       // a command carrying another run's id (another experiment, a replayed log)
+  kBadMac,         // with lcm.auth_key_file set: a command whose HMAC does not verify
   kCount
 };
 inline constexpr int kRejectReasons = static_cast<int>(Reject::kCount);

@@ -78,10 +78,10 @@ IoThread::~IoThread() {
 }
 
 namespace {
-// The ring between the I/O thread and the log writer.  A paced run at 1 kHz logs about
-// 1 MB/s (four messages a tick; `coman_daemon --realtime on --duration 10 --log F` prints the
-// bytes), so 16 MiB rides out a disk that stalls for several seconds before any event is
-// dropped (and counted).
+// The ring between the I/O thread and the log writer.  A run in hold logs 866 bytes a tick
+// (`coman_daemon --lcm-url memq:// --duration 10 --mode hold --log F` prints the bytes), so
+// at 1 kHz 16 MiB rides out a disk stalled for about 19 s before an event is dropped (and
+// counted); it is allocated once, at start.
 constexpr std::size_t kLogRingBytes = 16u << 20;
 
 std::int64_t wall_utime() {   // the clock LCM stamps received messages with
@@ -139,14 +139,19 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
   const std::size_t size = rb->data_size;
   InboundMsg in;
   if (ch == c.op || ch == c.reference) {
-    const Verdict v = ch == c.op ? decode_operator(data, size, setpoint_limits_, in) : decode_reference(data, size, in);
+    // Commands only from this run (and, with a key, only signed: with_origin).
+    const Verdict v = with_origin(ch == c.op ? decode_operator(data, size, setpoint_limits_, in)
+                                             : decode_reference(data, size, in), data, size, origin_);
     if (!v.ok()) return reject(v.reason);
     if (!q_.inbox.push(in)) reject(Reject::kInboxFull);
   } else if (ch == c.gains) {
-    const Verdict v = decode_gains(data, size, in);
+    const Verdict v = with_origin(decode_gains(data, size, in), data, size, origin_);
     if (!v.ok()) {
       reject(v.reason);
-      if (v.decoded) publish_ack(in.utime, in.seq, false, v.why);   // a refused request is answered
+      // A refused request is answered, unless it was not this run's (its sender may be
+      // talking to another daemon on the same bus).
+      if (v.decoded && v.reason != Reject::kWrongRun && v.reason != Reject::kBadMac)
+        publish_ack(in.utime, in.seq, false, v.why);
       return;
     }
     if (!q_.inbox.push(in)) publish_ack(in.utime, in.seq, false, "daemon inbox full, try again");
@@ -243,6 +248,7 @@ int IoThread::drain() {
     controller_status_t m;
     m.utime = s.utime;
     m.seq = s.seq;
+    m.run_id = origin_.run_id;
     m.phase = s.phase;
     m.controller = s.controller;
     m.mode = s.mode;

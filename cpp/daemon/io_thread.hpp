@@ -45,6 +45,9 @@ class IoThread {
   // Wakes the I/O thread to publish what the loop queued (a robot command) now instead of
   // at its next poll timeout.  Real-time safe: one non-blocking write to an eventfd.
   void wake();
+  // The run id commands must carry and the optional HMAC key (before start()).
+  void set_origin(Origin o) { origin_ = std::move(o); }
+  const Origin& origin() const { return origin_; }
   static void wake_cb(void* self) { static_cast<IoThread*>(self)->wake(); }
   // One received datagram (LCM's callback; public so the tests can feed bytes without a bus).
   void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -74,6 +77,7 @@ class IoThread {
   std::vector<unsigned char> enc_;   // encoding buffer, reused
   std::thread thread_;
   int wake_fd_ = -1;
+  Origin origin_;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> published_{0};
   SensorFrame robot_frame_;

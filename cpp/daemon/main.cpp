@@ -13,6 +13,10 @@
 // or for any other failure.
 #include <atomic>
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -66,6 +70,8 @@ const char* kHelp =
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
+    "  --run-id N           this run's id, which commands must carry (default: random, printed)\n"
+    "  --auth-key-file F    HMAC-SHA256 key: commands must be signed with it (lcm.auth_key_file)\n"
     "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
     "  --print-config       print the effective configuration and exit\n";
 
@@ -183,6 +189,13 @@ int main(int argc, char** argv) {
       cfg.log_max_bytes = number(val());
     } else if (a == "--lcm-url") {
       cfg.lcm_url = val();
+    } else if (a == "--run-id") {
+      const double id = number(val());
+      if (!(id >= 1 && id <= 9.007199254740992e15 && id == std::floor(id)))
+        usage_error("--run-id: expected a whole number from 1 to 2^53");
+      cfg.run_id = static_cast<std::int64_t>(id);
+    } else if (a == "--auth-key-file") {
+      cfg.auth_key_file = val();
     } else if (a == "--require-rt") {
       cfg.require_rt = true;
     } else if (a == "--print-config") {
@@ -268,6 +281,25 @@ int main(int argc, char** argv) {
     usage_error("--mode walk needs --trajectory FILE");
   IoThread io(cfg, models, *queues, robot ? &robot_sensors : nullptr, robot ? &robot_commands : nullptr);
   if (robot_backend) robot_backend->set_command_callback(&IoThread::wake_cb, &io);
+  // Commands only from where they belong: this run's id, and the key's HMAC when configured.
+  Origin origin;
+  origin.run_id = cfg.run_id;
+  if (origin.run_id == 0) {
+    std::random_device rd;   // 53 bits: exact in a double (Python's JSON, the monitor)
+    while (origin.run_id == 0)
+      origin.run_id = static_cast<std::int64_t>(((static_cast<std::uint64_t>(rd()) << 32) | rd()) & ((1ULL << 53) - 1));
+  }
+  if (!cfg.auth_key_file.empty()) {
+    std::ifstream kf(cfg.auth_key_file, std::ios::binary);
+    if (!kf) usage_error("lcm.auth_key_file: cannot read '" + cfg.auth_key_file + "'");
+    origin.key.assign(std::istreambuf_iterator<char>(kf), std::istreambuf_iterator<char>());
+    if (origin.key.size() < 16)
+      usage_error("lcm.auth_key_file: '" + cfg.auth_key_file + "' holds " + std::to_string(origin.key.size()) +
+                  " bytes, expected a key of at least 16");
+  }
+  io.set_origin(origin);
+  std::fprintf(stderr, "coman_daemon: run id %lld%s (operator, gains and reference messages must carry it)\n",
+               static_cast<long long>(origin.run_id), origin.key.empty() ? "" : ", commands HMAC-SHA256 signed");
   try {
     io.start();
   } catch (const std::exception& e) {

@@ -41,6 +41,7 @@ enum Fault : std::int32_t {
 struct InboundMsg {
   enum Kind : std::int8_t { kOperator = 0, kReference = 1, kGains = 2 } kind = kOperator;
   std::int64_t utime = 0, seq = 0;
+  std::int64_t run_id = 0;   // the run the sender addressed
   // operator command
   std::int8_t command = 0, mode = 0, controller = 0;
   bool tracking = true;

@@ -74,6 +74,8 @@ enum class Kind {
   Count,   // int8_t count of the variable arrays that follow (joint_state_t.num_joints)
   StrArr,  // string[count]
   F64Arr,  // double[count]
+  RunId,   // int64_t run_id of a command (judged by its origin, not its content)
+  Mac,     // byte[32] of a command (all zero without a key)
 };
 struct FieldSpec {
   const char* name;
@@ -81,15 +83,18 @@ struct FieldSpec {
 };
 
 inline const std::vector<FieldSpec>& schema(MsgType t) {
-  static const std::vector<FieldSpec> op = {{"utime", Kind::I64},      {"seq", Kind::I64},       {"command", Kind::I8},
-                                            {"mode", Kind::I8},        {"controller", Kind::I8}, {"tracking", Kind::Bool},
-                                            {"setpoint", Kind::F64x6}, {"trajectory", Kind::Str}};
-  static const std::vector<FieldSpec> ref = {{"utime", Kind::I64}, {"seq", Kind::I64}, {"q", Kind::F64x6},
-                                             {"qd", Kind::F64x6},  {"qdd", Kind::F64x6}, {"q3", Kind::F64x6},
-                                             {"q4", Kind::F64x6},  {"phase", Kind::I8}};
-  static const std::vector<FieldSpec> gains = {{"utime", Kind::I64}, {"seq", Kind::I64},        {"phase", Kind::I8},
-                                               {"controller", Kind::I8}, {"K_m1", Kind::F64x6}, {"K_m2", Kind::F64x6},
-                                               {"K_j1", Kind::F64x6},    {"K_j2", Kind::F64x6}};
+  static const std::vector<FieldSpec> op = {{"utime", Kind::I64},      {"seq", Kind::I64},       {"run_id", Kind::RunId},
+                                            {"command", Kind::I8},     {"mode", Kind::I8},       {"controller", Kind::I8},
+                                            {"tracking", Kind::Bool},  {"setpoint", Kind::F64x6}, {"trajectory", Kind::Str},
+                                            {"mac", Kind::Mac}};
+  static const std::vector<FieldSpec> ref = {{"utime", Kind::I64}, {"seq", Kind::I64},  {"run_id", Kind::RunId},
+                                             {"q", Kind::F64x6},   {"qd", Kind::F64x6}, {"qdd", Kind::F64x6},
+                                             {"q3", Kind::F64x6},  {"q4", Kind::F64x6}, {"phase", Kind::I8},
+                                             {"mac", Kind::Mac}};
+  static const std::vector<FieldSpec> gains = {{"utime", Kind::I64},     {"seq", Kind::I64},      {"run_id", Kind::RunId},
+                                               {"phase", Kind::I8},      {"controller", Kind::I8}, {"K_m1", Kind::F64x6},
+                                               {"K_m2", Kind::F64x6},    {"K_j1", Kind::F64x6},    {"K_j2", Kind::F64x6},
+                                               {"mac", Kind::Mac}};
   static const std::vector<FieldSpec> js = {{"utime", Kind::I64},     {"seq", Kind::I64},      {"num_joints", Kind::Count},
                                             {"joint_name", Kind::StrArr}, {"q", Kind::F64Arr}, {"qdot", Kind::F64Arr},
                                             {"theta", Kind::F64Arr},  {"theta_dot", Kind::F64Arr}, {"tau", Kind::F64Arr}};
@@ -118,6 +123,7 @@ struct Parsed {
   std::vector<double> dbls;         // every double, in field order
   std::vector<std::string> strs;    // every string, in field order
   std::vector<Slot> slots;          // layout of every scalar read so far
+  std::int64_t run_id = 0;          // a command's run_id (the fuzz rig's daemon runs as run 0)
 };
 
 inline std::uint64_t be(const Bytes& b, std::size_t at, int n) {
@@ -188,6 +194,15 @@ inline Parsed parse(MsgType t, const Bytes& b) {
         break;
       case Kind::F64x6:
         if (!read_doubles(f.name, 6)) return p;
+        break;
+      case Kind::RunId:
+        if (!need(8)) return bad(std::string(f.name) + " truncated");
+        p.run_id = static_cast<std::int64_t>(be(b, pos, 8));
+        pos += 8;
+        break;
+      case Kind::Mac:
+        if (!need(32)) return bad(std::string(f.name) + " truncated");
+        pos += 32;
         break;
       case Kind::F64Arr:
         if (!read_doubles(f.name, count)) return p;
@@ -586,21 +601,24 @@ inline Outcome judge(MsgType t, const Bytes& b, const SetpointLimits& lim) {
   Outcome o;
   const Parsed p = parse(t, b);
   o.structural = p.structural;
-  o.valid = p.structural && content_valid(t, p, lim);
+  const bool command = t == MsgType::Operator || t == MsgType::Reference || t == MsgType::Gains;
+  // A command for another run is refused whatever it holds (the rig's daemon is run 0).
+  o.valid = p.structural && (!command || p.run_id == 0) && content_valid(t, p, lim);
+  const daemon::Origin origin;   // run 0, no key: what the fuzz rig's IoThread has
   daemon::InboundMsg in;
   SensorFrame f;
   std::int64_t ft_seq = 0;
   const void* data = b.empty() ? nullptr : b.data();
   switch (t) {
     case MsgType::Operator:
-      o.verdict = daemon::decode_operator(data, b.size(), lim, in);
+      o.verdict = daemon::with_origin(daemon::decode_operator(data, b.size(), lim, in), data, b.size(), origin);
       if (o.verdict.ok())
         o.same_values = in.kind == daemon::InboundMsg::kOperator && in.utime == p.ints[0] && in.seq == p.ints[1] &&
                         in.command == p.ints[2] && in.mode == p.ints[3] && in.controller == p.ints[4] &&
                         in.tracking == (p.ints[5] == 1) && same6(in.setpoint, p.dbls, 0);
       break;
     case MsgType::Reference:
-      o.verdict = daemon::decode_reference(data, b.size(), in);
+      o.verdict = daemon::with_origin(daemon::decode_reference(data, b.size(), in), data, b.size(), origin);
       if (o.verdict.ok())
         o.same_values = in.kind == daemon::InboundMsg::kReference && in.utime == p.ints[0] && in.seq == p.ints[1] &&
                         same6(in.reference.q, p.dbls, 0) && same6(in.reference.qd, p.dbls, 6) &&
@@ -608,7 +626,7 @@ inline Outcome judge(MsgType t, const Bytes& b, const SetpointLimits& lim) {
                         same6(in.reference.q4, p.dbls, 24) && in.phase == p.ints[2];
       break;
     case MsgType::Gains:
-      o.verdict = daemon::decode_gains(data, b.size(), in);
+      o.verdict = daemon::with_origin(daemon::decode_gains(data, b.size(), in), data, b.size(), origin);
       if (o.verdict.ok())
         o.same_values = in.kind == daemon::InboundMsg::kGains && in.utime == p.ints[0] && in.seq == p.ints[1] &&
                         in.gains_phase == p.ints[2] && in.gains_controller == p.ints[3] && same6(in.gains.K_m1, p.dbls, 0) &&

@@ -42,12 +42,16 @@ void put_i32(Bytes& b, std::size_t at, std::int32_t v) {
 
 // The reported 80-byte operator command: the trajectory string's length field (at byte
 // 76, after the fingerprint and the fixed fields) set to `len` and its NUL byte gone.
+// The reported 80-byte killer, on today's layout: an operator_command_t whose trajectory
+// length field is `len` and whose one string byte (the NUL) is missing.
 Bytes killer_operator(std::int32_t len) {
   operator_command_t m{};
   m.command = operator_command_t::CMD_HEARTBEAT;
-  Bytes b = encode(m);           // 81 bytes: ... int32 1, '\0'
-  b.pop_back();
-  put_i32(b, 76, len);
+  Bytes b = encode(m);           // 121 bytes: fingerprint, utime, seq, run_id, 4 codes,
+                                 // setpoint, int32 1, '\0', mac[32]
+  const std::size_t at = 8 + 8 + 8 + 8 + 4 + 48;
+  b.erase(b.begin() + static_cast<std::ptrdiff_t>(at + 4));
+  put_i32(b, at, len);
   return b;
 }
 
@@ -85,7 +89,7 @@ struct IoRig {
 TEST(InboundRegression, OperatorTrajectoryLengthZeroIsRejectedNotThrown) {
   IoRig r;
   const Bytes b = killer_operator(0);
-  ASSERT_EQ(b.size(), 80u);
+  ASSERT_EQ(b.size(), 120u);
   EXPECT_NO_THROW(r.feed(r.cfg.channels.op, b));
   EXPECT_EQ(r.q->rejected.load(), 1);
   EXPECT_EQ(r.q->rejected_by[static_cast<int>(Reject::kBadLength)].load(), 1);

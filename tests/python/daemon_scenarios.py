@@ -20,6 +20,7 @@ from coman.msgs import (controller_status_t, force_torque_t, gains_ack_t, gains_
                         joint_reference_t, joint_state_t, operator_command_t, voltage_command_t)
 
 URL = "udpm://239.255.76.67:7667?ttl=0"
+RUN_ID = 4242          # the run id the scenarios give their daemon (--run-id)
 
 
 def netns_setup():
@@ -84,7 +85,7 @@ def fuzz():
             max(abs(v) for v in voltage_command_t.decode(d).volts)))
         bus.lc.subscribe("COMAN_STATUS", lambda ch, d: statuses.append(controller_status_t.decode(d)))
         bus.lc.subscribe("COMAN_GAINS_ACK", lambda ch, d: acks.append(gains_ack_t.decode(d)))
-        d = start_daemon("--realtime", "on", "--duration", "6", "--mode", "hold")
+        d = start_daemon("--realtime", "on", "--duration", "6", "--mode", "hold", "--run-id", str(RUN_ID))
         time.sleep(1.0)
         rng = random.Random(7)
         sent = 0
@@ -94,21 +95,29 @@ def fuzz():
                 sent += 1
                 time.sleep(0.002)
         good = operator_command_t()
+        good.run_id = RUN_ID
         good.command = operator_command_t.CMD_SET_SETPOINT
         good.setpoint = [float("nan")] * 6             # non-finite field
         bus.lc.publish("COMAN_COMMAND", good.encode()); sent += 1
         good.setpoint = [0.0, 0.0, 0.0, 0.0, 0.0, 9.0]   # outside the joint limits
         bus.lc.publish("COMAN_COMMAND", good.encode()); sent += 1
         bad_mode = operator_command_t()
+        bad_mode.run_id = RUN_ID
         bad_mode.command = operator_command_t.CMD_SET_MODE
         bad_mode.mode = 42                             # unknown code
         bus.lc.publish("COMAN_COMMAND", bad_mode.encode()); sent += 1
         ref = joint_reference_t()
+        ref.run_id = RUN_ID
         ref.q = [float("inf")] * 6
         bus.lc.publish("COMAN_REFERENCE", ref.encode()); sent += 1
         bus.lc.publish("COMAN_COMMAND", force_torque_t().encode()); sent += 1   # wrong fingerprint
         bus.lc.publish("COMAN_COMMAND", operator_command_t().encode()[:-3]); sent += 1  # truncated
+        other_run = operator_command_t()               # a valid command for another run
+        other_run.run_id = RUN_ID + 1
+        other_run.command = operator_command_t.CMD_ESTOP
+        bus.lc.publish("COMAN_COMMAND", other_run.encode()); sent += 1
         g = gains_update_t()
+        g.run_id = RUN_ID
         g.seq = 5
         g.K_m1 = [-1.0] * 6
         g.K_m2 = [1.0] * 6
@@ -200,6 +209,40 @@ def gains():
         out, err = d.communicate(timeout=60)
     return {"rc": d.returncode, "push_rc": push.returncode, "push_out": push.stdout[-800:],
             "push_err": push.stderr[-800:], "acks": sum(1 for a in acks if a.accepted)}
+
+
+def origin():
+    """A daemon with an HMAC key: unsigned or mis-signed commands and another run's are
+    refused and counted; a signed command of this run is taken."""
+    import tempfile
+    from coman import lcm_io
+    key = b"0123456789abcdef-shared-key-for-the-test"
+    kf = Path(tempfile.mkdtemp()) / "key"
+    kf.write_bytes(key)
+    statuses = []
+    with Bus() as bus:
+        bus.lc.subscribe("COMAN_STATUS", lambda ch, d: statuses.append(controller_status_t.decode(d)))
+        d = start_daemon("--realtime", "on", "--duration", "4", "--mode", "hold", "--run-id", str(RUN_ID),
+                         "--auth-key-file", str(kf))
+        time.sleep(1.0)
+        m = operator_command_t()
+        m.run_id = RUN_ID
+        m.command = operator_command_t.CMD_SET_MODE
+        m.mode = operator_command_t.MODE_IDLE
+        bus.lc.publish("COMAN_COMMAND", m.encode())                        # unsigned
+        bus.lc.publish("COMAN_COMMAND", lcm_io.signed(m.encode(), b"x" * 32))   # wrong key
+        m.run_id = RUN_ID + 1
+        bus.lc.publish("COMAN_COMMAND", lcm_io.signed(m.encode(), key))    # another run's
+        time.sleep(0.5)
+        mode_after_bad = statuses[-1].mode if statuses else -1
+        m.run_id = RUN_ID
+        bus.lc.publish("COMAN_COMMAND", lcm_io.signed(m.encode(), key))    # this run's, signed
+        time.sleep(0.5)
+        out, err = d.communicate(timeout=60)
+    last = statuses[-1] if statuses else None
+    return {"rc": d.returncode, "mode_after_bad": mode_after_bad, "mode": last.mode if last else -1,
+            "rejected": last.rejected_messages if last else -1, "run_id": last.run_id if last else -1,
+            "stderr": err[-800:]}
 
 
 if __name__ == "__main__":

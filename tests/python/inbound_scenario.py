@@ -25,9 +25,12 @@ NAMES = ["LA", "LK", "LH", "RH", "RK", "RA"]
 
 
 def killer_operator(length):
-    """operator_command_t with the trajectory length field (byte 76) = length, no string bytes."""
-    b = operator_command_t().encode()          # 81 bytes: ..., int32 1, b"\0"
-    return b[:76] + struct.pack(">i", length)  # 80 bytes
+    """The reported 80-byte killer on today's layout: operator_command_t with the trajectory
+    length field (byte 84) = length and no string bytes, then the 32-byte mac."""
+    b = operator_command_t().encode()          # 121 bytes: ..., int32 1, b"\0", mac[32]
+    at = 8 + 8 + 8 + 8 + 4 + 48                 # fingerprint, utime, seq, run_id, codes, setpoint
+    assert b[at:at + 5] == struct.pack(">i", 1) + b"\0"
+    return b[:at] + struct.pack(">i", length) + b[at + 5:]   # 120 bytes
 
 
 def killer_joint_state(seq):
@@ -85,7 +88,7 @@ def main():
         sent = 0
         for length in (0, -1, 0):
             msg = killer_operator(length)
-            assert len(msg) == 80
+            assert len(msg) == 120
             bus.lc.publish("COMAN_COMMAND", msg)
             sent += 1
             time.sleep(0.01)

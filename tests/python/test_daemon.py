@@ -38,8 +38,22 @@ def test_fuzzed_and_malformed_messages_are_rejected_and_counted():
     assert r["rc"] == 0, r["stderr"]
     assert r["volts_max"] <= 24.0
     assert r["rejected"] >= r["sent_bad"] - 1   # every bad one counted (random bytes may decode)
+    assert "wrong_run=1" in r["stderr"]          # the valid e-stop for another run was refused
     assert r["mode"] == 1                        # still holding
     assert (5, False, "K_m1 must be > 0 (positive definite)") in [tuple(a) for a in r["acks"]]
+
+
+def test_commands_only_from_this_run_and_signed_with_the_key():
+    """Issue 10: a second experiment or a replayed log on the same multicast group could
+    drive the robot.  Commands now carry the run id the daemon prints and publishes, and
+    with lcm.auth_key_file their HMAC-SHA256 must verify."""
+    r = scenario("origin")
+    assert r["rc"] == 0, r["stderr"]
+    assert r["run_id"] == 4242 and "run id 4242" in r["stderr"]
+    assert r["mode_after_bad"] == 1              # still hold: unsigned, mis-signed, other run
+    assert r["rejected"] == 3
+    assert "wrong_run=1" in r["stderr"] and "bad_mac=2" in r["stderr"]
+    assert r["mode"] == 0                        # the signed command of this run was taken
 
 
 def test_robot_hal_against_a_stand_in_robot():

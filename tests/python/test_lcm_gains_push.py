@@ -110,9 +110,14 @@ def test_timeout_without_daemon(lc, gains):
 
 
 def test_cli_exit_status(tmp_path, repo, capsys):
-    # memq:// in a fresh LCM: nobody answers -> 2.
+    # memq:// in a fresh LCM: no daemon's status to learn its run id from -> 2 ...
     rc = cli.main(["gains", "push", str(repo / "config" / "gains.yaml"), "--lcm-url", "memq://",
                    "--timeout", "0.1"])
+    assert rc == 2
+    assert "run id" in capsys.readouterr().err
+    # ... and with the run id given, nobody answers -> 2.
+    rc = cli.main(["gains", "push", str(repo / "config" / "gains.yaml"), "--lcm-url", "memq://",
+                   "--timeout", "0.1", "--run-id", "7"])
     assert rc == 2
     assert "no acknowledgement" in capsys.readouterr().out
     # An invalid gains file is refused before anything is sent.

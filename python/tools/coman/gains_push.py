@@ -2,15 +2,18 @@
 the same C++ loader the daemon uses), then for every phase (DS, LSS, RSS) and controller
 (A, B, C) publishes a gains_update_t on the gains channel (lcm.channels.gains of
 config/daemon.yaml) and waits for the daemon's gains_ack_t with the matching request_seq.
-It prints accepted, or rejected with the daemon's reason, per update.  Exit status: 0 all
-accepted, 1 any rejected, 2 no acknowledgement within --timeout (no daemon?) or a bad file."""
+It prints accepted, or rejected with the daemon's reason, per update.  Every update carries
+the daemon's run id (read from its status message unless --run-id gives it) and, with
+--key-file, its HMAC-SHA256 (the daemon's lcm.auth_key_file).  Exit status: 0 all accepted,
+1 any rejected, 2 no acknowledgement within --timeout (no daemon?) or a bad file."""
 from __future__ import annotations
 
 import sys
 import time
 
 from . import _core, lcm_io
-from .cli_types import existing_file, positive_float
+from .cli_types import existing_file, positive_float, positive_int
+from .errors import InputError
 
 HELP = "send a gains file to the running daemon (gains push FILE)"
 
@@ -34,6 +37,10 @@ def add_arguments(p):
                       help="only this phase (repeatable; default all)")
     push.add_argument("--controller", action="append", choices=CONTROLLERS,
                       help="only this controller (repeatable; default all)")
+    push.add_argument("--run-id", type=positive_int,
+                      help="the daemon's run id (default: read from its status message)")
+    push.add_argument("--key-file", type=existing_file,
+                      help="HMAC-SHA256 key to sign the updates with (the daemon's lcm.auth_key_file)")
 
 
 def phase_code(name: str) -> int:
@@ -44,12 +51,12 @@ def controller_code(name: str) -> int:
     return int(getattr(lcm_io.message_types()["controller_status_t"], f"CONTROLLER_{name}"))
 
 
-def make_update(phase: str, controller: str, gains: dict, seq: int, utime=None):
+def make_update(phase: str, controller: str, gains: dict, seq: int, utime=None, run_id: int = 0):
     """The gains_update_t for one phase and controller of a loaded gains dict."""
     g = gains[phase][controller]
     return lcm_io.from_numpy(
         lcm_io.message_types()["gains_update_t"],
-        utime=lcm_io.now_utime() if utime is None else utime, seq=seq,
+        utime=lcm_io.now_utime() if utime is None else utime, seq=seq, run_id=run_id,
         phase=phase_code(phase), controller=controller_code(controller),
         **{k: g[k] for k in GAIN_NAMES})
 
@@ -61,7 +68,8 @@ def fresh_seq() -> int:
 
 
 def push(lc, gains: dict, *, channel: str, ack_channel: str, timeout: float = 2.0,
-         phases=PHASES, controllers=CONTROLLERS, seq0: int | None = None, out=None) -> int:
+         phases=PHASES, controllers=CONTROLLERS, seq0: int | None = None, out=None,
+         run_id: int = 0, key: bytes | None = None) -> int:
     """Publish each update on ``lc`` (an ``lcm.LCM``) and wait for its acknowledgement,
     handling ``lc`` meanwhile (so a stand-in daemon on a memq:// LCM answers in-process).
     Prints one line per update to ``out``; returns the exit status (0, 1, 2)."""
@@ -83,8 +91,8 @@ def push(lc, gains: dict, *, channel: str, ack_channel: str, timeout: float = 2.
     try:
         for ph in phases:
             for ctrl in controllers:
-                msg = make_update(ph, ctrl, gains, seq)
-                lc.publish(channel, msg.encode())
+                msg = make_update(ph, ctrl, gains, seq, run_id=run_id)
+                lc.publish(channel, lcm_io.signed(msg.encode(), key))
                 sent += 1
                 deadline = time.monotonic() + timeout
                 while seq not in acks:
@@ -122,7 +130,17 @@ def run(args) -> int:
         raise ValueError(f"unknown gains action {args.gains_action!r}")   # argparse allows push only
     gains = _core.load_gains(str(args.file))   # validates; ConfigError -> exit 2 in cli
     cfg = lcm_io.load_config(args.config)
+    key = lcm_io.read_key(args.key_file) if args.key_file else None
     lc = lcm_io.open_lcm(args.lcm_url or cfg.url)
+    run_id = args.run_id
+    if run_id is None:
+        run_id = lcm_io.discover_run_id(lc, cfg.channel("status"), args.timeout)
+        if run_id is None:
+            print(f"coman gains push: no controller_status_t on {cfg.channel('status')} within "
+                  f"{args.timeout:g} s to learn the daemon's run id (is coman_daemon running? "
+                  "or give --run-id)", file=sys.stderr)
+            return 2
     return push(lc, gains, channel=cfg.channel("gains"), ack_channel=cfg.channel("gains_ack"),
                 timeout=args.timeout, phases=tuple(dict.fromkeys(args.phase or PHASES)),
-                controllers=tuple(dict.fromkeys(args.controller or CONTROLLERS)))
+                controllers=tuple(dict.fromkeys(args.controller or CONTROLLERS)),
+                run_id=run_id, key=key)

@@ -374,3 +374,47 @@ def joint_state_arrays(msg) -> dict:
     """q, qdot, theta, theta_dot, tau as float64 arrays, and joint_name."""
     d = to_numpy(msg)
     return {k: d[k] for k in ("joint_name", "q", "qdot", "theta", "theta_dot", "tau")}
+
+
+# --- Commands only from where they belong (docs/daemon.md) ------------------------------
+
+def read_key(path) -> bytes:
+    """An HMAC key file's bytes (the daemon's lcm.auth_key_file); InputError when too short."""
+    from .errors import InputError
+    key = Path(path).read_bytes()
+    if len(key) < 16:
+        raise InputError(f"{path}: {len(key)} bytes, expected a key of at least 16")
+    return key
+
+
+def signed(data: bytes, key: bytes | None) -> bytes:
+    """An encoded command with its trailing 32-byte mac set: HMAC-SHA256 over the message
+    with the mac zeroed (unchanged without a key: the mac stays zero)."""
+    if not key:
+        return data
+    import hashlib
+    import hmac
+    body = bytes(data[:-32]) + bytes(32)
+    return bytes(data[:-32]) + hmac.new(key, body, hashlib.sha256).digest()
+
+
+def discover_run_id(lc, status_channel: str, timeout: float):
+    """The run id of the daemon publishing controller_status_t on ``status_channel`` (None when
+    no status arrives within ``timeout`` seconds)."""
+    import time
+    st = message_types()["controller_status_t"]
+    found = []
+
+    def on_status(_ch, data):
+        d = safe_decode(st, data)
+        if d.ok and d.msg.run_id:
+            found.append(d.msg.run_id)
+
+    sub = lc.subscribe(status_channel, on_status)
+    deadline = time.monotonic() + timeout
+    try:
+        while not found and time.monotonic() < deadline:
+            lc.handle_timeout(max(1, int(min(100, 1000 * (deadline - time.monotonic())))))
+    finally:
+        lc.unsubscribe(sub)
+    return found[0] if found else None
