@@ -1,6 +1,7 @@
 // Fast reading of coman_daemon's LCM event logs into numpy arrays (coman analyze): the
 // event-log framing parsed here, the messages decoded with the generated C++ types.
-// Errors (not an LCM log, truncated, undecodable) raise ValueError naming file and event.
+// Errors (not an LCM log, corrupt, undecodable) raise ValueError naming file and event; a
+// log that ends in an incomplete event (its writer killed) is read up to it.
 // A log in memory (a compressed one, decompressed by coman.logs) is read the same way.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -90,17 +91,24 @@ py::dict parse_log(const Bytes& buf, const std::string& path) {
   coman::voltage_command_t v;
   coman::walk_state_t w;
   std::vector<std::vector<unsigned char>> status_raw;
+  // A log whose writer was killed (SIGKILL, power loss) ends in a partly written event: the
+  // events before it are read and the tail reported (truncated_tail), not refused.
+  std::int64_t tail_bytes = 0;
   while (off < buf.size()) {
-    if (buf.size() - off < 28)
-      throw py::value_error(path + ": truncated at event " + std::to_string(n) + " (incomplete header)");
+    if (buf.size() - off < 28) {
+      tail_bytes = static_cast<std::int64_t>(buf.size() - off);
+      break;
+    }
     const unsigned char* h = buf.data() + off;
     if (be32(h) != 0xEDA1DA01u)
       throw py::value_error(path + (n == 0 ? ": not an LCM event log (bad sync word)"
                                            : ": corrupt at event " + std::to_string(n) + " (bad sync word)"));
     const std::uint32_t clen = be32(h + 20), dlen = be32(h + 24);
     off += 28;
-    if (buf.size() - off < std::size_t(clen) + dlen)
-      throw py::value_error(path + ": truncated at event " + std::to_string(n) + " (incomplete data)");
+    if (buf.size() - off < std::size_t(clen) + dlen) {
+      tail_bytes = static_cast<std::int64_t>(buf.size() - off + 28);
+      break;
+    }
     const std::string ch(reinterpret_cast<const char*>(buf.data() + off), clen);
     const unsigned char* data = buf.data() + off + clen;
     off += clen + dlen;
@@ -144,6 +152,7 @@ py::dict parse_log(const Bytes& buf, const std::string& path) {
   for (const auto& [k, v2] : counts) c[py::str(k)] = v2;
   out["channels"] = c;
   out["events"] = n;
+  out["truncated_tail_bytes"] = tail_bytes;   // > 0: the log ends in an incomplete event
   out["state_seq"] = arr(st.seq);
   out["state_utime"] = arr(st.utime);
   out["q"] = arr(st.d6a, 6);

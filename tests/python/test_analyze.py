@@ -81,10 +81,18 @@ def test_bad_logs_give_clear_errors(tmp_path):
     with pytest.raises(logs.LogError, match="not an LCM event log"):
         logs.read(junk)
     good = synthetic(tmp_path / "g.lcmlog")
+    # A log whose writer was killed ends in a partial event: read up to it, and said so.
     trunc = tmp_path / "t.lcmlog"
     trunc.write_bytes(good.read_bytes()[:-7])
-    with pytest.raises(logs.LogError, match="truncated at event"):
-        logs.read(trunc)
+    full, cut = logs.read(good), logs.read(trunc)
+    assert full.truncated_tail_bytes == 0 and cut.truncated_tail_bytes > 7
+    assert sum(cut.channels.values()) == sum(full.channels.values()) - 1
+    corrupt = tmp_path / "c.lcmlog"
+    b = bytearray(good.read_bytes())
+    b[len(b) // 2: len(b) // 2 + 64] = bytes(64)     # a hole in the middle: no sync word there
+    corrupt.write_bytes(bytes(b))
+    with pytest.raises(logs.LogError, match="corrupt at event|truncated|not a|decode"):
+        logs.read(corrupt)
     with pytest.raises(logs.LogError, match=r"missing channel\(s\) COMAN_WALK"):
         logs.read(synthetic(tmp_path / "w.lcmlog", n=50, skip=("COMAN_WALK",)))
     wrong = synthetic(tmp_path / "x.lcmlog", n=10, extra=[("COMAN_STATE", walk_state_t().encode())])

@@ -101,6 +101,27 @@ def test_sigterm_ramps_to_zero_and_the_log_is_complete(tmp_path):
     assert "published" in err and "0 records dropped" in err
 
 
+def test_sigkill_leaves_a_readable_log(tmp_path):
+    """Issue 10: what SIGKILL leaves must be a readable log.  The daemon's writer thread may be
+    killed mid-event; the readers take every complete event and say the tail is partial."""
+    from coman import analyze, logs
+    log = tmp_path / "killed.lcmlog"
+    d = subprocess.Popen([str(daemon_binary()), "--lcm-url", "memq://", "--realtime", "on",
+                          "--mode", "hold", "--log", str(log)], stderr=subprocess.DEVNULL)
+    time.sleep(1.5)
+    d.kill()
+    d.wait(timeout=30)
+    run = logs.read(log)
+    assert len(run.t) > 1000
+    m = analyze.metrics(run)
+    assert m["truncated_tail_bytes"] == run.truncated_tail_bytes
+    if run.truncated_tail_bytes:
+        assert any("incomplete event" in w for w in analyze.completeness_warnings(m))
+    n = sum(1 for _ in lcm.EventLog(str(log), "r"))   # LCM's own reader agrees
+    assert n >= sum(run.channels.values())
+    print(f"killed after 1.5 s: {len(run.t)} ticks read, tail {run.truncated_tail_bytes} bytes partial")
+
+
 def test_require_rt_refuses_without_realtime_privileges():
     # An unprivileged user cannot get SCHED_FIFO: --require-rt must refuse to start.
     r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",

@@ -67,6 +67,7 @@ def metrics(run: logs.RunLog) -> dict:
                          "log_events_dropped": int(last.log_events_dropped),
                          "log_events_unwritten": int(last.log_events_unwritten)}
     out["log_gaps"] = run.gaps
+    out["truncated_tail_bytes"] = run.truncated_tail_bytes
     return out
 
 
@@ -80,6 +81,9 @@ def completeness_warnings(m: dict) -> list:
         chans = ", ".join(f"{c} {n}" for c, n in g["per_channel"].items() if n)
         out.append(f"log incomplete: {g['missing_ticks']} of {g['expected_ticks']} ticks missing "
                    f"({chans}) at {where}{more}; the metrics use the ticks present")
+    if m.get("truncated_tail_bytes"):
+        out.append(f"the log ends in an incomplete event ({m['truncated_tail_bytes']} bytes): its writer "
+                   "was stopped mid-write (SIGKILL?); the events before it are used")
     r = m.get("record") or {}
     if r.get("log_state") == "CAPPED":
         out.append(f"the daemon stopped logging at log.max_bytes: the run went on after the log's "

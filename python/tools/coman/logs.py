@@ -49,6 +49,8 @@ class RunLog:
     status: list = field(default_factory=list)   # decoded controller_status_t
     channels: dict = field(default_factory=dict) # channel -> event count
     gaps: dict = field(default_factory=dict)     # ticks missing from the log (tick_gaps)
+    truncated_tail_bytes: int = 0                # > 0: the log ends in an incomplete event
+                                                 # (its writer was killed); read up to it
 
 
 def _first_index(a: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -141,4 +143,4 @@ def read(path, required=REQUIRED) -> RunLog:
         cop_x=w("cop_x"), cop_valid=w("cop_valid").astype(bool), support_sole_x=w("support_sole_x"),
         margin=w("margin"), jump=w("jump"), ft_left=ft_l, ft_right=ft_r,
         status=[controller_status_t.decode(b) for b in d["status_raw"]], channels=counts,
-        gaps=tick_gaps(d))
+        gaps=tick_gaps(d), truncated_tail_bytes=int(d.get("truncated_tail_bytes", 0)))
