@@ -162,16 +162,8 @@ TEST(DaemonLoop, WatchdogHoldsThenDamps) {
 TEST(DaemonLoop, JointLimitSoftStop) {
   // A local set-point past the knee's lower limit (-10 deg): the soft stop (a spring from
   // `soft_stop_margin` inside the limit) holds the knee near the limit; without it the knee
-  // goes to the set-point.
-  double knee[2];
-  for (int on = 0; on < 2; ++on) {
-    Rig r;
-    if (!on) {
-      r.cfg.soft_stop_gain = 0.0;
-      // Let the knee pass its limit unstopped (past limit + tolerance is a fault, below).
-      r.cfg.joint_limit_tolerance = 0.5;
-      r.loop = std::make_unique<ControlLoop>(r.cfg, r.models, r.gains, *r.hal, *r.q);
-    }
+  // goes to the set-point.  Each run: 0.2 s hold, then 3 s of balance at that set-point.
+  auto balance_past_the_knee_limit = [](Rig& r) {
     r.loop->set_mode_local(Mode::Hold, 0);
     r.run(0.2);
     Vec6 sp = Vec6::Zero();
@@ -179,6 +171,15 @@ TEST(DaemonLoop, JointLimitSoftStop) {
     r.loop->set_balance_setpoint(sp);
     r.loop->set_mode_local(Mode::Balance, r.now);
     r.run(3.0);
+  };
+  double knee[2];
+  for (int on = 0; on < 2; ++on) {
+    // Off: no soft stop, and the knee may pass its limit unstopped (past limit + tolerance
+    // is a fault, below).
+    Rig r("A", [on](DaemonConfig& c) {
+      if (!on) c.soft_stop_gain = 0.0, c.joint_limit_tolerance = 0.5;
+    });
+    balance_past_the_knee_limit(r);
     knee[on] = r.loop->last_frame().q[kLK];
     EXPECT_TRUE(r.loop->faults() & daemon::kFaultJointLimit);   // the limit zone was entered
   }
@@ -187,16 +188,8 @@ TEST(DaemonLoop, JointLimitSoftStop) {
   EXPECT_LT(knee[0], lower - 0.15);
   // Without the soft stop but with the default tolerance, the knee passing its limit by
   // more than the tolerance stops control: safe, 0 V, latched.
-  Rig r;
-  r.cfg.soft_stop_gain = 0.0;
-  r.loop = std::make_unique<ControlLoop>(r.cfg, r.models, r.gains, *r.hal, *r.q);
-  r.loop->set_mode_local(Mode::Hold, 0);
-  r.run(0.2);
-  Vec6 sp = Vec6::Zero();
-  sp[kLK] = sp[kRK] = -0.4;
-  r.loop->set_balance_setpoint(sp);
-  r.loop->set_mode_local(Mode::Balance, r.now);
-  r.run(3.0);
+  Rig r("A", [](DaemonConfig& c) { c.soft_stop_gain = 0.0; });
+  balance_past_the_knee_limit(r);
   EXPECT_EQ(r.loop->mode(), Mode::Safe);
   EXPECT_TRUE(r.loop->faults() & daemon::kFaultJointBeyondLimit);
   EXPECT_EQ(r.loop->last_volts().norm(), 0.0);
