@@ -51,6 +51,13 @@ static_assert(controller_status_t::FAULT_SENSOR_NONFINITE == static_cast<int>(kF
               controller_status_t::FAULT_SENSOR_JUMP == static_cast<int>(kFaultSensorJump) &&
               controller_status_t::FAULT_FT_RANGE == static_cast<int>(kFaultFtRange) &&
               controller_status_t::FAULT_PLANT == static_cast<int>(kFaultPlant));
+static_assert(controller_status_t::REJECT_TRUNCATED == static_cast<int>(Reject::kTruncated) &&
+              controller_status_t::REJECT_BAD_LENGTH == static_cast<int>(Reject::kBadLength) &&
+              controller_status_t::REJECT_INBOX_FULL == static_cast<int>(Reject::kInboxFull) &&
+              controller_status_t::REJECT_WRONG_RUN == static_cast<int>(Reject::kWrongRun) &&
+              controller_status_t::REJECT_BAD_MAC == static_cast<int>(Reject::kBadMac) &&
+              static_cast<int>(Reject::kBadMac) + 1 == kRejectReasons,
+              "controller_status_t REJECT_* must equal the Reject reasons");
 static_assert(controller_status_t::LOG_OFF == static_cast<int>(LogState::Off) &&
               controller_status_t::LOG_WRITING == static_cast<int>(LogState::Writing) &&
               controller_status_t::LOG_CAPPED == static_cast<int>(LogState::Capped) &&
@@ -269,6 +276,9 @@ int IoThread::drain() {
     m.ticks = s.ticks;
     m.fault_flags = s.fault_flags;
     m.rejected_messages = s.rejected_messages;
+    m.num_reject_reasons = static_cast<std::int8_t>(kRejectReasons);   // index 0 (none) stays 0
+    m.rejected_by.resize(kRejectReasons);
+    for (int i = 0; i < kRejectReasons; ++i) m.rejected_by[i] = q_.rejected_by[i].load(std::memory_order_relaxed);
     m.sensor_gaps = s.sensor_gaps;
     m.saturated_mask = static_cast<int8_t>(s.saturated_mask);
     // The record's completeness, as of this message (the loop does not see the log).

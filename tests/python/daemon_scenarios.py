@@ -242,7 +242,7 @@ def origin():
     last = statuses[-1] if statuses else None
     return {"rc": d.returncode, "mode_after_bad": mode_after_bad, "mode": last.mode if last else -1,
             "rejected": last.rejected_messages if last else -1, "run_id": last.run_id if last else -1,
-            "stderr": err[-800:]}
+            "rejected_by": list(last.rejected_by) if last else [], "stderr": err[-800:]}
 
 
 if __name__ == "__main__":

@@ -53,6 +53,8 @@ def test_commands_only_from_this_run_and_signed_with_the_key():
     assert r["mode_after_bad"] == 1              # still hold: unsigned, mis-signed, other run
     assert r["rejected"] == 3
     assert "wrong_run=1" in r["stderr"] and "bad_mac=2" in r["stderr"]
+    from coman.msgs import controller_status_t as st   # the status carries the reasons too
+    assert r["rejected_by"][st.REJECT_WRONG_RUN] == 1 and r["rejected_by"][st.REJECT_BAD_MAC] == 2
     assert r["mode"] == 0                        # the signed command of this run was taken
 
 
