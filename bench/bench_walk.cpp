@@ -50,9 +50,12 @@ struct WalkRig {
   int ticks = 0;
 
   WalkRig(sim::PlantKind kind, const std::string& controller, const Trajectory& traj,
-          double internal_step) {
+          double internal_step, const char* cop_feedback) {
     cfg = load_daemon_config(source("config/daemon.yaml"));
     cfg.controller = controller;
+    // As coman_daemon --plant: the `auto` choices (FT switching, CoP layer) follow the plant.
+    cfg.plant = kind == sim::PlantKind::Contact ? "contact" : "reduced";
+    cfg.cop_feedback = cop_feedback;
     gains = load_gains(source("config/gains.yaml"));
     sim::PlantOptions po;
     po.io_period = 1.0 / cfg.rate_hz;
@@ -89,7 +92,7 @@ struct WalkRig {
 };
 
 void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controller,
-             double internal_step) {
+             double internal_step, const char* cop_feedback = "auto") {
   const Trajectory* traj = trajectory();
   if (!traj) {
     state.SkipWithError("set COMAN_BENCH_TRAJECTORY to a coman trajectory file (bench/run_plant does)");
@@ -97,13 +100,15 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
   }
   double sim_s = 0.0;
   int ticks = 0;
+  bool rig_cop_on = false;
   for (auto _ : state) {
     state.PauseTiming();
-    auto rig = std::make_unique<WalkRig>(kind, controller, *traj, internal_step);
+    auto rig = std::make_unique<WalkRig>(kind, controller, *traj, internal_step, cop_feedback);
     state.ResumeTiming();
     rig->run();
     state.PauseTiming();
     ticks = rig->ticks;
+    rig_cop_on = rig->loop->cop_layer().on();
     sim_s = rig->ticks / rig->cfg.rate_hz;
     const std::int32_t fell = daemon::kFaultSensorStale | daemon::kFaultSensorNonFinite | daemon::kFaultController;
     const bool walked = rig->loop->walk_finished() && (rig->loop->faults() & fell) == 0 &&
@@ -122,13 +127,16 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
       ticks, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(std::string(sim::plant_kind_name(kind)) + ", controller " + controller + ", " +
                  std::to_string(sim_s) + " s walk" +
-                 (internal_step > 0.0 ? ", internal step " + std::to_string(internal_step * 1e3) + " ms" : ""));
+                 (internal_step > 0.0 ? ", internal step " + std::to_string(internal_step * 1e3) + " ms" : "") +
+                 ", CoP feedback " + (rig_cop_on ? "on" : "off"));
 }
 
 }  // namespace
 
 BENCHMARK_CAPTURE(BM_Walk, contact/A, sim::PlantKind::Contact, "A", 0.0)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Walk, contact/B, sim::PlantKind::Contact, "B", 0.0)->Unit(benchmark::kMillisecond);
+// The CoP / ZMP feedback layer off (the paper's pure joint tracking), same run: its cost.
+BENCHMARK_CAPTURE(BM_Walk, contact_no_cop/A, sim::PlantKind::Contact, "A", 0.0, "off")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Walk, reduced/A, sim::PlantKind::Reduced, "A", 0.0)->Unit(benchmark::kMillisecond);
 // The contact plant at the finer 0.1 ms step: what the 0.2 ms default buys (same run).
 BENCHMARK_CAPTURE(BM_Walk, contact_h0.1ms/A, sim::PlantKind::Contact, "A", 1e-4)->Unit(benchmark::kMillisecond);

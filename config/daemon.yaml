@@ -72,10 +72,27 @@ log:
   path: ""                        # LCM event log of every channel ("" = none; --log FILE)
 
 walk:                             # phase switching (paper Fig. 6) and eqs. (24)-(27)
-  switch_on: schedule             # schedule: at the trajectory's t_d (the reduced plant has no
-                                  # contacts to sense); forces: on the FT sensors within a window
+  switch_on: auto                 # schedule: at the trajectory's t_d; forces: on the FT sensors
+                                  # within a window; auto: forces on the contact plant and the
+                                  # robot, schedule on the reduced plant (no contacts to sense)
   unload_fraction: 0.2            # DS -> SS when the lifting foot carries less than this x weight
   load_fraction: 0.3              # SS -> DS when the swing foot carries more (hysteresis)
   early_window: 0.05              # s before t_d a force-driven switch may happen
   max_switch_delay: 0.05          # s after t_d (the bound t_s of eq. 26); later switches are forced
   alpha_cop: 0.5                  # alpha_CoP of eq. (27)
+
+cop_feedback:                     # CoP / ZMP feedback above the joint controllers (docs/daemon.md)
+  enabled: auto                   # auto: on with free feet (contact plant, robot), off on the
+                                  # reduced plant; on | off (--no-cop-feedback: the paper's
+                                  # pure joint tracking)
+  ds_legs: true                   # double support with the feet apart: each leg's reference and
+                                  # measurement through its own drives (false: the lumped DS law)
+  balance_cop_x: 0.0              # m, desired CoP in balance, ahead of the ankles (paper: 0)
+  k_dcm: 2.0                      # 1/s, DCM error decay rate (Englsberger 2015)
+  ankle_admittance: 4.0           # rad/s of lean per m of CoP error (ankle admittance)
+  ankle_leak_time: 1.0            # s, walking: the lean returns to the plan (0: never)
+  max_lean: 0.12                  # rad, bound of the lean of the legs in contact
+  hip_gain: 20.0                  # rad/s of trunk pitch per m of CoP beyond the polygon (hip strategy)
+  hip_leak_time: 0.5              # s, the trunk returns upright
+  max_trunk: 0.3                  # rad, bound of the trunk pitch offset
+  min_margin: 0.01                # m, the CoP command never nearer the sole's edge (eq. 27 may ask more)

@@ -14,6 +14,8 @@ add_library(coman_core
   src/linear_model.cpp
   src/criteria.cpp
   src/cop.cpp
+  src/cop_feedback.cpp
+  src/ds_legs.cpp
 )
 add_library(coman::core ALIAS coman_core)
 target_include_directories(coman_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

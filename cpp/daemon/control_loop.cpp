@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "coman/core/ds_legs.hpp"
 #include "coman/core/planar_dynamics.hpp"
 
 namespace coman::daemon {
@@ -82,7 +83,7 @@ Vec6 SafetyChain::safe_output(const Vec6& theta_dot, double damping, std::uint8_
 
 ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
-    : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues) {
+    : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues), cop_layer_(cfg, models_) {
   const Saturation sat{Vec6::Constant(cfg.voltage)};
   tracking_ = cfg.tracking;
   for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
@@ -107,7 +108,8 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   bump_decay_ = std::exp(-1.0 / (0.05 * cfg.rate_hz));
   cop_speed_alpha_ = std::min(1.0, dt_ / 0.02);
   cop_speed_decay_ = std::exp(-dt_ / 0.5);
-  switch_on_schedule_ = cfg.switch_on == "schedule";
+  switch_on_schedule_ = !switch_on_forces(cfg);
+  cop_layer_.set_phase(phase_);
   for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
     data_[static_cast<int>(p)] = std::make_unique<PlanarData>(models_->model(p).rigid);
   condition_.alpha_cop = cfg.alpha_cop;
@@ -122,35 +124,42 @@ void ControlLoop::estimate_cop() {
     cop_.valid = false;   // no estimate from a bad frame (the records must not show a stale one)
     return;
   }
-  cop_ = coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
-                             to_model_coordinates(fm, frame_.q), 0.02 * weight_);
+  // With the CoP layer the frame foot's single-support model places each sensor and sole
+  // where its foot is (cop_layer.hpp); its speed is taken in the world (the frame changes
+  // feet at a switch).
+  const bool layer = cop_layer_.on();
+  cop_ = layer ? cop_layer_.estimate(frame_, 0.02 * weight_)
+               : coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
+                                     to_model_coordinates(fm, frame_.q), 0.02 * weight_);
   if (!cop_.valid) return;
   // CoP speed: first-order filtered derivative (20 ms), bound = decaying max over ~0.5 s.
+  const double x = layer ? support_sole_x_ + cop_.x : cop_.x;
   if (std::isfinite(cop_prev_)) {
-    const double v = (cop_.x - cop_prev_) / dt_;
+    const double v = (x - cop_prev_) / dt_;
     v_cop_ += (v - v_cop_) * cop_speed_alpha_;
   }
-  cop_prev_ = cop_.x;
+  cop_prev_ = x;
   v_cop_max_ = std::max(std::abs(v_cop_), v_cop_max_ * cop_speed_decay_);
   // eq. (24): distance to the polygon edge.  In single support the support foot (model
   // origin at its sole); in double support the feet as the model has them (together).
-  eps_ = SwitchingCondition::edge_distance(cop_.x, foot_.heel, foot_.toe);
+  eps_ = layer ? SwitchingCondition::edge_distance(cop_.x, cop_layer_.heel(), cop_layer_.toe())
+              : SwitchingCondition::edge_distance(cop_.x, foot_.heel, foot_.toe);
   margin_ = condition_.margin(eps_, v_cop_max_, cfg_.max_switch_delay);
 }
 
 void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
                                bool scheduled) {
   // The voltage jump a switch causes: both controllers on the same frame and reference.
-  active().compute(frame_, r, other_);
-  const Vec6 before = other_.unsaturated;
+  const Vec6 before = phase_volts(r, other_);
   phase_ = to;
   hal_.on_phase(to);
-  active().compute(frame_, r, other_);
-  last_jump_ = (other_.unsaturated - before).cwiseAbs().maxCoeff();
+  cop_layer_.set_phase(to);
+  const Vec6 after = phase_volts(r, other_);
+  last_jump_ = (after - before).cwiseAbs().maxCoeff();
   jump_this_tick_ = last_jump_;
   // Bumpless transfer: the new controller starts from the old one's output; the offset
   // decays with a 50 ms time constant (docs/daemon.md).
-  bump_ += before - other_.unsaturated;
+  bump_ += before - after;
   max_jump_ = std::max(max_jump_, last_jump_);
   ++switch_count_;
   if (!scheduled) return;
@@ -165,6 +174,7 @@ void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointRefere
 JointReference ControlLoop::walk_reference(std::int64_t now_us) {
   if (!traj_) return stream_ref_;
   const double t = 1e-6 * static_cast<double>(now_us - walk_t0_us_);
+  sample_ = nullptr;
   if (t > traj_->duration()) {
     walk_done_ = true;
     return JointReference::setpoint(traj_->at(traj_->duration()).ref.q);
@@ -192,9 +202,17 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
       }
     }
   }
-  support_sole_x_ = phase_ == Phase::RSS ? s.right_sole_x : s.left_sole_x;
+  const bool right = cop_layer_.on() ? cop_layer_.right_frame() : phase_ == Phase::RSS;
+  support_sole_x_ = right ? s.right_sole_x : s.left_sole_x;
   com_x_d_ = s.com_x;
+  sample_ = &s;
   return s.ref;
+}
+
+Vec6 ControlLoop::phase_volts(const JointReference& r, ControlOutput& o) {
+  active().compute(frame_, r, o);
+  if (!cop_layer_.ds_legs() || phase_ != Phase::DS || o.fault != kFaultNone) return o.unsaturated;
+  return o.unsaturated + ds_leg_correction(models_->ds, active().gains(), tracking_, r, frame_);
 }
 
 Vec6 ControlLoop::hold_posture() const {
@@ -307,9 +325,18 @@ void ControlLoop::watchdog(std::int64_t now_us) {
 Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   ctrl_sat = 0;
   if (mode_ != Mode::Hold && mode_ != Mode::Balance && mode_ != Mode::Walk) return Vec6::Zero();
-  const JointReference r = mode_ == Mode::Hold      ? JointReference::setpoint(hold_q_)
-                           : mode_ == Mode::Balance ? JointReference::setpoint(balance_q_)
-                                                    : walk_reference(now_us);
+  JointReference r = mode_ == Mode::Hold      ? JointReference::setpoint(hold_q_)
+                     : mode_ == Mode::Balance ? JointReference::setpoint(balance_q_)
+                                              : walk_reference(now_us);
+  // The outer level: the CoP / ZMP feedback modifies the reference of the mode.
+  if (cop_layer_.on()) {
+    if (mode_ == Mode::Walk && sample_ && frame_.all_finite())
+      cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r);
+    else if (mode_ == Mode::Balance && frame_.all_finite())
+      cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
+    else
+      cop_layer_.reset();
+  }
   if (mode_ != Mode::Walk) {
     support_sole_x_ = 0.0;
     const Phase wp = phase_ == Phase::RSS ? Phase::RSS : Phase::LSS;
@@ -317,10 +344,10 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
     com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, r.q))[0];
   }
   used_ref_ = r;
-  active().compute(frame_, r, out_);
+  const Vec6 ds_legs = phase_volts(r, out_) - out_.unsaturated;
   if (out_.fault != kFaultNone) faults_ |= kFaultController;
   ctrl_sat = out_.saturated;
-  const Vec6 v = out_.volts + bump_;
+  const Vec6 v = out_.volts + ds_legs + bump_;
   bump_ *= bump_decay_;
   return v;
 }

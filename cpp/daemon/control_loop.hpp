@@ -12,6 +12,7 @@
 #include "coman/core/cop.hpp"
 #include "coman/core/gains.hpp"
 #include "coman/hal/hal.hpp"
+#include "cop_layer.hpp"
 #include "daemon_config.hpp"
 #include "loop_stats.hpp"
 #include "messages.hpp"
@@ -77,6 +78,7 @@ class ControlLoop {
   double switching_margin() const { return margin_; }
   std::int64_t switch_violations() const { return violations_; }
   bool walk_finished() const { return walk_done_; }
+  const CopLayer& cop_layer() const { return cop_layer_; }
 
  private:
   void handle(const InboundMsg& m, std::int64_t now_us);
@@ -92,6 +94,9 @@ class ControlLoop {
     return *controllers_[static_cast<int>(phase_)][static_cast<int>(ctrl_type_)];
   }
   void publish_status(std::int64_t now_us);
+  // The active controller's output on r (unsaturated in o), with the per-leg DS term when
+  // the feet may be apart (ds_legs.hpp).
+  Vec6 phase_volts(const JointReference& r, ControlOutput& o);
   void estimate_cop();
   JointReference walk_reference(std::int64_t now_us);
   // scheduled: a switch of the trajectory, judged by the switching condition (eqs. 26-27);
@@ -144,6 +149,8 @@ class ControlLoop {
   double eps_ = 0.0, margin_ = 0.0, last_jump_ = 0.0, max_jump_ = 0.0, weight_ = 0.0;
   std::int64_t switch_count_ = 0, violations_ = 0;
   ControlOutput other_;
+  CopLayer cop_layer_;                    // the CoP / ZMP feedback above the controllers
+  const TrajectorySample* sample_ = nullptr;   // this tick's trajectory sample (walk)
   JointReference used_ref_;
   std::size_t pending_switch_ = 0;   // index of the next trajectory switch
   Vec6 bump_ = Vec6::Zero();         // bumpless-transfer offset, decays after a switch

@@ -47,7 +47,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   if (!r.IsMap()) c.fail("<top level>", "expected a mapping");
   check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "tracking",
                          "initial_mode", "lcm", "limits", "gain_bounds", "watchdog", "realtime", "log",
-                         "walk"});
+                         "walk", "cop_feedback"});
   DaemonConfig d;
   d.source = path;
   d.robot_config = resolve_path(path, text(c, child(c, r, "", "robot_config"), "robot_config"));
@@ -134,6 +134,24 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.early_window = number(c, child(c, wk, "walk", "early_window"), "walk.early_window");
   d.max_switch_delay = number(c, child(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
   d.alpha_cop = number(c, child(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
+  const YAML::Node cf = child(c, r, "", "cop_feedback");
+  check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "k_dcm", "ankle_admittance",
+                                      "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
+                                      "max_trunk", "min_margin"});
+  d.cop_feedback = text(c, child(c, cf, "cop_feedback", "enabled"), "cop_feedback.enabled");
+  d.cop_ds_legs = boolean(c, child(c, cf, "cop_feedback", "ds_legs"), "cop_feedback.ds_legs");
+  auto cfnum = [&](const char* k) {
+    return number(c, child(c, cf, "cop_feedback", k), std::string("cop_feedback.") + k);
+  };
+  d.cop_balance_x = cfnum("balance_cop_x");
+  d.cop_gains.k_dcm = cfnum("k_dcm");
+  d.cop_gains.ankle_admittance = cfnum("ankle_admittance");
+  d.cop_gains.ankle_leak_time = cfnum("ankle_leak_time");
+  d.cop_gains.max_lean = cfnum("max_lean");
+  d.cop_gains.hip_gain = cfnum("hip_gain");
+  d.cop_gains.hip_leak_time = cfnum("hip_leak_time");
+  d.cop_gains.max_trunk = cfnum("max_trunk");
+  d.cop_gains.min_margin = cfnum("min_margin");
   const YAML::Node lg = child(c, r, "", "log");
   check_known(c, lg, "log", {"path"});
   d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
@@ -177,7 +195,18 @@ void validate(const DaemonConfig& d) {
     throw std::runtime_error(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
   one_of("realtime.pacing", d.pacing, {"frames", "clock"}, s);
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
-  one_of("walk.switch_on", d.switch_on, {"schedule", "forces"}, s);
+  one_of("walk.switch_on", d.switch_on, {"auto", "schedule", "forces"}, s);
+  one_of("cop_feedback.enabled", d.cop_feedback, {"auto", "on", "off"}, s);
+  range("cop_feedback.balance_cop_x", d.cop_balance_x, -0.05, 0.09, s);   // inside the sole
+  const CopFeedbackGains& g = d.cop_gains;
+  range("cop_feedback.k_dcm", g.k_dcm, 0.0, 50.0, s);
+  range("cop_feedback.ankle_admittance", g.ankle_admittance, 0.0, 200.0, s);
+  range("cop_feedback.ankle_leak_time", g.ankle_leak_time, 0.0, 100.0, s);
+  range("cop_feedback.max_lean", g.max_lean, 0.0, 0.5, s);
+  range("cop_feedback.hip_gain", g.hip_gain, 0.0, 1000.0, s);
+  range("cop_feedback.hip_leak_time", g.hip_leak_time, 0.0, 100.0, s);
+  range("cop_feedback.max_trunk", g.max_trunk, 0.0, 0.8, s);
+  range("cop_feedback.min_margin", g.min_margin, 0.0, 0.07, s);
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
   range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
   if (d.load_fraction <= d.unload_fraction)
@@ -202,6 +231,16 @@ void validate(const DaemonConfig& d) {
         throw std::runtime_error(s + ": lcm.channels." + names[i].first + " and lcm.channels." +
                                  names[j].first + ": both '" + *names[i].second +
                                  "', expected a channel name of its own for each");
+}
+
+bool switch_on_forces(const DaemonConfig& c) {
+  if (c.switch_on == "auto") return c.hal == "robot" || c.plant == "contact";
+  return c.switch_on == "forces";
+}
+
+bool cop_feedback_on(const DaemonConfig& c) {
+  if (c.cop_feedback == "auto") return c.hal == "robot" || c.plant == "contact";
+  return c.cop_feedback == "on";
 }
 
 std::string to_yaml(const DaemonConfig& d) {
@@ -238,9 +277,16 @@ std::string to_yaml(const DaemonConfig& d) {
     << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu << "\n  io_cpu: " << d.io_cpu
     << "\n  pacing: " << d.pacing
     << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
-    << "walk:\n  switch_on: " << d.switch_on << "\n  unload_fraction: " << d.unload_fraction
+    << "walk:\n  switch_on: " << d.switch_on << "   # " << (switch_on_forces(d) ? "forces" : "schedule")
+    << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop << "\n"
+    << "cop_feedback:\n  enabled: " << d.cop_feedback << "   # " << (cop_feedback_on(d) ? "on" : "off")
+    << "\n  ds_legs: " << (d.cop_ds_legs ? "true" : "false") << "\n  balance_cop_x: " << d.cop_balance_x
+    << "\n  k_dcm: " << d.cop_gains.k_dcm << "\n  ankle_admittance: " << d.cop_gains.ankle_admittance
+    << "\n  ankle_leak_time: " << d.cop_gains.ankle_leak_time << "\n  max_lean: " << d.cop_gains.max_lean
+    << "\n  hip_gain: " << d.cop_gains.hip_gain << "\n  hip_leak_time: " << d.cop_gains.hip_leak_time
+    << "\n  max_trunk: " << d.cop_gains.max_trunk << "\n  min_margin: " << d.cop_gains.min_margin << "\n"
     << "log:\n  path: \"" << d.log_path << "\"\n"
     << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
   return o.str();

@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "coman/core/cop_feedback.hpp"
+
 namespace coman::daemon {
 
 struct Channels {
@@ -50,12 +52,21 @@ struct DaemonConfig {
   bool require_rt = false;
   std::string log_path;
   // Walking: phase switching (FSM of Fig. 6) and the switching condition (eqs. 24-27).
-  std::string switch_on = "schedule";   // schedule | forces
+  // auto: forces where there are contacts to sense (contact plant, robot), schedule on the
+  // reduced plant (its feet are bolted down).
+  std::string switch_on = "auto";       // auto | schedule | forces
   double unload_fraction = 0.2;         // DS -> SS when the lifting foot carries less
   double load_fraction = 0.3;           // SS -> DS when the swing foot carries more (hysteresis)
   double early_window = 0.05;           // s before t_d a force-driven switch may happen
   double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
   double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
+  // CoP / ZMP feedback above the joint controllers (cop_feedback.hpp, docs/daemon.md).
+  // auto: on with free feet (contact plant, robot), off on the reduced plant (the paper's
+  // simulation, feet bolted down); off: the paper's pure joint tracking (--no-cop-feedback).
+  std::string cop_feedback = "auto";   // auto | on | off
+  bool cop_ds_legs = true;             // DS with the feet apart: each leg through its own drives
+  double cop_balance_x = 0.0;          // m, desired CoP in balance, about the ankles (paper: 0)
+  CopFeedbackGains cop_gains;
   // Command line only.
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM
   std::string trajectory;          // trajectory file for walk mode
@@ -65,6 +76,9 @@ struct DaemonConfig {
 DaemonConfig load_daemon_config(const std::string& path);
 // Re-checks every value (after overrides); throws with the key (or --flag) named.
 void validate(const DaemonConfig& c);
+// The effective choices of the `auto` values (hal and sim.plant decide).
+bool switch_on_forces(const DaemonConfig& c);
+bool cop_feedback_on(const DaemonConfig& c);
 // YAML of the effective configuration (--print-config).
 std::string to_yaml(const DaemonConfig& c);
 

@@ -3,7 +3,8 @@
 //   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
 //                [--realtime on|off] [--rate HZ] [--controller A|B|C]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
-//                [--trajectory FILE] [--switch-on schedule|forces] [--push M,T0,DT[,DX,DZ]]
+//                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
+//                [--cop-feedback auto|on|off] [--no-cop-feedback]
 //                [--sensor-noise SEED] [--log FILE] [--lcm-url URL] [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
@@ -58,7 +59,9 @@ const char* kHelp =
     "  --setpoint a,b,c,d,e,f   balance set-point, rad, drive order LA LK LH RH RK RA\n"
     "  --duration S         run S seconds of loop time, then shut down cleanly\n"
     "  --trajectory FILE    walking trajectory (coman trajectory) played in walk mode\n"
-    "  --switch-on schedule|forces   phase switching (overrides walk.switch_on)\n"
+    "  --switch-on auto|schedule|forces   phase switching (overrides walk.switch_on)\n"
+    "  --cop-feedback auto|on|off   CoP/ZMP feedback above the joint controllers (cop_feedback.enabled)\n"
+    "  --no-cop-feedback    the paper's pure joint tracking (same as --cop-feedback off)\n"
     "  --log FILE           record every LCM channel to an event log\n"
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
@@ -174,6 +177,10 @@ int main(int argc, char** argv) {
       cfg.trajectory = val();
     } else if (a == "--switch-on") {
       cfg.switch_on = val();
+    } else if (a == "--cop-feedback") {
+      cfg.cop_feedback = val();
+    } else if (a == "--no-cop-feedback") {
+      cfg.cop_feedback = "off";
     } else if (a == "--log") {
       cfg.log_path = val();
     } else if (a == "--lcm-url") {

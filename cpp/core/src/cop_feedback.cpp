@@ -1,0 +1,68 @@
+#include "coman/core/cop_feedback.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coman/core/sensor_frame.hpp"
+
+namespace coman {
+
+double cop_command_margin(double alpha_cop, double t_s, double v_cop, double min_margin,
+                          double polygon_length) {
+  // eq. (27): t_s v_CoP < alpha_CoP eps  <=>  eps > t_s v_CoP / alpha_CoP.
+  const double m = std::max(min_margin, t_s * std::abs(v_cop) / alpha_cop);
+  return std::min(m, 0.5 * polygon_length);
+}
+
+double clamp_into_polygon(double p, double heel, double toe, double margin) {
+  const double lo = heel + margin, hi = toe - margin;
+  if (!(lo < hi)) return 0.5 * (heel + toe);
+  return std::clamp(p, lo, hi);
+}
+
+void cop_feedback_step(const CopFeedbackGains& g, const CopFeedbackInput& in, double dt,
+                       CopFeedbackState& s, CopFeedbackOutput& out) {
+  out.margin = cop_command_margin(in.alpha_cop, in.t_s, in.v_cop, g.min_margin, in.toe - in.heel);
+  out.cop_desired = dcm_cop_command(in.zmp_ref, in.dcm, in.dcm_ref, g.k_dcm, in.omega);
+  out.cop_command = clamp_into_polygon(out.cop_desired, in.heel, in.toe, out.margin);
+  const double excess = out.cop_desired - out.cop_command;
+
+  // Ankle admittance: a CoP behind its command leans the legs back (which first moves the
+  // CoP forward); no measurement, no correction.
+  double lean_rate = in.cop_valid ? -g.ankle_admittance * (out.cop_command - in.cop) : 0.0;
+  if (in.leak && g.ankle_leak_time > 0.0) lean_rate -= s.lean / g.ankle_leak_time;
+  const double lean = std::clamp(s.lean + dt * lean_rate, -g.max_lean, g.max_lean);
+  s.lean_rate = (lean - s.lean) / dt;
+  s.lean = lean;
+
+  // Hip strategy: the trunk pitches towards what the polygon could not take, then returns.
+  double trunk_rate = g.hip_gain * excess;
+  if (g.hip_leak_time > 0.0) trunk_rate -= s.trunk / g.hip_leak_time;
+  const double trunk = std::clamp(s.trunk + dt * trunk_rate, -g.max_trunk, g.max_trunk);
+  s.trunk_rate = (trunk - s.trunk) / dt;
+  s.trunk = trunk;
+}
+
+PostureOffsets posture_offsets(const PlanarModel& m) {
+  // Body pitch = sum of sign_j q_j over the joints from the left foot (planar tree,
+  // drive order LA LK LH RH RK RA = model order of the LSS model).
+  PostureOffsets o;
+  const auto s = [&](int j) { return m.bodies[static_cast<std::size_t>(j)].sign; };
+  // Left shank and thigh lean by 1 rad (knee unchanged), trunk pitch unchanged.
+  o.lean_left[kLA] = 1.0 / s(0);
+  o.lean_left[kLH] = -1.0 / s(2);
+  // Right thigh and shank lean by 1 rad with the trunk unchanged, right foot pitch unchanged.
+  o.lean_right[kRH] = 1.0 / s(3);
+  o.lean_right[kRA] = -1.0 / s(5);
+  // Trunk pitch by 1 rad, both thighs keeping their orientation.
+  o.trunk[kLH] = 1.0 / s(2);
+  o.trunk[kRH] = -1.0 / s(3);
+  return o;
+}
+
+void apply_posture_offsets(const PostureOffsets& o, const PostureOffsetValues& v, JointReference& r) {
+  r.q += v.lean_left * o.lean_left + v.lean_right * o.lean_right + v.trunk * o.trunk;
+  r.qd += v.lean_left_rate * o.lean_left + v.lean_right_rate * o.lean_right + v.trunk_rate * o.trunk;
+}
+
+}  // namespace coman

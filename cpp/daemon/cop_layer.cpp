@@ -1,0 +1,110 @@
+#include "cop_layer.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coman/core/feedforward.hpp"
+#include "coman/core/planar_dynamics.hpp"
+
+namespace coman::daemon {
+
+CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models)
+    : models_(std::move(models)) {
+  on_ = cop_feedback_on(cfg);
+  ds_legs_ = cfg.cop_ds_legs;
+  t_s_ = cfg.max_switch_delay;
+  alpha_ = cfg.alpha_cop;
+  balance_cop_ = cfg.cop_balance_x;
+  gains_ = cfg.cop_gains;
+  gravity_ = models_->lss.rigid.gravity;
+  offsets_ = posture_offsets(models_->lss.rigid);
+  lss_data_ = std::make_unique<PlanarData>(models_->lss.rigid);
+  rss_data_ = std::make_unique<PlanarData>(models_->rss.rigid);
+}
+
+void CopLayer::set_phase(Phase p) {
+  // In double support the frame stays on the foot that carried the robot last: it is flat
+  // on the ground, the one that just landed may not be yet.
+  if (p == Phase::LSS) right_frame_ = false;
+  if (p == Phase::RSS) right_frame_ = true;
+  phase_ = p;
+}
+
+const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
+  const FlexibleJointModel& fm = frame_model();
+  PlanarData& d = frame_data();
+  const VecN qm = to_model_coordinates(fm, s.q);
+  cop_ = estimate_cop(fm, d, s, qm, min_fz);
+  const bool frame_loaded = right_frame_ ? cop_.right_loaded : cop_.left_loaded;
+  const bool other_loaded = right_frame_ ? cop_.left_loaded : cop_.right_loaded;
+  heel_ = sole_.heel;
+  toe_ = sole_.toe;
+  if (other_loaded) {
+    // The other sole from the legs' angles (its ankle is above its sole point).
+    const double xo = frame_position(fm.rigid, d, qm, fm.swing_sole_frame)[0];
+    heel_ = frame_loaded ? std::min(heel_, xo + sole_.heel) : xo + sole_.heel;
+    toe_ = frame_loaded ? std::max(toe_, xo + sole_.toe) : xo + sole_.toe;
+  }
+  return cop_;
+}
+
+double CopLayer::dcm_of(const Vec6& q, const Vec6& qd, bool set_omega) {
+  const FlexibleJointModel& fm = frame_model();
+  PlanarData& d = frame_data();
+  const VecN qm = to_model_coordinates(fm, q), vm = to_model_coordinates(fm, qd);
+  const Vec2 c = com_position(fm.rigid, d, qm);
+  const Vec2 v = com_velocity(fm.rigid, d, qm, vm);
+  if (set_omega) omega_ = std::sqrt(gravity_ / std::max(c[1], 0.1));
+  return c[0] + v[0] / omega_;
+}
+
+void CopLayer::step(double p_ref, double xi_ref, double v_cop, double dt,
+                    bool leak, JointReference& r) {
+  dcm_ref_ = xi_ref;
+  CopFeedbackInput in;
+  in.cop = cop_.x;
+  in.cop_valid = cop_.valid;
+  in.zmp_ref = p_ref;
+  in.dcm = dcm_;
+  in.dcm_ref = dcm_ref_;
+  in.omega = omega_;
+  in.heel = heel_;
+  in.toe = toe_;
+  in.v_cop = v_cop;
+  in.alpha_cop = alpha_;
+  in.t_s = t_s_;
+  in.leak = leak;
+  cop_feedback_step(gains_, in, dt, state_, out_);
+  // The legs in contact lean: both in double support, the support leg in single support.  A
+  // leg that lifts lets its lean go, one that lands takes it up, each with a first-order
+  // blend (no reference step at a switch).
+  const double a = std::min(1.0, dt / kLegBlendTime);
+  const auto blend = [&](double& v, double& rate, bool contact) {
+    const double next = v + a * ((contact ? state_.lean : 0.0) - v);
+    rate = (next - v) / dt;
+    v = next;
+  };
+  blend(applied_.lean_left, applied_.lean_left_rate, phase_ != Phase::RSS);
+  blend(applied_.lean_right, applied_.lean_right_rate, phase_ != Phase::LSS);
+  applied_.trunk = state_.trunk;
+  applied_.trunk_rate = state_.trunk_rate;
+  apply_posture_offsets(offsets_, applied_, r);
+}
+
+void CopLayer::walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt,
+                    JointReference& r) {
+  const double sole_x = right_frame_ ? smp.right_sole_x : smp.left_sole_x;
+  // The reference's DCM from its own joint motion through the same model as the
+  // measurement's: a model error common to both cancels.
+  dcm_ = dcm_of(s.q, s.qdot, true);
+  const double xi_ref = dcm_of(r.q, r.qd, false);
+  step(smp.zmp_x - sole_x, xi_ref, v_cop, dt, true, r);
+}
+
+void CopLayer::balance(const SensorFrame& s, double v_cop, double dt, JointReference& r) {
+  // Standing: CoP and CoM at rest over the desired CoP; the lean holds what it takes.
+  dcm_ = dcm_of(s.q, s.qdot, true);
+  step(balance_cop_, balance_cop_, v_cop, dt, false, r);
+}
+
+}  // namespace coman::daemon

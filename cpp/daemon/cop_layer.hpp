@@ -1,0 +1,78 @@
+// The daemon's CoP / ZMP feedback layer (docs/daemon.md, "CoP feedback"): the state and the
+// measurements of coman/core/cop_feedback.hpp, on top of the joint controllers.  It forms
+// everything in the frame of one foot on the ground (the "frame foot": the support foot in
+// single support, the last support foot in double support, the left foot when standing),
+// with the single-support model rooted there and both legs' measured angles, so that with
+// the feet apart each FT sensor and each sole sits where its foot is (the lumped DS model
+// puts both at one foot).  Nothing here allocates after construction.
+#pragma once
+
+#include <memory>
+
+#include "coman/core/coman_models.hpp"
+#include "coman/core/cop.hpp"
+#include "coman/core/cop_feedback.hpp"
+#include "coman/core/sensor_frame.hpp"
+#include "daemon_config.hpp"
+#include "trajectory_file.hpp"
+
+namespace coman::daemon {
+
+class CopLayer {
+ public:
+  CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models);
+  bool on() const { return on_; }
+  bool ds_legs() const { return on_ && ds_legs_; }
+
+  // The phase the loop is in now (the frame foot follows it).
+  void set_phase(Phase p);
+  bool right_frame() const { return right_frame_; }
+
+  // The CoP of the loaded feet and the support polygon of the loaded soles, in the frame
+  // foot's frame (origin on the ground under its ankle).  min_fz: a foot carrying less is
+  // unloaded.
+  const CopEstimate& estimate(const SensorFrame& s, double min_fz);
+  double heel() const { return heel_; }
+  double toe() const { return toe_; }
+
+  // Walking: track the trajectory's ZMP (sample `smp`, frame foot's sole at sole_x in the
+  // world).  Balance: the desired CoP `cfg.cop_feedback.balance_cop_x` under the ankles.
+  // v_cop: the CoP speed bound of eq. (25).  r is modified in place.
+  void walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt, JointReference& r);
+  void balance(const SensorFrame& s, double v_cop, double dt, JointReference& r);
+  // Hold and every mode change: offsets back to zero (hold takes the measured posture).
+  void reset() {
+    state_.reset();
+    applied_ = PostureOffsetValues{};
+  }
+
+  const CopFeedbackState& state() const { return state_; }
+  const PostureOffsetValues& applied() const { return applied_; }
+  const CopFeedbackOutput& output() const { return out_; }
+  double dcm_error() const { return dcm_ - dcm_ref_; }
+
+ private:
+  const FlexibleJointModel& frame_model() const { return right_frame_ ? models_->rss : models_->lss; }
+  PlanarData& frame_data() { return right_frame_ ? *rss_data_ : *lss_data_; }
+  // xi = x + xdot / omega of q, qd in the frame foot's frame; sets omega_ from the height.
+  double dcm_of(const Vec6& q, const Vec6& qd, bool set_omega);
+  void step(double p_ref, double xi_ref, double v_cop, double dt, bool leak, JointReference& r);
+
+  std::shared_ptr<const ComanModels> models_;
+  bool on_ = false, ds_legs_ = true;
+  double t_s_ = 0.05, alpha_ = 0.5, balance_cop_ = 0.0, gravity_ = 9.81;
+  CopFeedbackGains gains_;
+  PostureOffsets offsets_;
+  std::unique_ptr<PlanarData> lss_data_, rss_data_;
+  Phase phase_ = Phase::DS;
+  bool right_frame_ = false;
+  CopEstimate cop_;
+  double heel_ = -0.05, toe_ = 0.09, omega_ = 5.4, dcm_ = 0.0, dcm_ref_ = 0.0;
+  SupportPolygon sole_;
+  CopFeedbackState state_;
+  PostureOffsetValues applied_;
+  static constexpr double kLegBlendTime = 0.05;   // s, a leg's lean in and out at a switch
+  CopFeedbackOutput out_;
+};
+
+}  // namespace coman::daemon
