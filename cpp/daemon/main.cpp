@@ -4,7 +4,7 @@
 //                [--realtime on|off] [--rate HZ] [--controller A|B|C]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
-//                [--cop-feedback auto|on|off] [--no-cop-feedback]
+//                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
 //                [--sensor-noise SEED] [--log FILE] [--lcm-url URL] [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
@@ -65,6 +65,8 @@ const char* kHelp =
     "  --log FILE           record every LCM channel to an event log\n"
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
+    "  --plant-model-error M,C   sim HAL: the plant's link masses x (1 + M) and CoMs moved C m\n"
+    "                       along each link's x axis, the controller keeping the nominal model\n"
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
     "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
     "  --print-config       print the effective configuration and exit\n";
@@ -81,6 +83,20 @@ void check_setpoint(const Vec6& q, const ComanModels& m) {
       << m.robot.source;
     usage_error(o.str());
   }
+}
+
+// The simulated robot built from a model that is not the controller's (robustness runs):
+// every link with mass m_i carries (1 + mass_error) m_i, its CoM moved com_error along the
+// link's x axis (forward at the zero posture).
+std::shared_ptr<const ComanModels> perturbed_models(const ComanModels& m, double mass_error, double com_error) {
+  RobotDescription robot = m.robot;
+  for (LinkInfo& l : robot.links) {
+    if (!l.has_inertial || l.mass <= 0.0) continue;
+    l.mass *= 1.0 + mass_error;
+    l.inertia *= 1.0 + mass_error;
+    l.com.x() += com_error;
+  }
+  return build_coman_models(m.config, robot);
 }
 
 Mode parse_mode(const std::string& s) {
@@ -108,6 +124,7 @@ int main(int argc, char** argv) {
   Vec6 setpoint = Vec6::Zero();
   std::vector<sim::Push> pushes;     // sim HAL only: experiments
   long long noise_seed = -1;         // sim HAL only: seeded sensor noise
+  double mass_error = 0.0, com_error = 0.0;   // sim HAL only: plant model != controller model
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -173,6 +190,15 @@ int main(int argc, char** argv) {
       if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
         usage_error("--sensor-noise: expected an integer seed >= 0");
       noise_seed = static_cast<long long>(seed);
+    } else if (a == "--plant-model-error") {
+      std::stringstream ss(val());
+      std::vector<double> f;
+      for (std::string item; std::getline(ss, item, ',');) f.push_back(number(item));
+      if (f.size() != 2) usage_error("--plant-model-error: expected MASS_FRACTION,COM_OFFSET_M");
+      if (!(std::abs(f[0]) <= 0.5)) usage_error("--plant-model-error: mass fraction must be within [-0.5, 0.5]");
+      if (!(std::abs(f[1]) <= 0.05)) usage_error("--plant-model-error: CoM offset must be within [-0.05, 0.05] m");
+      mass_error = f[0];
+      com_error = f[1];
     } else if (a == "--trajectory") {
       cfg.trajectory = val();
     } else if (a == "--switch-on") {
@@ -235,7 +261,10 @@ int main(int argc, char** argv) {
         po.sensors.seed = static_cast<std::uint64_t>(noise_seed);
       }
       auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
-                                   models, po);
+                                   mass_error != 0.0 || com_error != 0.0
+                                       ? perturbed_models(*models, mass_error, com_error)
+                                       : models,
+                                   po);
       sim::InitialState s0;
       parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
       // Walking from the command line: the simulated robot starts at rest in the
@@ -245,8 +274,8 @@ int main(int argc, char** argv) {
       for (const auto& p : pushes) plant->add_push(p);
       backend = std::make_unique<hal::SimBackend>(std::move(plant));
     }
-    if (robot && (!pushes.empty() || noise_seed >= 0))
-      usage_error("--push and --sensor-noise need the sim HAL");
+    if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0))
+      usage_error("--push, --sensor-noise and --plant-model-error need the sim HAL");
     if (cfg.hal == "idle") backend = std::make_unique<hal::IdleBackend>(std::move(backend));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
