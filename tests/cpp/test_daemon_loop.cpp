@@ -258,25 +258,28 @@ TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
   EXPECT_EQ(r.loop->mode(), Mode::Balance);
 }
 
-// Walk mode with phase switches (FSM, bumpless transfer, the SS controllers, the plant's
-// model switch) allocates nothing either: a 1 s trajectory file standing still with a
-// DS -> LSS -> DS schedule.
-TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
+// A 1 s trajectory file standing still with a DS -> LSS -> DS schedule (its ZMP column:
+// zmp_x, which the robot standing still does not have unless zmp_x = 0).
+std::string standing_walk_file(double zmp_x = 0.0) {
   const std::string path = ::testing::TempDir() + "walk_alloc.csv";
-  {
-    std::ofstream f(path);
-    f << "t,phase";
-    for (const char* pre : {"q_", "qd_", "qdd_", "q3_", "q4_"})
-      for (const char* d : kDriveNames) f << "," << pre << d;
-    f << ",com_x,com_z,zmp_x,left_sole_x,right_sole_x\n";
-    for (int k = 0; k <= 1000; ++k) {
-      const double t = 1e-3 * k;
-      f << t << "," << (t >= 0.3 && t < 0.6 ? "LSS" : "DS");
-      for (int i = 0; i < 30; ++i) f << ",0";
-      f << ",0,0.35,0,0,0\n";
-    }
+  std::ofstream f(path);
+  f << "t,phase";
+  for (const char* pre : {"q_", "qd_", "qdd_", "q3_", "q4_"})
+    for (const char* d : kDriveNames) f << "," << pre << d;
+  f << ",com_x,com_z,zmp_x,left_sole_x,right_sole_x\n";
+  for (int k = 0; k <= 1000; ++k) {
+    const double t = 1e-3 * k;
+    f << t << "," << (t >= 0.3 && t < 0.6 ? "LSS" : "DS");
+    for (int i = 0; i < 30; ++i) f << ",0";
+    f << ",0,0.35," << zmp_x << ",0,0\n";
   }
-  const Trajectory traj = Trajectory::load(path);
+  return path;
+}
+
+// Walk mode with phase switches (FSM, bumpless transfer, the SS controllers, the plant's
+// model switch) allocates nothing either.
+TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
+  const Trajectory traj = Trajectory::load(standing_walk_file());
   ASSERT_EQ(traj.switches().size(), 2u);
   Rig r("A");
   r.loop->set_trajectory(&traj);
@@ -293,6 +296,39 @@ TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
   EXPECT_TRUE(r.loop->walk_finished() || r.loop->mode() == Mode::Hold);
 }
 
+// The same with the CoP / ZMP feedback layer on (its CoP estimate, DCM, offsets, the per-leg
+// DS term), walking and then balancing: still nothing allocated, and the layer did act.
+TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
+  const Trajectory traj = Trajectory::load(standing_walk_file(0.02));
+  Rig r("B", [](DaemonConfig& c) {
+    c.cop_feedback = "on";
+    c.switch_on = "schedule";   // the reduced plant: no contacts to sense
+  });
+  ASSERT_TRUE(r.loop->cop_layer().on());
+  r.loop->set_trajectory(&traj);
+  r.run(0.05);
+  long n = 0;
+  double lean_walk = 0.0, lean_balance = 0.0;
+  {
+    coman::test::AllocCounter c;
+    r.loop->set_mode_local(Mode::Walk, r.now);
+    for (int k = 0; k < 12; ++k) {
+      r.run_as_the_runner(100);
+      lean_walk = std::max(lean_walk, std::abs(r.loop->cop_layer().state().lean));
+    }
+    Vec6 sp;
+    sp << -0.1, 0.2, -0.1, -0.1, 0.2, -0.1;   // the CoM ahead of the ankles: not the desired CoP
+    r.loop->set_balance_setpoint(sp);
+    r.loop->set_mode_local(Mode::Balance, r.now);
+    r.run_as_the_runner(1000);
+    lean_balance = std::abs(r.loop->cop_layer().state().lean);
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(r.loop->switch_count(), 2);   // DS -> LSS -> DS
+  EXPECT_GT(lean_walk, 0.0);
+  EXPECT_GT(lean_balance, 0.0);           // standing CoP 0: the legs lean to put it there
+}
 
 // The loop's timing histogram: percentiles over one status interval, and a clear() that
 // zeroes just the used bins leaves nothing behind for the next interval.
