@@ -1,0 +1,153 @@
+"""The CoP / ZMP feedback layer above the joint controllers (docs/daemon.md, "CoP feedback")
+on the contact plant, through coman_daemon: the paper's walk reaches its end with controllers
+A, B and C (and falls without the layer, as the paper's pure joint tracking does), double
+support with the feet apart feeds each leg back through its own drives, the walk survives a
+plant whose masses and CoMs are not the controller's, a 60 s walk reaches its end, and FT-
+driven switching is the default where there are contacts to sense."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from coman import analyze, logs
+from coman.daemon_proc import daemon_binary
+
+SAFE = 4
+
+
+def make_trajectory(path, *args):
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "trajectory", *args, "--output", str(path)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return path
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    return make_trajectory(tmp_path_factory.mktemp("traj") / "paper.csv", "--preset", "paper")
+
+
+def config(tmp_path, repo, **cop_feedback):
+    """The stock daemon.yaml with some cop_feedback keys changed."""
+    text = ((repo / "config" / "daemon.yaml").read_text()
+            .replace("robot_config: coman.yaml", f"robot_config: {repo}/config/coman.yaml")
+            .replace("gains: gains.yaml", f"gains: {repo}/config/gains.yaml"))
+    for key, value in cop_feedback.items():
+        lines = text.splitlines()
+        i = next(k for k, l in enumerate(lines) if l.startswith(f"  {key}:"))
+        lines[i] = f"  {key}: {value}"
+        text = "\n".join(lines) + "\n"
+    path = tmp_path / f"daemon_{len(list(tmp_path.glob('daemon_*.yaml')))}.yaml"
+    path.write_text(text)
+    return path
+
+
+def walk(traj, log, controller, *extra):
+    """Walks traj on the contact plant; returns the log and the time the robot fell (the
+    plant stops at a fall, its frames go stale and the daemon goes safe), None if it did not."""
+    subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
+                    "--trajectory", traj, "--controller", controller, "--log", log, *map(str, extra)],
+                   check=True, capture_output=True, timeout=600)
+    lg = logs.read(log)
+    safe = np.nonzero(lg.mode == SAFE)[0]
+    return lg, (float(lg.t[safe[0]] - lg.t[0]) if len(safe) else None)
+
+
+def assert_walked_to_the_end(lg, fell, n_switches, what):
+    m = analyze.metrics(lg)
+    assert fell is None, f"{what}: fell at {fell:.3f} s"
+    assert m["loop"]["fault_flags"] & (1 | 2 | 64) == 0, what      # no sensor or controller fault
+    assert m["switches"]["count"] == n_switches, what
+    assert lg.mode[-1] == 1, what                                   # the walk ended, holding
+    return m
+
+
+@pytest.mark.parametrize("controller", "ABC")
+def test_paper_walk_reaches_its_end_on_the_contact_plant(tmp_path, paper, controller):
+    lg, fell = walk(paper, tmp_path / "on.lcmlog", controller)
+    m = assert_walked_to_the_end(lg, fell, 20, f"{controller}, CoP feedback on")
+    print(f"[{controller}] layer on: walked {m['duration_s']:.2f} s, joint errors "
+          f"{ {k: round(v, 4) for k, v in m['joint_error_rad'].items()} }")
+    assert max(m["joint_error_rad"].values()) < 0.03
+    # The paper's pure joint tracking on the same plant falls (issue 11: about 4 s).
+    lg_off, fell_off = walk(paper, tmp_path / "off.lcmlog", controller, "--no-cop-feedback")
+    print(f"[{controller}] layer off: fell at {fell_off} s")
+    assert fell_off is not None and fell_off < 9.0
+
+
+def test_layer_off_plays_the_trajectory_unchanged_and_on_modifies_it(tmp_path, paper, repo):
+    """--no-cop-feedback: the references the controllers get are the file's (the paper's
+    runs stay reproducible); with the layer they are modified online."""
+    from coman.trajectory import read_csv
+    cols, _, data = read_csv(paper)
+    q_file = data[:, [cols.index(f"q_{d}") - 1 for d in ("LA", "LK", "LH", "RH", "RK", "RA")]]
+    for flag, expect_equal in (("--no-cop-feedback", True), ("--cop-feedback=on", False)):
+        args = [flag] if flag.startswith("--no") else ["--cop-feedback", "on"]
+        lg, _ = walk(paper, tmp_path / f"{expect_equal}.lcmlog", "A", "--duration", "2", *args)
+        sel = np.nonzero(lg.mode == 3)[0][:1500]
+        k = np.round((lg.t[sel] - lg.t[sel[0]]) * 1000).astype(int)
+        diff = np.abs(lg.q_d[sel] - q_file[k]).max()
+        assert (diff < 1e-9) == expect_equal, f"{flag}: max |q_d - file| = {diff}"
+
+
+def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, paper, repo):
+    """Between steps the feet are apart; the lumped DS law (cop_feedback.ds_legs: false)
+    drives each motor towards the mean of the legs and the robot falls in the third step;
+    each leg through its own drives keeps the double-support joint errors small."""
+    lg, fell = walk(paper, tmp_path / "lumped.lcmlog", "A", "--config", config(tmp_path, repo, ds_legs="false"))
+    print(f"lumped DS law: fell at {fell}")
+    assert fell is not None
+    lg, fell = walk(paper, tmp_path / "legs.lcmlog", "A")
+    assert fell is None
+    # Double support with the feet apart: the samples between steps.
+    ds = (lg.phase == 0) & (lg.mode == 3)
+    from coman.trajectory import read_csv
+    cols, _, data = read_csv(paper)
+    apart_file = np.abs(data[:, cols.index("left_sole_x") - 1] - data[:, cols.index("right_sole_x") - 1]) > 0.05
+    t = np.round((lg.t - lg.t[np.nonzero(lg.mode == 3)[0][0]]) * 1000).astype(int)
+    apart = ds & (t >= 0) & (t < len(apart_file)) & apart_file[np.clip(t, 0, len(apart_file) - 1)]
+    assert apart.sum() > 1000          # nine double supports of 0.2 s with the feet apart
+    err = np.abs(lg.q - lg.q_d)[apart]
+    print(f"feet-apart DS: {apart.sum()} ticks, max |q - q_d| per drive {np.round(err.max(axis=0), 4)}")
+    assert err.max() < 0.03
+
+
+@pytest.mark.parametrize("mass,com", [(0.1, 0.01), (-0.1, 0.01)])
+def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
+    """The plant's link masses 10 % off and CoMs 10 mm off from the controller's model."""
+    for c in "ABC":
+        lg, fell = walk(paper, tmp_path / f"{c}.lcmlog", c, "--plant-model-error", f"{mass},{com}")
+        m = assert_walked_to_the_end(lg, fell, 20, f"{c}, masses x {1 + mass}, CoMs +{com} m")
+        print(f"[{c}] masses x {1 + mass}, CoMs {com:+} m: walked, max joint error "
+              f"{max(m['joint_error_rad'].values()):.4f} rad")
+    if mass > 0:
+        # The CoP feedback is what carries it: with only the per-leg DS law it falls.
+        cfg = config(tmp_path, repo, ankle_admittance=0.0, hip_gain=0.0)
+        lg, fell = walk(paper, tmp_path / "no_cop.lcmlog", "A", "--plant-model-error", f"{mass},{com}",
+                        "--config", cfg)
+        print(f"[A] without the CoP feedback: fell at {fell}")
+        assert fell is not None
+
+
+def test_sixty_second_walk_reaches_its_end(tmp_path):
+    traj = make_trajectory(tmp_path / "long60.csv", "--preset", "paper", "--steps", "73", "--distance", "0")
+    lg, fell = walk(traj, tmp_path / "w.lcmlog", "A")
+    m = assert_walked_to_the_end(lg, fell, 146, "60 s walk")
+    assert m["duration_s"] > 60.4
+    print(f"60 s walk: {m['duration_s']:.1f} s, max joint error {max(m['joint_error_rad'].values()):.4f} rad")
+
+
+def test_force_switching_and_the_layer_are_the_defaults_with_free_feet(tmp_path):
+    def effective(*args):
+        r = subprocess.run([str(daemon_binary()), "--print-config", *args], capture_output=True,
+                           text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
+        line = lambda key: next(l for l in r.stdout.splitlines() if l.strip().startswith(key))
+        return line("switch_on:").split("#")[1].strip(), line("enabled:").split("#")[1].strip()
+    assert effective("--plant", "contact") == ("forces", "on")
+    assert effective("--hal", "robot") == ("forces", "on")
+    assert effective("--plant", "reduced") == ("schedule", "off")   # no contacts to sense
+    assert effective("--plant", "contact", "--switch-on", "schedule", "--no-cop-feedback") == ("schedule", "off")
+    r = subprocess.run([str(daemon_binary()), "--cop-feedback", "maybe"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "cop_feedback.enabled: expected one of auto, on, off, got 'maybe'" in r.stderr
