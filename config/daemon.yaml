@@ -88,8 +88,9 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   ds_legs: true                   # double support with the feet apart: each leg's reference and
                                   # measurement through its own drives (false: the lumped DS law)
   balance_cop_x: 0.0              # m, desired CoP in balance, ahead of the ankles (paper: 0)
+  balance_ankle_admittance: 40.0  # rad/s of lean per m of CoP error, standing
   k_dcm: 2.0                      # 1/s, DCM error decay rate (Englsberger 2015)
-  ankle_admittance: 4.0           # rad/s of lean per m of CoP error (ankle admittance)
+  ankle_admittance: 4.0           # rad/s of lean per m of CoP error, walking
   ankle_leak_time: 1.0            # s, walking: the lean returns to the plan (0: never)
   max_lean: 0.12                  # rad, bound of the lean of the legs in contact
   hip_gain: 20.0                  # rad/s of trunk pitch per m of CoP beyond the polygon (hip strategy)

@@ -16,6 +16,8 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
   alpha_ = cfg.alpha_cop;
   balance_cop_ = cfg.cop_balance_x;
   gains_ = cfg.cop_gains;
+  balance_gains_ = cfg.cop_gains;
+  balance_gains_.ankle_admittance = cfg.cop_balance_admittance;
   gravity_ = models_->lss.rigid.gravity;
   offsets_ = posture_offsets(models_->lss.rigid);
   lss_data_ = std::make_unique<PlanarData>(models_->lss.rigid);
@@ -60,6 +62,7 @@ double CopLayer::dcm_of(const Vec6& q, const Vec6& qd, bool set_omega) {
 
 void CopLayer::step(double p_ref, double xi_ref, double v_cop, double dt,
                     bool leak, JointReference& r) {
+  const CopFeedbackGains& gains = leak ? gains_ : balance_gains_;
   dcm_ref_ = xi_ref;
   CopFeedbackInput in;
   in.cop = cop_.x;
@@ -74,7 +77,7 @@ void CopLayer::step(double p_ref, double xi_ref, double v_cop, double dt,
   in.alpha_cop = alpha_;
   in.t_s = t_s_;
   in.leak = leak;
-  cop_feedback_step(gains_, in, dt, state_, out_);
+  cop_feedback_step(gains, in, dt, state_, out_);
   // The legs in contact lean: both in double support, the support leg in single support.  A
   // leg that lifts lets its lean go, one that lands takes it up, each with a first-order
   // blend (no reference step at a switch).

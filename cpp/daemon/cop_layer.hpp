@@ -56,12 +56,13 @@ class CopLayer {
   PlanarData& frame_data() { return right_frame_ ? *rss_data_ : *lss_data_; }
   // xi = x + xdot / omega of q, qd in the frame foot's frame; sets omega_ from the height.
   double dcm_of(const Vec6& q, const Vec6& qd, bool set_omega);
+  // leak: walking (the offsets return to the plan, the walking gains); else standing.
   void step(double p_ref, double xi_ref, double v_cop, double dt, bool leak, JointReference& r);
 
   std::shared_ptr<const ComanModels> models_;
   bool on_ = false, ds_legs_ = true;
   double t_s_ = 0.05, alpha_ = 0.5, balance_cop_ = 0.0, gravity_ = 9.81;
-  CopFeedbackGains gains_;
+  CopFeedbackGains gains_, balance_gains_;   // walking, standing (a stiffer ankle admittance)
   PostureOffsets offsets_;
   std::unique_ptr<PlanarData> lss_data_, rss_data_;
   Phase phase_ = Phase::DS;

@@ -135,7 +135,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.max_switch_delay = number(c, child(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
   d.alpha_cop = number(c, child(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
   const YAML::Node cf = child(c, r, "", "cop_feedback");
-  check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "k_dcm", "ankle_admittance",
+  check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
                                       "max_trunk", "min_margin"});
   d.cop_feedback = text(c, child(c, cf, "cop_feedback", "enabled"), "cop_feedback.enabled");
@@ -144,6 +144,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
     return number(c, child(c, cf, "cop_feedback", k), std::string("cop_feedback.") + k);
   };
   d.cop_balance_x = cfnum("balance_cop_x");
+  d.cop_balance_admittance = cfnum("balance_ankle_admittance");
   d.cop_gains.k_dcm = cfnum("k_dcm");
   d.cop_gains.ankle_admittance = cfnum("ankle_admittance");
   d.cop_gains.ankle_leak_time = cfnum("ankle_leak_time");
@@ -198,6 +199,7 @@ void validate(const DaemonConfig& d) {
   one_of("walk.switch_on", d.switch_on, {"auto", "schedule", "forces"}, s);
   one_of("cop_feedback.enabled", d.cop_feedback, {"auto", "on", "off"}, s);
   range("cop_feedback.balance_cop_x", d.cop_balance_x, -0.05, 0.09, s);   // inside the sole
+  range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
   const CopFeedbackGains& g = d.cop_gains;
   range("cop_feedback.k_dcm", g.k_dcm, 0.0, 50.0, s);
   range("cop_feedback.ankle_admittance", g.ankle_admittance, 0.0, 200.0, s);
@@ -283,6 +285,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop << "\n"
     << "cop_feedback:\n  enabled: " << d.cop_feedback << "   # " << (cop_feedback_on(d) ? "on" : "off")
     << "\n  ds_legs: " << (d.cop_ds_legs ? "true" : "false") << "\n  balance_cop_x: " << d.cop_balance_x
+    << "\n  balance_ankle_admittance: " << d.cop_balance_admittance
     << "\n  k_dcm: " << d.cop_gains.k_dcm << "\n  ankle_admittance: " << d.cop_gains.ankle_admittance
     << "\n  ankle_leak_time: " << d.cop_gains.ankle_leak_time << "\n  max_lean: " << d.cop_gains.max_lean
     << "\n  hip_gain: " << d.cop_gains.hip_gain << "\n  hip_leak_time: " << d.cop_gains.hip_leak_time

@@ -67,6 +67,7 @@ struct DaemonConfig {
   bool cop_ds_legs = true;             // DS with the feet apart: each leg through its own drives
   double cop_balance_x = 0.0;          // m, desired CoP in balance, about the ankles (paper: 0)
   CopFeedbackGains cop_gains;
+  double cop_balance_admittance = 40.0;   // rad/s per m: the ankle admittance standing
   // Command line only.
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM
   std::string trajectory;          // trajectory file for walk mode
