@@ -149,12 +149,15 @@ void ControlLoop::estimate_cop() {
 
 void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
                                bool scheduled) {
-  // The voltage jump a switch causes: both controllers on the same frame and reference.
-  const Vec6 before = phase_volts(r, other_);
+  // The voltage jump a switch causes: both controllers on the same frame and reference (the
+  // reference as the CoP layer modifies it, so that its offsets meet both controllers).
+  JointReference rm = r;
+  if (cop_layer_.on()) cop_layer_.apply_current(rm);
+  const Vec6 before = phase_volts(rm, other_);
   phase_ = to;
   hal_.on_phase(to);
   cop_layer_.set_phase(to);
-  const Vec6 after = phase_volts(r, other_);
+  const Vec6 after = phase_volts(rm, other_);
   last_jump_ = (after - before).cwiseAbs().maxCoeff();
   jump_this_tick_ = last_jump_;
   // Bumpless transfer: the new controller starts from the old one's output; the offset
@@ -194,6 +197,9 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
           go = (sw.to == Phase::LSS ? fr : fl) < cfg_.unload_fraction * weight_;
         else
           go = (sw.from == Phase::LSS ? fr : fl) > cfg_.load_fraction * weight_;
+        // ... and with the switching condition of eq. (27) holding for this switching-time
+        // error (a switch that would violate it waits, up to the bound).
+        go = go && condition_.margin(eps_, v_cop_max_, std::abs(t - sw.t_d)) >= 0.0;
         go = go || t > sw.t_d + cfg_.max_switch_delay;   // forced: the t_s bound is reached
       }
       if (go) {

@@ -27,8 +27,10 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
 void CopLayer::set_phase(Phase p) {
   // In double support the frame stays on the foot that carried the robot last: it is flat
   // on the ground, the one that just landed may not be yet.
+  const bool before = right_frame_;
   if (p == Phase::LSS) right_frame_ = false;
   if (p == Phase::RSS) right_frame_ = true;
+  frame_changed_ = frame_changed_ || right_frame_ != before;
   phase_ = p;
 }
 
@@ -37,6 +39,8 @@ const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
   PlanarData& d = frame_data();
   const VecN qm = to_model_coordinates(fm, s.q);
   cop_ = estimate_cop(fm, d, s, qm, min_fz);
+  min_fz_ = min_fz;
+  frame_changed_ = false;
   const bool frame_loaded = right_frame_ ? cop_.right_loaded : cop_.left_loaded;
   const bool other_loaded = right_frame_ ? cop_.left_loaded : cop_.right_loaded;
   heel_ = sole_.heel;
@@ -82,15 +86,19 @@ void CopLayer::step(double p_ref, double xi_ref, double v_cop, double dt,
   // leg that lifts lets its lean go, one that lands takes it up, each with a first-order
   // blend (no reference step at a switch).
   const double a = std::min(1.0, dt / kLegBlendTime);
+  // The rates go into the reference's velocity (so that the joint controllers' damping does
+  // not resist the offsets) through a first-order filter: a rate that steps (the trunk's when
+  // the polygon changes at a switch) must not step the motors' voltage.
+  const double b = std::min(1.0, dt / kRateFilterTime);
   const auto blend = [&](double& v, double& rate, bool contact) {
     const double next = v + a * ((contact ? state_.lean : 0.0) - v);
-    rate = (next - v) / dt;
+    rate += b * ((next - v) / dt - rate);
     v = next;
   };
   blend(applied_.lean_left, applied_.lean_left_rate, phase_ != Phase::RSS);
   blend(applied_.lean_right, applied_.lean_right_rate, phase_ != Phase::LSS);
   applied_.trunk = state_.trunk;
-  applied_.trunk_rate = state_.trunk_rate;
+  applied_.trunk_rate += b * (state_.trunk_rate - applied_.trunk_rate);
   apply_posture_offsets(offsets_, applied_, r);
 }
 
@@ -99,6 +107,7 @@ void CopLayer::walk(const SensorFrame& s, const TrajectorySample& smp, double v_
   const double sole_x = right_frame_ ? smp.right_sole_x : smp.left_sole_x;
   // The reference's DCM from its own joint motion through the same model as the
   // measurement's: a model error common to both cancels.
+  if (frame_changed_) estimate(s, min_fz_);   // a switch this tick: the CoP in the new frame
   dcm_ = dcm_of(s.q, s.qdot, true);
   const double xi_ref = dcm_of(r.q, r.qd, false);
   step(smp.zmp_x - sole_x, xi_ref, v_cop, dt, true, r);

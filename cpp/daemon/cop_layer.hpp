@@ -40,6 +40,9 @@ class CopLayer {
   // v_cop: the CoP speed bound of eq. (25).  r is modified in place.
   void walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt, JointReference& r);
   void balance(const SensorFrame& s, double v_cop, double dt, JointReference& r);
+  // r with the offsets as applied now (no update): what the controllers see this tick,
+  // for the bumpless transfer at a switch.
+  void apply_current(JointReference& r) const { apply_posture_offsets(offsets_, applied_, r); }
   // Hold and every mode change: offsets back to zero (hold takes the measured posture).
   void reset() {
     state_.reset();
@@ -67,12 +70,15 @@ class CopLayer {
   std::unique_ptr<PlanarData> lss_data_, rss_data_;
   Phase phase_ = Phase::DS;
   bool right_frame_ = false;
+  bool frame_changed_ = false;   // the frame foot changed since the last estimate
+  double min_fz_ = 10.0;
   CopEstimate cop_;
   double heel_ = -0.05, toe_ = 0.09, omega_ = 5.4, dcm_ = 0.0, dcm_ref_ = 0.0;
   SupportPolygon sole_;
   CopFeedbackState state_;
   PostureOffsetValues applied_;
-  static constexpr double kLegBlendTime = 0.05;   // s, a leg's lean in and out at a switch
+  static constexpr double kLegBlendTime = 0.05;     // s, a leg's lean in and out at a switch
+  static constexpr double kRateFilterTime = 0.005;  // s, the offsets' rates into qd
   CopFeedbackOutput out_;
 };
 
