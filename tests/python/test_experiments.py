@@ -106,7 +106,9 @@ def test_ten_second_walk_on_the_contact_plant(tmp_path):
     subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
                     "--trajectory", traj, "--controller", "A", "--log", log], check=True, capture_output=True)
     m = analyze.metrics(logs.read(log))
-    assert m["loop"]["fault_flags"] == 0
+    # Every fault but the switching-condition warning (256): on this plant the FT-driven
+    # switches (the default) come at the t_s bound, where eq. (27) is not met (docs/daemon.md).
+    assert m["loop"]["fault_flags"] & ~256 == 0
     assert m["switches"]["count"] == 28 and m["duration_s"] > 9.85
 
 
