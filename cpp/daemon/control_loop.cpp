@@ -288,6 +288,7 @@ void ControlLoop::pre_check(std::uint8_t rs) {
   }
   if (!fatal_) fatal_ = hal_.fatal_error();
   if (fatal_) faults_ |= kFaultPlant;
+  if (hal_.fallen()) faults_ |= kFaultFall;   // a simulated robot's own fall (its truth)
 }
 
 void ControlLoop::watchdog(std::int64_t now_us) {

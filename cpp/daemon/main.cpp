@@ -299,6 +299,15 @@ int main(int argc, char** argv) {
                  static_cast<double>(rr.ticks) / cfg.rate_hz, loop.fatal_error(),
                  static_cast<unsigned>(loop.faults()));
   }
+  if (const char* why = hal.fallen()) {
+    // The simulated robot's truth, for the experiment runner (coman experiment keeps it
+    // beside what `coman analyze` finds in the log).
+    hal::Backend* b = &hal.backend();
+    if (auto* idle = dynamic_cast<hal::IdleBackend*>(b)) b = &idle->inner();
+    const auto* s = dynamic_cast<hal::SimBackend*>(b);
+    std::fprintf(stderr, "coman_daemon: the simulated robot fell at t = %.4f s: %s\n",
+                 s ? s->plant().truth().fall_time : std::nan(""), why);
+  }
   std::fprintf(stderr,
                "coman_daemon: stopped after %lld ticks (%s HAL, %s), %lld deadline misses, "
                "%lld messages rejected, %lld records dropped, %lld published, %lld logged; "

@@ -41,10 +41,12 @@ class ScriptedBackend final : public hal::Backend {
   }
   bool lockstep() const override { return true; }
   const char* fatal_error() const override { return fatal; }
+  const char* fallen() const override { return fall; }
   bool freeze_seq_ = false, nan_ = false, write_fails = false;
   int q_override_drive = -1, qdot_override_drive = -1;
   double q_override = 0.0, qdot_override = 0.0, ft_override = 0.0;
   const char* fatal = nullptr;
+  const char* fall = nullptr;   // a simulated robot's fall, as SimBackend reports it
   std::int64_t frozen_seq_ = 0;
   Vec6 last_written = Vec6::Zero();
   std::unique_ptr<sim::Plant> plant_;

@@ -95,6 +95,7 @@ bool inject(Rig& r, Fault f) {
     case kFaultEstop: r.send(r.op(kCmdEstop)); return true;
     case kFaultHalWrite: r.backend->write_fails = true; return true;
     case kFaultPlant: r.backend->fatal = "test: plant diverged"; return true;
+    case kFaultFall: r.backend->fall = "test: fell"; return true;
     default: return false;
   }
 }
@@ -128,7 +129,7 @@ TEST(SafetyPolicy, TheLoopFollowsTheTableForEveryModeAndInjectableFault) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 7 * 8);
+  EXPECT_EQ(checked, 7 * 9);
 }
 
 // Issue 10, item 2: a joint reading past the soft-stop margin made safe mode, e-stop and
@@ -233,6 +234,44 @@ TEST(SafetyPolicy, ABackendThatCannotGoOnEndsTheRun) {
   EXPECT_TRUE(r.loop->faults() & kFaultPlant);
   ASSERT_NE(r.loop->fatal_error(), nullptr);
   EXPECT_STREQ(r.loop->fatal_error(), "test: plant diverged");
+}
+
+// Issue 11: a fall of the simulated robot is a result the log must show.  The sim backend
+// reports the plant's own fall (its truth: the upper body past the fall bounds); the loop
+// latches FAULT_FALL on the first tick after it, and goes safe.
+TEST(SafetyPolicy, ASimulatedFallIsLatchedOnTheNextTick) {
+  DaemonConfig cfg = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  auto models = coman::test::stock_models();
+  sim::PlantOptions po;
+  auto plant = sim::make_plant(sim::PlantKind::Contact, models, po);
+  sim::InitialState s0;
+  s0.q << -0.3, 0.3, -0.3, -0.3, 0.3, -0.3;   // Fig. 2's step posture: tips forward unpowered
+  plant->reset(s0);
+  auto b = std::make_unique<hal::SimBackend>(std::move(plant));
+  hal::SimBackend* sb = b.get();
+  hal::Hal hal(std::move(b), hal_limits(cfg));
+  Queues q;
+  ControlLoop loop(cfg, models, load_gains(coman::test::source_path("config/gains.yaml")), hal, q);
+  loop.set_mode_local(Mode::Idle, 0);   // 0 V: the robot folds and falls
+  std::int64_t now = 0, latched_at = -1;
+  TickRecord t;
+  StatusRecord st;
+  for (int i = 0; i < 3000 && latched_at < 0; ++i, now += 1000) {
+    loop.tick(now);
+    if (loop.faults() & kFaultFall) latched_at = now;
+    while (q.ticks.pop(t)) {
+    }
+    while (q.status.pop(st)) {
+    }
+  }
+  ASSERT_GE(latched_at, 0) << "the unpowered robot did not fall in 3 s";
+  const sim::PlantTruth& truth = sb->plant().truth();
+  ASSERT_TRUE(truth.fallen);
+  EXPECT_NE(hal.fallen(), nullptr);
+  // The plant fell in the step the tick before sent; this tick read it.
+  EXPECT_NEAR(1e-6 * static_cast<double>(latched_at), truth.fall_time, 1e-9);
+  EXPECT_EQ(loop.mode(), Mode::Safe);
+  EXPECT_EQ(loop.fatal_error(), nullptr);   // a fall is a result, not a diverged plant
 }
 
 // Issue 10, item 4: the robot HAL kept only the latest frame, so a NaN or out-of-range

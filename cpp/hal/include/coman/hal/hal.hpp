@@ -40,6 +40,10 @@ class Backend {
   // Non-null when the backend cannot go on (a simulated plant whose state went
   // non-finite): the loop goes safe and the run ends.  Text for the operator.
   virtual const char* fatal_error() const { return nullptr; }
+  // Non-null once a simulated robot has fallen (its own truth: the upper body past the
+  // plant's fall bounds), the reason as text; the loop latches FAULT_FALL so the log says
+  // when.  A robot backend has no such truth and returns null.
+  virtual const char* fallen() const { return nullptr; }
   // Robot-paced loops: blocks until a frame newer than the ones taken by the last read
   // arrives or CLOCK_MONOTONIC reaches deadline_ns; true when one arrived.  Backends
   // without frames of their own return false at once (the runner then paces by its clock).
@@ -142,6 +146,7 @@ class Hal {
     if (backend_->phase_switch_remaps_state()) checker_.reset();
   }
   const char* fatal_error() const { return backend_->fatal_error(); }
+  const char* fallen() const { return backend_->fallen(); }
   bool wait_for_frame(std::int64_t deadline_ns) { return backend_->wait_for_frame(deadline_ns); }
 
  private:
@@ -166,6 +171,7 @@ class IdleBackend final : public Backend {
   void on_phase(Phase p) override { reader_->on_phase(p); }
   std::uint8_t check_skipped(FrameChecker& c) override { return reader_->check_skipped(c); }
   const char* fatal_error() const override { return reader_->fatal_error(); }
+  const char* fallen() const override { return reader_->fallen(); }
   bool phase_switch_remaps_state() const override { return reader_->phase_switch_remaps_state(); }
   bool wait_for_frame(std::int64_t deadline_ns) override { return reader_->wait_for_frame(deadline_ns); }
   Backend& inner() { return *reader_; }

@@ -30,7 +30,14 @@ class SimBackend final : public Backend {
                ? "the simulated plant's state went non-finite (its integrator diverged)"
                : nullptr;
   }
+  // The plant's fall (a diverged state is fatal_error's, not a fall).
+  const char* fallen() const override {
+    const sim::PlantTruth& t = plant_->truth();
+    return t.fallen && t.fall_reason != sim::FallReason::NonFinite ? sim::fall_reason_name(t.fall_reason)
+                                                                   : nullptr;
+  }
   sim::Plant& plant() { return *plant_; }
+  const sim::Plant& plant() const { return *plant_; }
 
  private:
   std::unique_ptr<sim::Plant> plant_;
