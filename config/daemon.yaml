@@ -13,7 +13,8 @@ sim:
 
 rate_hz: 1000                     # control rate, 100 .. 5000 (--rate)
 controller: A                     # A (PDD) | B (PPDD) | C (PD)  (--controller)
-tracking: true                    # tracking feed-forward (eqs. C1-C2) in walk mode
+feedforward: exact                # exact (eqs. C1-C2) | gravity (Fig. 7 G_ff at q_d) | none, or
+                                  # terms joined by + (docs/controllers.md)  (--feedforward)
 initial_mode: hold                # idle | hold | balance | walk
 
 lcm:

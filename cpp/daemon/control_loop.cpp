@@ -84,12 +84,14 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
     : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues) {
   const Saturation sat{Vec6::Constant(cfg.voltage)};
-  tracking_ = cfg.tracking;
+  tracking_ = feedforward_terms(cfg) == kFfExact;
   for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
     for (ControllerType t : {ControllerType::A, ControllerType::B, ControllerType::C})
       controllers_[static_cast<int>(p)][static_cast<int>(t)] =
           std::make_unique<GravityCompensationController>(models_->model(p), t, gains.get(p, t),
                                                           tracking_, sat);
+  for (auto& row : controllers_)
+    for (auto& c : row) c->set_feedforward(feedforward_terms(cfg));   // config: feedforward
   ctrl_type_ = cfg.controller == "B" ? ControllerType::B
                : cfg.controller == "C" ? ControllerType::C : ControllerType::A;
   phase_ = Phase::DS;

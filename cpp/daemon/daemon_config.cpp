@@ -8,6 +8,7 @@
 #include <utility>
 #include <yaml-cpp/yaml.h>
 
+#include "coman/core/feedforward.hpp"
 #include "coman/core/input_file.hpp"
 #include "coman/core/yaml_fields.hpp"
 
@@ -45,7 +46,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   Ctx c{path};
   const YAML::Node r = yaml_fields::load_yaml_file(path, "daemon configuration");
   if (!r.IsMap()) c.fail("<top level>", "expected a mapping");
-  check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "tracking",
+  check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "feedforward",
                          "initial_mode", "lcm", "limits", "gain_bounds", "watchdog", "realtime", "log",
                          "walk"});
   DaemonConfig d;
@@ -63,7 +64,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.initial_phase = text(c, child(c, sim, "sim", "initial_phase"), "sim.initial_phase");
   d.rate_hz = number(c, child(c, r, "", "rate_hz"), "rate_hz");
   d.controller = text(c, child(c, r, "", "controller"), "controller");
-  d.tracking = boolean(c, child(c, r, "", "tracking"), "tracking");
+  d.feedforward = text(c, child(c, r, "", "feedforward"), "feedforward");
   d.initial_mode = text(c, child(c, r, "", "initial_mode"), "initial_mode");
   const YAML::Node lcm = child(c, r, "", "lcm");
   check_known(c, lcm, "lcm", {"url", "status_rate_hz", "channels"});
@@ -141,12 +142,21 @@ DaemonConfig load_daemon_config(const std::string& path) {
   return d;
 }
 
+unsigned feedforward_terms(const DaemonConfig& d) {
+  unsigned t = kFfExact;
+  std::string why;
+  if (!parse_feedforward(d.feedforward, t, why))
+    throw std::runtime_error(d.source + ": feedforward (--feedforward): " + why);
+  return t;
+}
+
 void validate(const DaemonConfig& d) {
   const std::string& s = d.source;
   one_of("hal", d.hal, {"sim", "robot", "idle"}, s);
   one_of("sim.plant", d.plant, {"reduced", "contact"}, s);
   one_of("sim.initial_phase", d.initial_phase, {"DS", "LSS", "RSS"}, s);
   one_of("controller", d.controller, {"A", "B", "C"}, s);
+  feedforward_terms(d);   // throws naming the key
   one_of("initial_mode", d.initial_mode, {"idle", "hold", "balance", "walk"}, s);
   range("rate_hz", d.rate_hz, 100.0, 5000.0, s);
   range("lcm.status_rate_hz", d.status_rate_hz, 1.0, 500.0, s);
@@ -214,7 +224,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  initial_phase: " << d.initial_phase << "\n"
     << "rate_hz: " << d.rate_hz << "\n"
     << "controller: " << d.controller << "\n"
-    << "tracking: " << (d.tracking ? "true" : "false") << "\n"
+    << "feedforward: " << d.feedforward << "\n"
     << "initial_mode: " << d.initial_mode << "\n"
     << "lcm:\n  url: \"" << d.lcm_url << "\"\n  status_rate_hz: " << d.status_rate_hz << "\n  channels:\n"
     << "    state: " << d.channels.state << "\n    ft: " << d.channels.ft << "\n    command: "

@@ -24,7 +24,9 @@ struct DaemonConfig {
   std::string initial_phase = "DS";
   double rate_hz = 1000.0;
   std::string controller = "A";
-  bool tracking = true;
+  // The controllers' feed-forward: exact (eqs. C1-C2), gravity (Fig. 7's G_ff at q_d), none,
+  // or terms joined by '+' (coman/core/feedforward.hpp).
+  std::string feedforward = "exact";
   std::string initial_mode = "hold";
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   double status_rate_hz = 50.0;
@@ -60,6 +62,10 @@ struct DaemonConfig {
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM
   std::string trajectory;          // trajectory file for walk mode
 };
+
+// The feed-forward terms of d.feedforward (coman/core/feedforward.hpp); validate() refuses
+// a name this would not read.
+unsigned feedforward_terms(const DaemonConfig& d);
 
 // Throws std::runtime_error "FILE: KEY: what was expected".
 DaemonConfig load_daemon_config(const std::string& path);

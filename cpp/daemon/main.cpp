@@ -1,7 +1,7 @@
 // coman_daemon: the real-time control loop of the COMAN sagittal controllers.
 //
 //   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
-//                [--realtime on|off] [--rate HZ] [--controller A|B|C]
+//                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--gains FILE] [--feedforward F]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--sensor-noise SEED] [--log FILE] [--lcm-url URL] [--require-rt] [--print-config]
@@ -54,6 +54,8 @@ const char* kHelp =
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
     "  --rate HZ            control rate, 100..5000\n"
     "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
+    "  --gains FILE         controller gains (overrides gains; e.g. coman tune's output)\n"
+    "  --feedforward F      exact | gravity | none | terms joined by + (overrides feedforward)\n"
     "  --mode M             initial mode: idle, hold, balance, walk\n"
     "  --setpoint a,b,c,d,e,f   balance set-point, rad, drive order LA LK LH RH RK RA\n"
     "  --duration S         run S seconds of loop time, then shut down cleanly\n"
@@ -135,6 +137,10 @@ int main(int argc, char** argv) {
       cfg.rate_hz = number(val());
     } else if (a == "--controller") {
       cfg.controller = val();
+    } else if (a == "--gains") {
+      cfg.gains = val();
+    } else if (a == "--feedforward") {
+      cfg.feedforward = val();
     } else if (a == "--mode") {
       cfg.initial_mode = val();
     } else if (a == "--setpoint") {

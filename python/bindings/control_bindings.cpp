@@ -64,12 +64,21 @@ JointReference reference_from(const VecRef& q, py::object qd, py::object qdd, py
   return r;
 }
 
+// A feed-forward name (feedforward.hpp) or ValueError naming it.
+unsigned feedforward_terms(const std::string& name) {
+  unsigned t = 0;
+  std::string why;
+  if (!parse_feedforward(name, t, why)) throw py::value_error("feedforward: " + why);
+  return t;
+}
+
 class PyController {
  public:
   PyController(const PyModel& m, const std::string& type, const py::dict& gains, bool tracking,
-               double limit)
+               double limit, const std::string& feedforward)
       : fm_(m.shared()),
         ctrl_(*fm_, ctype(type), gains_from(gains), tracking, Saturation{Vec6::Constant(limit)}) {
+    if (!feedforward.empty()) ctrl_.set_feedforward(feedforward_terms(feedforward));
     // A gain the controller needs and the dict left out would be a silent 0.
     const std::string bad = check_phase_gains(ctrl_.type(), ctrl_.gains());
     if (!bad.empty()) throw py::value_error("gains: " + bad);
@@ -109,9 +118,10 @@ class PyController {
 void bind_control(py::module_& m) {
   py::class_<PyController>(m, "Controller",
                            "Controller A (PDD), B (PPDD) or C (PD) with gravity compensation")
-      .def(py::init<const PyModel&, const std::string&, const py::dict&, bool, double>(),
+      .def(py::init<const PyModel&, const std::string&, const py::dict&, bool, double, const std::string&>(),
            py::arg("model"), py::arg("type"), py::arg("gains"), py::arg("tracking") = false,
-           py::arg("voltage_limit") = 24.0)
+           py::arg("voltage_limit") = 24.0, py::arg("feedforward") = "",
+           "feedforward: exact, gravity, none or terms joined by '+' (overrides tracking)")
       .def("compute", &PyController::compute, py::arg("q"), py::arg("qdot"), py::arg("theta"),
            py::arg("theta_dot"), py::arg("q_d"), py::arg("qd_d") = py::none(),
            py::arg("qdd_d") = py::none(), py::arg("q3_d") = py::none(), py::arg("q4_d") = py::none())
@@ -178,9 +188,11 @@ void bind_control(py::module_& m) {
   m.def("stiffness_matrix_lqr", [](const PyModel& pm, const py::dict& g) {
     return stiffness_matrix_lqr(pm.flex(), gains_from(g)); }, py::arg("model"), py::arg("gains"));
   m.def("motor_reference", [](const PyModel& pm, const VecRef& q_d, py::object qd, py::object qdd,
-                              py::object q3, py::object q4, bool tracking) {
+                              py::object q3, py::object q4, bool tracking, const std::string& feedforward) {
     MotorReference mr;
-    motor_reference(pm.flex(), reference_from(q_d, qd, qdd, q3, q4), tracking, mr);
+    const JointReference r = reference_from(q_d, qd, qdd, q3, q4);
+    if (feedforward.empty()) motor_reference(pm.flex(), r, tracking, mr);
+    else motor_reference(pm.flex(), r, feedforward_terms(feedforward), mr);
     py::dict d;
     d["theta"] = Vec(mr.theta);
     d["theta_dot"] = Vec(mr.theta_dot);
@@ -188,7 +200,10 @@ void bind_control(py::module_& m) {
     d["v_ff"] = Vec(mr.v_ff);
     return d;
   }, py::arg("model"), py::arg("q_d"), py::arg("qd_d") = py::none(), py::arg("qdd_d") = py::none(),
-        py::arg("q3_d") = py::none(), py::arg("q4_d") = py::none(), py::arg("tracking") = true);
+        py::arg("q3_d") = py::none(), py::arg("q4_d") = py::none(), py::arg("tracking") = true,
+        py::arg("feedforward") = "",
+        "theta_d, its rates and V_mff (eq. C1); feedforward: exact, gravity, none or terms joined "
+        "by '+' (overrides tracking)");
   m.def("inverse_dynamics", [](const PyModel& pm, const VecRef& q, const VecRef& v, const VecRef& a) {
     std::array<double, kMaxDof> qq{}, vv{}, aa{}, t{};
     const VecN q_ = pm.q(q), v_ = pm.q(v, "v"), a_ = pm.q(a, "a");

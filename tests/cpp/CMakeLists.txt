@@ -12,6 +12,7 @@ coman_test(test_flexible_energy test_flexible_energy.cpp)
 coman_test(test_model_errors test_model_errors.cpp)
 coman_test(test_no_alloc_dynamics test_no_alloc_dynamics.cpp)
 coman_test(test_controllers test_controllers.cpp)
+coman_test(test_feedforward_terms test_feedforward_terms.cpp)
 
 # coman_sim: the simulated plants.
 foreach(_t test_sim_reduced test_sim_contact test_sim_common test_sim_no_alloc)

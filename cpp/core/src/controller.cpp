@@ -56,7 +56,7 @@ GravityCompensationController::GravityCompensationController(const FlexibleJoint
                                                              bool tracking_feedforward,
                                                              const Saturation& saturation)
     : model_(model), type_(type), gains_(effective_gains(type, gains)),
-      tracking_(tracking_feedforward), sat_(saturation) {
+      terms_(tracking_feedforward ? kFfExact : kFfGravityOnly), sat_(saturation) {
   // Every command path ends in this saturation: an unbounded or inverted limit is refused.
   if (!saturation.limit.allFinite() || !(saturation.limit.minCoeff() > 0.0))
     throw ConfigError("controller: voltage limit must be finite and > 0 for every drive");
@@ -73,13 +73,13 @@ void GravityCompensationController::compute(const SensorFrame& s, const JointRef
     out.saturated = 0;
     return;
   }
-  motor_reference(model_, r, tracking_, out.motor);
+  motor_reference(model_, r, terms_, out.motor);
   const FlexibleJointModel& m = model_;
   // Link feedback in drive coordinates: S q with q the model's link state.
   const Vec6 Sq = m.S * to_model_coordinates(m, s.q);
   const Vec6 Sqd = m.S * to_model_coordinates(m, s.qdot);
   const Vec6 Sq_d = m.S * out.motor.q_link;
-  const Vec6 Sqd_d = tracking_ ? Vec6(m.S * to_model_coordinates(m, r.qd)) : Vec6::Zero();
+  const Vec6 Sqd_d = (terms_ & kFfRates) ? Vec6(m.S * to_model_coordinates(m, r.qd)) : Vec6::Zero();
   const PhaseGains& g = gains_;
   Vec6 v = g.K_m1.cwiseProduct(out.motor.theta - s.theta) + g.K_j1.cwiseProduct(Sq_d - Sq) +
            g.K_m2.cwiseProduct(out.motor.theta_dot - s.theta_dot) +

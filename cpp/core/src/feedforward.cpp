@@ -1,9 +1,69 @@
 #include "coman/core/feedforward.hpp"
 
+#include <array>
+#include <cstring>
+
 #include "coman/core/inverse_dynamics.hpp"
 #include "coman/core/jet.hpp"
 
 namespace coman {
+
+namespace {
+
+struct TermName {
+  const char* name;
+  unsigned bit;
+};
+constexpr std::array<TermName, 6> kTermNames{{{"gravity", kFfGravity},
+                                              {"coriolis", kFfCoriolis},
+                                              {"inertia", kFfInertia},
+                                              {"friction", kFfFriction},
+                                              {"motor", kFfMotor},
+                                              {"rates", kFfRates}}};
+
+}  // namespace
+
+bool parse_feedforward(const std::string& text, unsigned& terms, std::string& error) {
+  const std::string words = "exact, gravity, none, or terms joined by '+' (gravity, coriolis, inertia, "
+                            "friction, motor, rates)";
+  if (text == "exact") {
+    terms = kFfExact;
+    return true;
+  }
+  if (text == "none") {
+    terms = kFfNone;
+    return true;
+  }
+  unsigned t = 0;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = text.find('+', start);
+    const std::string part = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    bool known = false;
+    for (const TermName& n : kTermNames)
+      if (part == n.name) {
+        t |= n.bit;
+        known = true;
+      }
+    if (!known) {
+      error = "expected " + words + ", got '" + text + "'" + (part != text ? " ('" + part + "' unknown)" : "");
+      return false;
+    }
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  terms = t;
+  return true;
+}
+
+std::string feedforward_name(unsigned terms) {
+  if (terms == kFfExact) return "exact";
+  if (terms == kFfNone) return "none";
+  std::string s;
+  for (const TermName& n : kTermNames)
+    if (terms & n.bit) s += (s.empty() ? "" : "+") + std::string(n.name);
+  return s;
+}
 
 VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& x) {
   // (S^T S) is diagonal (each drive moves one joint): divide by the drive count per joint.
@@ -13,13 +73,22 @@ VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& x) {
 
 void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, bool tracking,
                      MotorReference& out) {
+  motor_reference(fm, ref, tracking ? kFfExact : kFfGravityOnly, out);
+}
+
+void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, unsigned terms,
+                     MotorReference& out) {
   const int n = fm.nq();
+  const bool rates = terms & kFfRates;
   out.q_link = to_model_coordinates(fm, ref.q);
-  std::array<Jet2, kMaxDof> q, v, a, tau;
-  VecN qd, qdd;   // model coordinates of the reference rates (tracking only)
-  if (tracking) {
+  std::array<Jet2, kMaxDof> q, v, a, zero, tau, part;
+  VecN qd = VecN::Zero(n), qdd = VecN::Zero(n);   // model coordinates of the reference rates
+  const bool moving = terms & (kFfCoriolis | kFfInertia | kFfFriction | kFfRates);
+  if (moving) {
     qd = to_model_coordinates(fm, ref.qd);
     qdd = to_model_coordinates(fm, ref.qdd);
+  }
+  if (rates) {
     const VecN q3 = to_model_coordinates(fm, ref.q3);
     const VecN q4 = to_model_coordinates(fm, ref.q4);
     for (int i = 0; i < n; ++i) {
@@ -28,27 +97,65 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, bo
       a[i] = Jet2(qdd[i], q3[i], q4[i]);
     }
   } else {
-    for (int i = 0; i < n; ++i) q[i] = Jet2(out.q_link[i]);
+    // At the present sample, no time derivatives (the set-point laws).
+    for (int i = 0; i < n; ++i) {
+      q[i] = Jet2(out.q_link[i]);
+      v[i] = Jet2(qd[i]);
+      a[i] = Jet2(qdd[i]);
+    }
   }
-  inverse_dynamics<Jet2>(fm.rigid, q, v, a, tau);   // M a + C v - tau_g, with jets
+  for (int i = 0; i < n; ++i) zero[i] = Jet2(0.0);
+  // RNEA(q, v, a) = M a + C v - tau_g; the terms asked for, by linearity in a and the
+  // split RNEA(q, v, 0) - RNEA(q, 0, 0) = C v.  The exact and gravity-only variants take one
+  // pass (as before the split existed).
+  const unsigned link = terms & (kFfGravity | kFfCoriolis | kFfInertia);
+  for (int i = 0; i < n; ++i) tau[i] = Jet2(0.0);
+  auto add = [&] {
+    for (int i = 0; i < n; ++i) tau[i] += part[i];
+  };
+  if (link == (kFfGravity | kFfCoriolis | kFfInertia)) {
+    inverse_dynamics<Jet2>(fm.rigid, q, v, a, tau);
+  } else if (link != 0) {
+    // g = RNEA(q,0,0), c = RNEA(q,v,0) - g, i = RNEA(q,v,a) - RNEA(q,v,0)
+    std::array<Jet2, kMaxDof> g, qv;
+    const bool need_g = terms & (kFfGravity | kFfCoriolis);
+    const bool need_qv = terms & (kFfCoriolis | kFfInertia);
+    if (need_g) inverse_dynamics<Jet2>(fm.rigid, q, zero, zero, g);
+    if (need_qv) inverse_dynamics<Jet2>(fm.rigid, q, v, zero, qv);
+    if (terms & kFfGravity) {
+      part = g;
+      add();
+    }
+    if (terms & kFfCoriolis) {
+      for (int i = 0; i < n; ++i) part[i] = qv[i] - g[i];
+      add();
+    }
+    if (terms & kFfInertia) {
+      inverse_dynamics<Jet2>(fm.rigid, q, v, a, part);
+      for (int i = 0; i < n; ++i) part[i] -= qv[i];
+      add();
+    }
+  }
   // f = tau + N v (link coordinates) -> drive side through (S^T)^+ and P^-1
   VecN f0(n), f1(n), f2(n);
   for (int i = 0; i < n; ++i) {
-    const Jet2 fi = tau[i] + Jet2(fm.N[i]) * v[i];
+    const Jet2 fi = (terms & kFfFriction) ? tau[i] + Jet2(fm.N[i]) * v[i] : tau[i];
     f0[i] = fi.v;
     f1[i] = fi.d;
     f2[i] = fi.dd;
   }
   const Vec6 Sq = fm.S * out.q_link;
-  const Vec6 Sqd = tracking ? Vec6(fm.S * qd) : Vec6::Zero();
-  const Vec6 Sqdd = tracking ? Vec6(fm.S * qdd) : Vec6::Zero();
+  const Vec6 Sqd = rates ? Vec6(fm.S * qd) : Vec6::Zero();
+  const Vec6 Sqdd = rates ? Vec6(fm.S * qdd) : Vec6::Zero();
   const Vec6 defl = (fm.St_pinv * f0).cwiseQuotient(fm.P);   // theta_d - S q_d
   out.theta = Sq + defl;
   out.theta_dot = Sqd + (fm.St_pinv * f1).cwiseQuotient(fm.P);
   out.theta_ddot = Sqdd + (fm.St_pinv * f2).cwiseQuotient(fm.P);
-  out.v_ff = (fm.J.cwiseProduct(out.theta_ddot) + fm.D.cwiseProduct(out.theta_dot) +
-              fm.P.cwiseProduct(defl))
-                 .cwiseQuotient(fm.KVT);
+  const Vec6 spring = fm.P.cwiseProduct(defl);
+  out.v_ff = (terms & kFfMotor)
+                 ? Vec6((fm.J.cwiseProduct(out.theta_ddot) + fm.D.cwiseProduct(out.theta_dot) + spring)
+                            .cwiseQuotient(fm.KVT))
+                 : Vec6(spring.cwiseQuotient(fm.KVT));
 }
 
 }  // namespace coman

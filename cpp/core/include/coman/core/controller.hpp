@@ -78,13 +78,16 @@ class GravityCompensationController final : public JointController {
 
   // Runtime changes (the daemon's gains update and controller switch): no allocation.
   void set_gains(const PhaseGains& g) { gains_ = effective_gains(type_, g); }
-  void set_tracking(bool on) { tracking_ = on; }
+  void set_tracking(bool on) { terms_ = on ? kFfExact : kFfGravityOnly; }
+  // The feed-forward's terms (feedforward.hpp: kFfExact, kFfGravityOnly, kFfNone, or parts).
+  void set_feedforward(unsigned terms) { terms_ = terms; }
+  unsigned feedforward() const { return terms_; }
   void set_saturation(const Saturation& s) { sat_ = s; }
 
   ControllerType type() const { return type_; }
   const PhaseGains& gains() const { return gains_; }
   const FlexibleJointModel& model() const { return model_; }
-  bool tracking() const { return tracking_; }
+  bool tracking() const { return terms_ == kFfExact; }
   // u_gc of eq. (8)/(12) at q_d (for checks and tools).
   Vec6 gravity_compensation(const Vec6& q_d_drive) const;
 
@@ -92,7 +95,7 @@ class GravityCompensationController final : public JointController {
   const FlexibleJointModel& model_;
   ControllerType type_;
   PhaseGains gains_;
-  bool tracking_;
+  unsigned terms_;
   Saturation sat_;
 };
 

@@ -12,6 +12,8 @@
 #pragma once
 
 #include "coman/core/flexible_joint.hpp"
+#include <string>
+
 #include "coman/core/reference.hpp"
 
 namespace coman {
@@ -29,8 +31,39 @@ struct MotorReference {
 // legs in double support).
 VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& drive_values);
 
-// tracking = false uses only q_d (set-point values; velocities and accelerations ignored).
+// The feed-forward as a sum of named terms, so a run can use the exact one, the paper's
+// Fig. 7 gravity compensation at q_d, none, or any part (docs/controllers.md
+// "Feed-forward variants"; docs/experiments.md measures the parts on the contact plant).
+// The link-equation terms, evaluated along q_d, set the spring deflection
+//   theta_d - S q_d = P^-1 (S^T)^+ f,   f = [inertia] M qdd_d + [coriolis] C qd_d
+//                                           + [friction] N qd_d - [gravity] tau_g(q_d)
+// and V_mff = K_VT^-1 (P (theta_d - S q_d) + [motor] (J thdd_d + D thd_d)).  [rates]: theta_d
+// is differentiated along the trajectory (thd_d, thdd_d from the jets) and the feedback
+// damps toward qd_d and thd_d; without it every term is taken at the present sample with
+// no rates (the controller damps toward rest), as the paper's set-point laws do.
+enum FeedForwardTerm : unsigned {
+  kFfGravity = 1u << 0,
+  kFfCoriolis = 1u << 1,
+  kFfInertia = 1u << 2,
+  kFfFriction = 1u << 3,
+  kFfMotor = 1u << 4,
+  kFfRates = 1u << 5,
+};
+inline constexpr unsigned kFfNone = 0;
+inline constexpr unsigned kFfGravityOnly = kFfGravity;   // Fig. 7 G_ff: u_gc at q_d
+inline constexpr unsigned kFfExact =                      // eqs. (C1)-(C2)
+    kFfGravity | kFfCoriolis | kFfInertia | kFfFriction | kFfMotor | kFfRates;
+// "exact", "gravity", "none", or terms joined by '+' (gravity+rates+inertia).  False with
+// `error` naming the unknown part and the accepted words.
+bool parse_feedforward(const std::string& text, unsigned& terms, std::string& error);
+// The name parse_feedforward reads back ("exact", "gravity", "none" or the '+' list).
+std::string feedforward_name(unsigned terms);
+
+// tracking = false uses only q_d (set-point values; velocities and accelerations ignored):
+// kFfGravityOnly; tracking = true is kFfExact.
 void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, bool tracking,
+                     MotorReference& out);
+void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, unsigned terms,
                      MotorReference& out);
 
 }  // namespace coman
