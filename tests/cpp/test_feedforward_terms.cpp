@@ -76,6 +76,13 @@ TEST(FeedForwardTerms, PartsAddUpToTheExactFeedForward) {
       EXPECT_LT((exact.v_ff - no_motor.v_ff - motor).cwiseAbs().maxCoeff(),
                 1e-9 * (1.0 + exact.v_ff.cwiseAbs().maxCoeff())) << phase_name(p);
       EXPECT_EQ(no_motor.theta, exact.theta);
+      // ... in two parts: J thdd_d (motor inertia) and D thd_d (motor damping, the back-EMF).
+      const MotorReference j_only = of(fm, r, (kFfExact & ~kFfMotor) | kFfMotorInertia);
+      const MotorReference d_only = of(fm, r, (kFfExact & ~kFfMotor) | kFfMotorDamping);
+      EXPECT_LT((j_only.v_ff - no_motor.v_ff - fm.J.cwiseProduct(exact.theta_ddot).cwiseQuotient(fm.KVT))
+                    .cwiseAbs().maxCoeff(), 1e-9 * (1.0 + exact.v_ff.cwiseAbs().maxCoeff())) << phase_name(p);
+      EXPECT_LT((d_only.v_ff - no_motor.v_ff - fm.D.cwiseProduct(exact.theta_dot).cwiseQuotient(fm.KVT))
+                    .cwiseAbs().maxCoeff(), 1e-9 * (1.0 + exact.v_ff.cwiseAbs().maxCoeff())) << phase_name(p);
       // The bool interface is the exact and the gravity-only variant, bit for bit.
       MotorReference b;
       motor_reference(fm, r, true, b);
@@ -124,7 +131,7 @@ TEST(FeedForwardTerms, GravityIgnoresTheRatesAndNoneIsNothing) {
 
 TEST(FeedForwardTerms, NamesParseAndPrintBack) {
   for (const char* name : {"exact", "gravity", "none", "gravity+rates", "gravity+inertia+motor+rates",
-                           "coriolis+friction"}) {
+                           "coriolis+friction", "gravity+motor-damping+rates", "motor-inertia"}) {
     unsigned t = 0;
     std::string why;
     ASSERT_TRUE(parse_feedforward(name, t, why)) << name << ": " << why;
@@ -137,6 +144,8 @@ TEST(FeedForwardTerms, NamesParseAndPrintBack) {
   ASSERT_TRUE(parse_feedforward("gravity+coriolis+inertia+friction+motor+rates", t, why));
   EXPECT_EQ(t, kFfExact);
   EXPECT_EQ(feedforward_name(t), "exact");
+  ASSERT_TRUE(parse_feedforward("gravity+motor-inertia+motor-damping+rates", t, why));
+  EXPECT_EQ(feedforward_name(t), "gravity+motor+rates");
   EXPECT_FALSE(parse_feedforward("gravity+spring", t, why));
   EXPECT_NE(why.find("'spring' unknown"), std::string::npos) << why;
   EXPECT_NE(why.find("exact, gravity, none"), std::string::npos) << why;

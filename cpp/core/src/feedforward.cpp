@@ -14,18 +14,21 @@ struct TermName {
   const char* name;
   unsigned bit;
 };
-constexpr std::array<TermName, 6> kTermNames{{{"gravity", kFfGravity},
+// "motor" first: feedforward_name prints it for the pair.
+constexpr std::array<TermName, 8> kTermNames{{{"gravity", kFfGravity},
                                               {"coriolis", kFfCoriolis},
                                               {"inertia", kFfInertia},
                                               {"friction", kFfFriction},
                                               {"motor", kFfMotor},
+                                              {"motor-inertia", kFfMotorInertia},
+                                              {"motor-damping", kFfMotorDamping},
                                               {"rates", kFfRates}}};
 
 }  // namespace
 
 bool parse_feedforward(const std::string& text, unsigned& terms, std::string& error) {
   const std::string words = "exact, gravity, none, or terms joined by '+' (gravity, coriolis, inertia, "
-                            "friction, motor, rates)";
+                            "friction, motor, motor-inertia, motor-damping, rates)";
   if (text == "exact") {
     terms = kFfExact;
     return true;
@@ -60,8 +63,12 @@ std::string feedforward_name(unsigned terms) {
   if (terms == kFfExact) return "exact";
   if (terms == kFfNone) return "none";
   std::string s;
+  unsigned left = terms;
   for (const TermName& n : kTermNames)
-    if (terms & n.bit) s += (s.empty() ? "" : "+") + std::string(n.name);
+    if ((left & n.bit) == n.bit) {
+      s += (s.empty() ? "" : "+") + std::string(n.name);
+      left &= ~n.bit;
+    }
   return s;
 }
 
@@ -152,10 +159,16 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, un
   out.theta_dot = Sqd + (fm.St_pinv * f1).cwiseQuotient(fm.P);
   out.theta_ddot = Sqdd + (fm.St_pinv * f2).cwiseQuotient(fm.P);
   const Vec6 spring = fm.P.cwiseProduct(defl);
-  out.v_ff = (terms & kFfMotor)
-                 ? Vec6((fm.J.cwiseProduct(out.theta_ddot) + fm.D.cwiseProduct(out.theta_dot) + spring)
-                            .cwiseQuotient(fm.KVT))
-                 : Vec6(spring.cwiseQuotient(fm.KVT));
+  const unsigned motor = terms & kFfMotor;
+  if (motor == kFfMotor)   // the exact sum, in the order eq. (C1) writes it
+    out.v_ff = (fm.J.cwiseProduct(out.theta_ddot) + fm.D.cwiseProduct(out.theta_dot) + spring)
+                   .cwiseQuotient(fm.KVT);
+  else if (motor == kFfMotorInertia)
+    out.v_ff = (fm.J.cwiseProduct(out.theta_ddot) + spring).cwiseQuotient(fm.KVT);
+  else if (motor == kFfMotorDamping)
+    out.v_ff = (fm.D.cwiseProduct(out.theta_dot) + spring).cwiseQuotient(fm.KVT);
+  else
+    out.v_ff = spring.cwiseQuotient(fm.KVT);
 }
 
 }  // namespace coman

@@ -37,7 +37,9 @@ VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& drive_values
 // The link-equation terms, evaluated along q_d, set the spring deflection
 //   theta_d - S q_d = P^-1 (S^T)^+ f,   f = [inertia] M qdd_d + [coriolis] C qd_d
 //                                           + [friction] N qd_d - [gravity] tau_g(q_d)
-// and V_mff = K_VT^-1 (P (theta_d - S q_d) + [motor] (J thdd_d + D thd_d)).  [rates]: theta_d
+// and V_mff = K_VT^-1 (P (theta_d - S q_d) + [motor-inertia] J thdd_d + [motor-damping] D thd_d)
+// ("motor" is both; D carries the back-EMF, so motor-damping is the voltage that moves the
+// motor at thd_d against it).  [rates]: theta_d
 // is differentiated along the trajectory (thd_d, thdd_d from the jets) and the feedback
 // damps toward qd_d and thd_d; without it every term is taken at the present sample with
 // no rates (the controller damps toward rest), as the paper's set-point laws do.
@@ -46,14 +48,17 @@ enum FeedForwardTerm : unsigned {
   kFfCoriolis = 1u << 1,
   kFfInertia = 1u << 2,
   kFfFriction = 1u << 3,
-  kFfMotor = 1u << 4,
-  kFfRates = 1u << 5,
+  kFfMotorInertia = 1u << 4,
+  kFfMotorDamping = 1u << 5,
+  kFfRates = 1u << 6,
 };
+inline constexpr unsigned kFfMotor = kFfMotorInertia | kFfMotorDamping;
 inline constexpr unsigned kFfNone = 0;
 inline constexpr unsigned kFfGravityOnly = kFfGravity;   // Fig. 7 G_ff: u_gc at q_d
 inline constexpr unsigned kFfExact =                      // eqs. (C1)-(C2)
     kFfGravity | kFfCoriolis | kFfInertia | kFfFriction | kFfMotor | kFfRates;
-// "exact", "gravity", "none", or terms joined by '+' (gravity+rates+inertia).  False with
+// "exact", "gravity", "none", or terms joined by '+' (gravity+rates+inertia; "motor" is
+// motor-inertia+motor-damping).  False with
 // `error` naming the unknown part and the accepted words.
 bool parse_feedforward(const std::string& text, unsigned& terms, std::string& error);
 // The name parse_feedforward reads back ("exact", "gravity", "none" or the '+' list).
