@@ -124,8 +124,9 @@ def test_main_job_writes_logs_and_report(tmp_path):
     text = (tmp_path / "report.md").read_text()
     for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5"):
         assert needle in text
-    # step, 5 force pushes, 5 speed shoves on each plant, one walk per controller and plant
-    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 1 + 5 + 2 * 5 + 2 * 2
+    # step on each plant, 5 force pushes, 5 speed shoves on each plant, one walk per controller
+    # and plant
+    assert len(list((tmp_path / "logs").glob("*.lcmlog"))) == 2 + 5 + 2 * 5 + 2 * 2
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
 
 

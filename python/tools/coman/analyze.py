@@ -1,7 +1,8 @@
 """Metrics of daemon runs from their LCM logs: per-joint average tracking error (Table 9),
 X-CoM mean, final and gradient errors (Table 10), CoM height, voltage peaks and saturation
 (Fig. 12), phase switches and their voltage jumps, CoP against the support polygon, loop
-statistics."""
+statistics, and a fall with its time, step and cause (falls.py; null when the robot did
+not fall), with the time and distance walked."""
 from __future__ import annotations
 
 import json
@@ -9,9 +10,9 @@ import sys
 
 import numpy as np
 
-from . import logs
+from . import falls, logs
 from .cli_types import existing_file
-from .msgs import controller_status_t, operator_command_t
+from .msgs import operator_command_t
 
 HELP = "metrics of coman_daemon runs from their LCM logs (Tables 9 and 10 quantities)"
 JOINTS = {"ankle": (0, 5), "knee": (1, 4), "hip": (2, 3)}   # drive indices LA LK LH RH RK RA
@@ -60,12 +61,13 @@ def metrics(run: logs.RunLog) -> dict:
                        "compute_p99_us": float(np.median([s.compute_p99_us for s in run.status])),
                        "rejected_messages": int(last.rejected_messages),
                        "fault_flags": int(last.fault_flags)}
+    out["fall"] = falls.analyse(run)
+    out["fell"] = out["fall"] is not None
+    out.update(falls.walked(run, out["fall"]))
     return out
 
 
 SAFE = operator_command_t.MODE_SAFE
-# the plant stopped sending: on the simulated robot, a reported fall
-FAULT_STALE = controller_status_t.FAULT_SENSOR_STALE
 
 
 def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
@@ -88,13 +90,24 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
                             f"{start + duration + 0.3:g} s (the log spans {t[-1]:.3f} s)")
     v_com = np.gradient(run.com_x, t)
     end = start + duration
-    fell = bool(run.status and run.status[-1].fault_flags & FAULT_STALE) or int(run.mode[-1]) == SAFE
+    fell = falls.fall_tick(run) is not None or int(run.mode[-1]) == SAFE
     after = (t > end) & (np.abs(cop - rest) > 0.005)
     return {"rest_cop_x": rest,
             "peak_com_speed_m_s": float(np.abs(v_com[during]).max()),
             "cop_excursion_m": float(np.nanmax(np.abs(cop[t >= start] - rest))),
             "fell": fell,
             "recovery_s": None if fell else (float(t[after].max() - end) if after.any() else 0.0)}
+
+
+def fall_line(r: dict) -> str:
+    """One line on the fall of a run's metrics (or that there was none)."""
+    f = r.get("fall")
+    walked = (f"; walked {r['time_walked_s']:.2f} s, {r['distance_walked_m']:.3f} m"
+              if r.get("time_walked_s") is not None else "")
+    if not f:
+        return "no fall" + walked
+    return (f"FELL at {f['time_s']:.3f} s in the {f['step']} ({f['detected_by']}): "
+            f"{f['cause']}: {f['cause_text']}" + walked)
 
 
 def add_arguments(p):
@@ -122,4 +135,5 @@ def run(args) -> int:
               f"gradient {xe['gradient_mm_per_s']:.2f} mm/s")
         print(f"  phase switches: controller-output jump up to {r['switches']['max_voltage_jump_V']:.3f} V, "
               f"applied to the motors (bumpless transfer) up to {r['switches']['max_applied_jump_V']:.3f} V")
+        print("  " + fall_line(r))
     return 0

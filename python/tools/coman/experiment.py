@@ -1,19 +1,24 @@
 """The paper's experiments through coman_daemon on the simulated robot, each run writing
 an LCM log:
-  step   0.3 rad set-point steps on all sagittal joints in double support (Fig. 2), controller A
+  step   0.3 rad set-point steps on all sagittal joints in double support (Fig. 2), controller A,
+         on the reduced and contact plants (--plants)
   push   rear pushes on the standing robot (Fig. 5), controller A: the paper's forces, 5-25 N
          for 0.2 s on the contact plant; and shoves sized for its initial CoM speeds,
          0.2-0.6 m/s, on both plants (docs/experiments.md)
   walk   the walking trajectory with controllers A, B, C, trials with seeded sensor noise
-         (Tables 9, 10, Figs. 9-15), on the reduced and contact plants
+         (Tables 9, 10, Figs. 9-15), on the reduced and contact plants, with each
+         --feedforward variant (exact, gravity, none or terms joined by '+')
   all    step + push + walk, then `coman report` (the README's main job; short by default,
          --full for the paper's 10 trials of the paper preset on both plants)
-Runs execute in parallel on the available cores and print progress."""
+Runs execute in parallel on the available cores and print progress.  Each run records the
+simulated robot's fall as the daemon reports it (plant_fall: its time and reason, the
+plant's own truth) beside what `coman analyze` finds in the log (metrics.fall)."""
 from __future__ import annotations
 
 import concurrent.futures as cf
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -34,6 +39,22 @@ PUSH_DURATION = 0.2   # s, a hand push
 PUSH_SPEEDS = [0.2, 0.3, 0.4, 0.5, 0.6]   # m/s, initial CoM speeds of sec. 5.1
 SHOVE_DURATION = 0.1  # s
 PUSH_START = 1.0      # s
+FF_TERMS = ("gravity", "coriolis", "inertia", "friction", "motor", "motor-inertia", "motor-damping",
+            "rates")   # coman/core/feedforward.hpp
+FALL_LINE = re.compile(r"the simulated robot fell at t = (\S+) s: (.*)")
+
+
+def feedforward_list(s: str) -> str:
+    """argparse type: comma list of feed-forward variants (exact, gravity, none or terms
+    joined by '+', coman/core/feedforward.hpp)."""
+    import argparse
+    for v in s.split(","):
+        if v in ("exact", "none") or (v and all(t in FF_TERMS for t in v.split("+"))):
+            continue
+        raise argparse.ArgumentTypeError(
+            f"'{v}': expected exact, gravity, none or terms joined by '+' ({', '.join(FF_TERMS)}), "
+            "comma-separated")
+    return s
 
 
 def add_arguments(p):
@@ -41,7 +62,10 @@ def add_arguments(p):
     p.add_argument("--out", type=output_dir,
                    help="output folder, created if missing (default out/experiment-<time>)")
     p.add_argument("--plants", type=comma_choices(("reduced", "contact"), "plant"), default=None,
-                   help="walk: comma list of reduced, contact")
+                   help="step, walk: comma list of reduced, contact (default both)")
+    p.add_argument("--feedforward", type=feedforward_list, default="exact",
+                   help="walk: comma list of feed-forward variants, each run with every one "
+                        "(exact, gravity, none or terms joined by '+'; default exact)")
     p.add_argument("--controllers", type=comma_choices(("A", "B", "C"), "controller"), default="A,B,C")
     p.add_argument("--trials", type=positive_int, default=None, help="walk trials per controller")
     p.add_argument("--preset", choices=("paper", "short", "long"), default=None,
@@ -53,11 +77,16 @@ def add_arguments(p):
 
 
 def _daemon(args, log):
+    """Runs coman_daemon; returns (its last stderr line, the simulated robot's fall as it
+    reports it: {"time_s", "reason"} or None)."""
     cmd = [str(daemon_binary()), "--lcm-url", "memq://", "--log", str(log), *map(str, args)]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     if r.returncode != 0:
         raise RuntimeError(f"coman_daemon {' '.join(map(str, args))}: exit {r.returncode}: {r.stderr.strip()}")
-    return r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""
+    lines = r.stderr.strip().splitlines()
+    fall = next((FALL_LINE.search(l) for l in lines if FALL_LINE.search(l)), None)
+    return (lines[-1] if lines else "",
+            {"time_s": float(fall.group(1)), "reason": fall.group(2)} if fall else None)
 
 
 def _parallel(jobs, n_workers, label):
@@ -71,11 +100,13 @@ def _parallel(jobs, n_workers, label):
     return results
 
 
-def run_step(out: Path):
-    log = out / "logs" / "step_A_reduced.lcmlog"
-    _daemon(["--plant", "reduced", "--controller", "A", "--mode", "balance", "--setpoint",
-             ",".join(map(str, STEP)), "--duration", "4"], log)
-    return [{"experiment": "step", "controller": "A", "plant": "reduced", "log": str(log)}]
+def run_step(out: Path, plants, jobs: int = 1):
+    def one(plant):
+        log = out / "logs" / f"step_A_{plant}.lcmlog"
+        _, fall = _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--setpoint",
+                           ",".join(map(str, STEP)), "--duration", "4"], log)
+        return {"experiment": "step", "controller": "A", "plant": plant, "log": str(log), "plant_fall": fall}
+    return _parallel([lambda p=p: one(p) for p in plants], jobs, "step")
 
 
 def shove_force_per_speed() -> float:
@@ -96,11 +127,11 @@ def shove_force_per_speed() -> float:
 def run_push(out: Path, jobs: int):
     def one(series, plant, F, dur, v0):
         log = out / "logs" / f"push_{series}_{F:.3g}N_{dur:g}s_A_{plant}.lcmlog"
-        _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--duration", "6",
-                 "--push", f"{F},{PUSH_START},{dur}"], log)
+        _, fall = _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--duration", "6",
+                           "--push", f"{F},{PUSH_START},{dur}"], log)
         return {"experiment": "push", "series": series, "controller": "A", "plant": plant,
                 "force_N": F, "push_start_s": PUSH_START, "push_duration_s": dur,
-                "v0_target_m_s": v0, "log": str(log)}
+                "v0_target_m_s": v0, "log": str(log), "plant_fall": fall}
     # The paper's forces as hand pushes; then shoves sized for the paper's initial CoM
     # speeds (the same force on both plants): 5-25 N cannot give 0.6 m/s (docs/experiments.md).
     todo = [("forces", "contact", F, PUSH_DURATION, None) for F in PUSH_FORCES]
@@ -119,16 +150,17 @@ def make_trajectory(out: Path, preset: str) -> Path:
     return path
 
 
-def run_walk(out: Path, jobs: int, plants, controllers, trials, preset):
+def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, feedforwards=("exact",)):
     traj = make_trajectory(out, preset)
-    todo = [(p, c, k) for p in plants for c in controllers for k in range(trials)]
+    todo = [(p, c, k, ff) for ff in feedforwards for p in plants for c in controllers for k in range(trials)]
 
-    def one(p, c, k):
-        log = out / "logs" / f"walk_{c}_{p}_{k:02d}.lcmlog"
-        summary = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
-                           "--sensor-noise", 1000 + k], log)
+    def one(p, c, k, ff):
+        tag = "" if tuple(feedforwards) == ("exact",) else f"_{ff.replace('+', '-')}"
+        log = out / "logs" / f"walk_{c}_{p}{tag}_{k:02d}.lcmlog"
+        summary, fall = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
+                                 "--sensor-noise", 1000 + k, "--feedforward", ff], log)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
-                "log": str(log), "daemon": summary}
+                "feedforward": ff, "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
 
@@ -151,16 +183,17 @@ def run(args) -> int:
     t0 = time.time()
     try:
         if args.which in ("step", "all"):
-            print("step: 0.3 rad set-point steps, double support, controller A", flush=True)
-            runs += run_step(out)
+            print(f"step: 0.3 rad set-point steps, double support, controller A, plants {plants}", flush=True)
+            runs += run_step(out, plants, args.jobs)
         if args.which in ("push", "all"):
             print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant) and "
                   f"shoves for CoM speeds {PUSH_SPEEDS} m/s (both plants), controller A", flush=True)
             runs += run_push(out, args.jobs)
         if args.which in ("walk", "all"):
-            print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}",
-                  flush=True)
-            runs += run_walk(out, args.jobs, plants, controllers, trials, preset)
+            ffs = args.feedforward.split(",")
+            print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}, "
+                  f"feed-forward {ffs}", flush=True)
+            runs += run_walk(out, args.jobs, plants, controllers, trials, preset, ffs)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1

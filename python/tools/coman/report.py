@@ -110,22 +110,31 @@ def write_report(folder: Path, runs: list) -> None:
                       [[ph] + [f"{o:.2f} / {p:.2f}" for o, p in zip(v["ours"], v["paper"])]
                        for ph, v in r["phases"].items()]), ""]
 
-    # Step (Fig. 2).
-    steps = [r for r in runs if r["experiment"] == "step"]
+    # Step (Fig. 2), on each plant it ran on.
+    steps = sorted([r for r in runs if r["experiment"] == "step"], key=lambda r: r["plant"] != "reduced")
     for r in steps:
         lg = logs.read(r["log"])
+        plant = r["plant"]
+        fall = _fall(r)
         fig, ax = plt.subplots(figsize=(7, 3.5))
         for i, name in ((0, "ankle"), (1, "knee"), (2, "hip")):
             ax.plot(lg.t - lg.t[0], lg.q[:, i], label=f"{name} q")
             ax.plot(lg.t - lg.t[0], lg.q_d[:, i], "k:", lw=0.8)
-        ax.set_xlabel("t (s)"); ax.set_ylabel("rad"); ax.legend(); ax.set_title("0.3 rad steps, DS, controller A")
-        fig.tight_layout(); fig.savefig(figs / "fig2_step.png", dpi=100); plt.close(fig)
+        if fall:
+            _mark_fall(ax, fall["time_s"] - lg.t[0], "fell")
+        ax.set_xlabel("t (s)"); ax.set_ylabel("rad"); ax.legend()
+        ax.set_title(f"0.3 rad steps, DS, controller A, {plant} plant")
+        fig.tight_layout(); fig.savefig(figs / f"fig2_step_{plant}.png", dpi=100); plt.close(fig)
         m = r["metrics"]
-        md += ["## Fig. 2: 0.3 rad set-point steps in double support (controller A, reduced plant)", "",
-               "![step](figures/fig2_step.png)", "",
+        md += [f"## Fig. 2: 0.3 rad set-point steps in double support (controller A, {plant} plant)", "",
+               f"![step](figures/fig2_step_{plant}.png)", "",
                f"Peak |V| {m['voltage']['peak_V']:.2f} V (saturation {100 * m['voltage']['saturated_fraction']:.1f} % "
-               f"of ticks). The simulated response oscillates less than the paper's Fig. 2: our motor "
-               f"damping D includes the back-EMF (25.5 Nm s/rad).", ""]
+               f"of ticks). "
+               + (f"**The robot fell** at {fall['time_s']:.3f} s: {fall['cause_text']} (the step leans the "
+                  "upper body 0.3 rad forward, and nothing steers the CoP on the free feet)."
+                  if fall else
+                  "The simulated response oscillates less than the paper's Fig. 2: our motor "
+                  "damping D includes the back-EMF (25.5 Nm s/rad)."), ""]
 
     # Push (Fig. 5).
     pushes = [r for r in runs if r["experiment"] == "push"]
@@ -140,7 +149,8 @@ def write_report(folder: Path, runs: list) -> None:
             tables.setdefault((r.get("series", "forces"), r["plant"]), []).append(
                 [f"{r['force_N']:g}", f"{r['push_duration_s']:.2f}", "" if v0 is None else f"{v0:.2f}",
                  f"{pm['peak_com_speed_m_s']:.2f}", f"{1e3 * pm['cop_excursion_m']:.1f}",
-                 "fell" if pm["fell"] else f"{pm['recovery_s']:.2f}"])
+                 (f"fell at {_fall(r)['time_s']:.2f} s" if _fall(r) else "fell") if pm["fell"]
+                 else f"{pm['recovery_s']:.2f}"])
             if r.get("series", "forces") == "forces":
                 t = lg.t - lg.t[0]
                 cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
@@ -161,106 +171,13 @@ def write_report(folder: Path, runs: list) -> None:
             md += [f"{what}, {plant} plant:", "", _table(head, rows), ""]
         md += ["![push](figures/fig5_push_cop.png)", ""]
 
-    # Walk (Tables 9, 10).
+    # Walk (Tables 9, 10): one section per plant and feed-forward variant.
     walks = [r for r in runs if r["experiment"] == "walk"]
-    for plant in sorted({r["plant"] for r in walks}):
-        ws = [r for r in walks if r["plant"] == plant]
-        ctrls = sorted({r["controller"] for r in ws})
-        agg = {}
-        for c in ctrls:
-            ms = [r["metrics"] for r in ws if r["controller"] == c]
-            agg[c] = {"n": len(ms),
-                      "joint": {j: float(np.mean([m["joint_error_rad"][j] for m in ms])) for j in ("ankle", "knee", "hip")},
-                      "xcom": {k: float(np.mean([m["xcom_error_mm"][k] for m in ms]))
-                               for k in ("mean", "final", "gradient_mm_per_s", "final_over_travel_pct")},
-                      "vpeak": float(np.max([m["voltage"]["peak_V"] for m in ms])),
-                      "jump": float(np.max([m["switches"]["max_voltage_jump_V"] for m in ms])),
-                      "applied": float(np.max([m["switches"]["max_applied_jump_V"] for m in ms])),
-                      "switches": int(np.median([m["switches"]["count"] for m in ms]))}
-        md += [f"## Walking on the {plant} plant ({ws[0].get('preset', '?')} trajectory, "
-               f"{agg[ctrls[0]]['n']} trials per controller, seeded sensor noise)", "",
-               "### Table 9: average joint tracking error (rad), ours / paper", "",
-               _table(["joint"] + ctrls, [[j] + [f"{agg[c]['joint'][j]:.4f} / {paper.TABLE9[c][j]:.4f}" for c in ctrls]
-                                          for j in ("ankle", "knee", "hip")]), "",
-               "### Table 10: X-CoM tracking error (mm), ours / paper", "",
-               _table(["", *ctrls], [
-                   ["mean"] + [f"{agg[c]['xcom']['mean']:.1f} / {paper.TABLE10[c]['mean']}" for c in ctrls],
-                   ["final"] + [f"{agg[c]['xcom']['final']:.1f} / {paper.TABLE10[c]['final']}" for c in ctrls],
-                   ["gradient (mm/s)"] + [f"{agg[c]['xcom']['gradient_mm_per_s']:.2f} / {paper.TABLE10[c]['gradient']}" for c in ctrls],
-                   ["final / travel (%)"] + [f"{agg[c]['xcom']['final_over_travel_pct']:.2f}" for c in ctrls]]), ""]
-        if "B" in agg:
-            rows = []
-            for j in ("ankle", "knee", "hip"):
-                row = [j]
-                for other, ref in paper.B_IMPROVEMENT_PCT.items():
-                    if other in agg:
-                        row.append(f"{_pct(agg['B']['joint'][j], agg[other]['joint'][j]):.1f} % / {ref[j]} %")
-                rows.append(row)
-            md += ["### Improvement of B's joint error, ours / paper", "",
-                   _table(["joint"] + [f"B over {o}" for o in ("A", "C") if o in agg], rows), ""]
-            if "A" in agg:
-                better = [j for j in ("ankle", "knee", "hip") if agg["B"]["joint"][j] < agg["A"]["joint"][j]]
-                worse = [j for j in ("ankle", "knee", "hip") if j not in better]
-                if not better:
-                    sentence = "In these runs B's error is above A's at every joint"
-                elif not worse:
-                    sentence = "In these runs B's error is below A's at every joint"
-                else:
-                    sentence = (f"In these runs B's error is below A's at the {' and '.join(better)} "
-                                f"and above it at the {' and '.join(worse)}")
-                md += [sentence + " (the paper: below at every joint).", ""]
-        md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) +
-               "; largest controller-output jump at a phase switch: " +
-               ", ".join(f"{c} {agg[c]['jump']:.2f} V" for c in ctrls) +
-               "; largest voltage step applied to the motors at a switch (bumpless transfer): " +
-               ", ".join(f"{c} {agg[c]['applied']:.2f} V" for c in ctrls) +
-               " (the paper keeps the jumps inside the 0.8-1.2 V stiction band)."
-               f" Median switches per run: {agg[ctrls[0]]['switches']}.", ""]
-        # Figures: one trial per controller.
-        fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-        fig2, ax2 = plt.subplots(figsize=(8, 3.5))
-        fig3, ax3 = plt.subplots(figsize=(8, 3.5))
-        fig4, ax4 = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-        fig5, ax5 = plt.subplots(figsize=(8, 3.5))
-        trial_logs = {c: logs.read(next(r for r in ws if r["controller"] == c)["log"]) for c in ctrls}
-        for c in ctrls:
-            lg = trial_logs[c]
-            sel = lg.mode == analyze.WALK
-            t = lg.t[sel] - lg.t[sel][0]
-            for k, j in enumerate((5, 4, 3)):   # right leg: ankle, knee, hip
-                axs[k].plot(t, lg.q[sel, j], label=f"{c}")
-            ax2.plot(t, 1e3 * np.abs(lg.com_x[sel] - lg.com_x_d[sel]), label=c)
-            ax3.plot(t, lg.volts[sel, 5], label=f"{c} RA")
-            ax4[1].plot(t, lg.com_z[sel], label=c)
-            if c == ctrls[0]:
-                ax4[0].plot(t, lg.com_x_d[sel], "k:", label="desired")
-            ax4[0].plot(t, lg.com_x[sel], label=c)
-        # Fig. 11 and the desired joint paths of Figs. 9/15: the first walk run's trial.
-        c0 = ws[0]["controller"]
-        lg0 = trial_logs[c0]; sel0 = lg0.mode == analyze.WALK; t0 = lg0.t[sel0] - lg0.t[sel0][0]
-        ax5.plot(t0, lg0.ft_right[sel0, 2], label="fz")
-        ax5.plot(t0, lg0.ft_right[sel0, 0], label="fx")
-        ax5.set_xlabel("t (s)"); ax5.set_ylabel("N"); ax5.legend()
-        ax5.set_title(f"Fig. 11: right-foot force/torque sensor, controller {c0}, {plant} plant")
-        fig5.tight_layout(); fig5.savefig(figs / f"fig11_grf_{plant}.png", dpi=100)
-        ax4[0].set_ylabel("X-CoM (m)"); ax4[1].set_ylabel("CoM height (m)"); ax4[1].set_xlabel("t (s)")
-        ax4[0].legend(ncol=4); ax4[0].set_title(f"Figs. 10/13: CoM during walking, {plant} plant")
-        fig4.tight_layout(); fig4.savefig(figs / f"fig10_com_{plant}.png", dpi=100)
-        for k, (j, name) in enumerate(((5, "ankle"), (4, "knee"), (3, "hip"))):
-            axs[k].plot(t0, lg0.q_d[sel0, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
-        axs[0].legend(ncol=4); axs[-1].set_xlabel("t (s)")
-        fig.suptitle(f"Figs. 9/15: right-leg joint tracking, {plant} plant"); fig.tight_layout()
-        fig.savefig(figs / f"fig9_joints_{plant}.png", dpi=100)
-        ax2.set_xlabel("t (s)"); ax2.set_ylabel("|X-CoM error| (mm)"); ax2.legend()
-        ax2.set_title(f"Fig. 14: X-CoM error, {plant} plant"); fig2.tight_layout()
-        fig2.savefig(figs / f"fig14_xcom_{plant}.png", dpi=100)
-        ax3.set_xlabel("t (s)"); ax3.set_ylabel("V"); ax3.legend(); ax3.set_title(f"Fig. 12: right-ankle voltage, {plant} plant")
-        fig3.tight_layout(); fig3.savefig(figs / f"fig12_volts_{plant}.png", dpi=100)
-        for f in (fig, fig2, fig3, fig4, fig5):
-            plt.close(f)
-        md += [f"![joints](figures/fig9_joints_{plant}.png)", "", f"![xcom](figures/fig14_xcom_{plant}.png)", "",
-               f"![volts](figures/fig12_volts_{plant}.png)", "", f"![com](figures/fig10_com_{plant}.png)", "",
-               f"![grf](figures/fig11_grf_{plant}.png)", ""]
+    groups = sorted({(r["plant"], r.get("feedforward", "exact")) for r in walks})
+    for plant, ff in groups:
+        ws = [r for r in walks if r["plant"] == plant and r.get("feedforward", "exact") == ff]
+        md += _walk_section(figs, plt, plant, ff, ws, several=len({g[1] for g in groups}) > 1)
+    md += _feedforward_comparison(walks)
     md += ["## Where and why the numbers differ", "",
            "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
            "simulations (Tables 4, 6-8); ours come from the simulated robot of `cpp/sim` with the "
@@ -272,7 +189,9 @@ def write_report(folder: Path, runs: list) -> None:
            "alpha; B comes from `coman tune` (docs/controllers.md).",
            "- The walking trajectory follows `coman trajectory` (docs/trajectory.md); the paper's gait "
            "numbers do not close (docs/parameters.md).",
-           "- Every controller here gets the exact tracking feed-forward of eqs. (C1)-(C2) computed on "
+           "- Unless a section says otherwise every controller here gets the exact tracking "
+           "feed-forward of eqs. (C1)-(C2) (`feedforward: exact`; `gravity` is the paper's Fig. 7 G_ff "
+           "loop, `none` no feed-forward) computed on "
            "the same model the simulator integrates, so the feedback laws differ less than on the "
            "robot, where model error leaves more for the feedback to do; B's bandwidths are "
            "voltage-limited (docs/controllers.md), and A's K_m1 is set by the stability condition "
@@ -287,6 +206,189 @@ def write_report(folder: Path, runs: list) -> None:
     text = "\n".join(md)
     (folder / "report.md").write_text(text)
     (folder / "report.html").write_text(_html(text))
+
+
+def _fall(r: dict):
+    """The fall analyze found in a run (None when it walked to the end)."""
+    return (r.get("metrics") or {}).get("fall")
+
+
+def _mark_fall(ax, t_rel: float, label: str) -> None:
+    """A fall on a time plot: a dashed line and its label."""
+    ax.axvline(t_rel, color="r", ls="--", lw=0.8)
+    ax.annotate(label, (t_rel, 1.0), xycoords=("data", "axes fraction"), color="r", fontsize=7,
+                rotation=90, va="top", ha="right")
+
+
+def _outcome(r: dict) -> list:
+    """Runs-table cells: outcome, time walked, distance walked."""
+    m, f = r["metrics"], _fall(r)
+    tw = m.get("time_walked_s")
+    dw = m.get("distance_walked_m")
+    cells = [f"{tw:.2f}" if tw is not None else "-", f"{dw:.3f}" if dw is not None else "-"]
+    if not f:
+        return ["walked to the end"] + cells
+    truth = r.get("plant_fall")
+    t = f" (plant: {truth['time_s']:.3f} s)" if truth else ""
+    return [f"**fell** at {f['time_s']:.3f} s{t}, {f['step']}; {f['cause']}: {f['cause_text']}"] + cells
+
+
+def _walk_section(figs, plt, plant, ff, ws, several) -> list:
+    """Tables 9 and 10 over the runs that walked to the end (fallen runs listed, not
+    averaged, with the count each average covers) and the walking figures, falls marked."""
+    ctrls = sorted({r["controller"] for r in ws})
+    tag = f"_{ff.replace('+', '-')}" if several else ""
+    agg = {}
+    for c in ctrls:
+        all_c = [r for r in ws if r["controller"] == c]
+        ms = [r["metrics"] for r in all_c if not _fall(r)]
+        mean = lambda f: float(np.mean([f(m) for m in ms])) if ms else float("nan")
+        agg[c] = {"n": len(ms), "of": len(all_c),
+                  "joint": {j: mean(lambda m: m["joint_error_rad"][j]) for j in ("ankle", "knee", "hip")},
+                  "xcom": {k: mean(lambda m: m["xcom_error_mm"][k])
+                           for k in ("mean", "final", "gradient_mm_per_s", "final_over_travel_pct")},
+                  "vpeak": float(np.max([r["metrics"]["voltage"]["peak_V"] for r in all_c])),
+                  "jump": float(np.max([r["metrics"]["switches"]["max_voltage_jump_V"] for r in all_c])),
+                  "applied": float(np.max([r["metrics"]["switches"]["max_applied_jump_V"] for r in all_c])),
+                  "switches": int(np.median([r["metrics"]["switches"]["count"] for r in all_c]))}
+    cell = lambda c, v, fmt, ref: (f"{v:{fmt}} / {ref}" if agg[c]["n"] else f"- / {ref}")
+    head = [f"{c} ({agg[c]['n']} of {agg[c]['of']} runs)" for c in ctrls]
+    fallen = [r for r in ws if _fall(r)]
+    md = [f"## Walking on the {plant} plant ({ws[0].get('preset', '?')} trajectory, feed-forward {ff}, "
+          f"{max(a['of'] for a in agg.values())} trials per controller, seeded sensor noise)", "",
+          "### Runs", "",
+          f"{len(ws) - len(fallen)} of {len(ws)} runs walked to the end"
+          + (f"; {len(fallen)} fell (time and distance walked up to the fall; the fall's time, step "
+             "and cause from `coman analyze`, the plant's own fall time beside it)" if fallen else "") + ".", "",
+          _table(["controller", "trial", "outcome", "time walked (s)", "distance walked (m)"],
+                 [[r["controller"], r.get("trial", "-"), *_outcome(r)]
+                  for r in sorted(ws, key=lambda r: (r["controller"], r.get("trial", 0)))]), "",
+          "### Table 9: average joint tracking error (rad), ours / paper", "",
+          "Averages over the runs that walked to the end (the count in each column head); fallen runs "
+          "are left out.", "",
+          _table(["joint"] + head, [[j] + [cell(c, agg[c]["joint"][j], ".4f", f"{paper.TABLE9[c][j]:.4f}")
+                                         for c in ctrls] for j in ("ankle", "knee", "hip")]), "",
+          "### Table 10: X-CoM tracking error (mm), ours / paper", "",
+          _table(["", *head], [
+              ["mean"] + [cell(c, agg[c]["xcom"]["mean"], ".1f", paper.TABLE10[c]["mean"]) for c in ctrls],
+              ["final"] + [cell(c, agg[c]["xcom"]["final"], ".1f", paper.TABLE10[c]["final"]) for c in ctrls],
+              ["gradient (mm/s)"] + [cell(c, agg[c]["xcom"]["gradient_mm_per_s"], ".2f", paper.TABLE10[c]["gradient"])
+                                     for c in ctrls],
+              ["final / travel (%)"] + [f"{agg[c]['xcom']['final_over_travel_pct']:.2f}" if agg[c]["n"] else "-"
+                                        for c in ctrls]]), ""]
+    if "B" in agg and agg["B"]["n"]:
+        rows = []
+        others = [o for o in paper.B_IMPROVEMENT_PCT if o in agg and agg[o]["n"]]
+        for j in ("ankle", "knee", "hip"):
+            rows.append([j] + [f"{_pct(agg['B']['joint'][j], agg[o]['joint'][j]):.1f} % / "
+                               f"{paper.B_IMPROVEMENT_PCT[o][j]} %" for o in others])
+        if others:
+            md += ["### Improvement of B's joint error, ours / paper", "",
+                   _table(["joint"] + [f"B over {o}" for o in others], rows), ""]
+        if "A" in others:
+            better = [j for j in ("ankle", "knee", "hip") if agg["B"]["joint"][j] < agg["A"]["joint"][j]]
+            worse = [j for j in ("ankle", "knee", "hip") if j not in better]
+            if not better:
+                sentence = "In these runs B's error is above A's at every joint"
+            elif not worse:
+                sentence = "In these runs B's error is below A's at every joint"
+            else:
+                sentence = (f"In these runs B's error is below A's at the {' and '.join(better)} "
+                            f"and above it at the {' and '.join(worse)}")
+            md += [sentence + f" (the paper: below at every joint; B over {agg['B']['n']} runs, "
+                   f"A over {agg['A']['n']}).", ""]
+    md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) +
+           "; largest controller-output jump at a phase switch: " +
+           ", ".join(f"{c} {agg[c]['jump']:.2f} V" for c in ctrls) +
+           "; largest voltage step applied to the motors at a switch (bumpless transfer): " +
+           ", ".join(f"{c} {agg[c]['applied']:.2f} V" for c in ctrls) +
+           " (the paper keeps the jumps inside the 0.8-1.2 V stiction band)."
+           f" Median switches per run: {agg[ctrls[0]]['switches']}.", ""]
+    # Figures: the first trial per controller; a fall is a dashed red line.
+    fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig2, ax2 = plt.subplots(figsize=(8, 3.5))
+    fig3, ax3 = plt.subplots(figsize=(8, 3.5))
+    fig4, ax4 = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    fig5, ax5 = plt.subplots(figsize=(8, 3.5))
+    first = {c: next(r for r in ws if r["controller"] == c) for c in ctrls}
+    trial_logs = {c: logs.read(first[c]["log"]) for c in ctrls}
+    for c in ctrls:
+        lg = trial_logs[c]
+        sel = lg.mode == analyze.WALK
+        t = lg.t[sel] - lg.t[sel][0]
+        for k, j in enumerate((5, 4, 3)):   # right leg: ankle, knee, hip
+            axs[k].plot(t, lg.q[sel, j], label=f"{c}")
+        ax2.plot(t, 1e3 * np.abs(lg.com_x[sel] - lg.com_x_d[sel]), label=c)
+        ax3.plot(t, lg.volts[sel, 5], label=f"{c} RA")
+        ax4[1].plot(t, lg.com_z[sel], label=c)
+        if c == ctrls[0]:
+            ax4[0].plot(t, lg.com_x_d[sel], "k:", label="desired")
+        ax4[0].plot(t, lg.com_x[sel], label=c)
+        f = _fall(first[c])
+        if f and f["walk_time_s"] is not None:
+            for ax in (*axs, ax2, ax3, *ax4):
+                _mark_fall(ax, f["walk_time_s"], f"{c} fell")
+    c0 = ws[0]["controller"]
+    lg0 = trial_logs[c0]; sel0 = lg0.mode == analyze.WALK; t0 = lg0.t[sel0] - lg0.t[sel0][0]
+    ax5.plot(t0, lg0.ft_right[sel0, 2], label="fz")
+    ax5.plot(t0, lg0.ft_right[sel0, 0], label="fx")
+    if _fall(first[c0]) and _fall(first[c0])["walk_time_s"] is not None:
+        _mark_fall(ax5, _fall(first[c0])["walk_time_s"], f"{c0} fell")
+    ax5.set_xlabel("t (s)"); ax5.set_ylabel("N"); ax5.legend()
+    ax5.set_title(f"Fig. 11: right-foot force/torque sensor, controller {c0}, {plant} plant")
+    fig5.tight_layout(); fig5.savefig(figs / f"fig11_grf_{plant}{tag}.png", dpi=100)
+    ax4[0].set_ylabel("X-CoM (m)"); ax4[1].set_ylabel("CoM height (m)"); ax4[1].set_xlabel("t (s)")
+    ax4[0].legend(ncol=4); ax4[0].set_title(f"Figs. 10/13: CoM during walking, {plant} plant")
+    fig4.tight_layout(); fig4.savefig(figs / f"fig10_com_{plant}{tag}.png", dpi=100)
+    for k, (j, name) in enumerate(((5, "ankle"), (4, "knee"), (3, "hip"))):
+        axs[k].plot(t0, lg0.q_d[sel0, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
+    axs[0].legend(ncol=4); axs[-1].set_xlabel("t (s)")
+    fig.suptitle(f"Figs. 9/15: right-leg joint tracking, {plant} plant"); fig.tight_layout()
+    fig.savefig(figs / f"fig9_joints_{plant}{tag}.png", dpi=100)
+    ax2.set_xlabel("t (s)"); ax2.set_ylabel("|X-CoM error| (mm)"); ax2.legend()
+    ax2.set_title(f"Fig. 14: X-CoM error, {plant} plant"); fig2.tight_layout()
+    fig2.savefig(figs / f"fig14_xcom_{plant}{tag}.png", dpi=100)
+    ax3.set_xlabel("t (s)"); ax3.set_ylabel("V"); ax3.legend(); ax3.set_title(f"Fig. 12: right-ankle voltage, {plant} plant")
+    fig3.tight_layout(); fig3.savefig(figs / f"fig12_volts_{plant}{tag}.png", dpi=100)
+    for f in (fig, fig2, fig3, fig4, fig5):
+        plt.close(f)
+    note = ["The figures show the first trial of each controller; a dashed red line marks where it fell.", ""] \
+        if any(_fall(first[c]) for c in ctrls) else []
+    return md + note + [f"![joints](figures/fig9_joints_{plant}{tag}.png)", "",
+                        f"![xcom](figures/fig14_xcom_{plant}{tag}.png)", "",
+                        f"![volts](figures/fig12_volts_{plant}{tag}.png)", "",
+                        f"![com](figures/fig10_com_{plant}{tag}.png)", "",
+                        f"![grf](figures/fig11_grf_{plant}{tag}.png)", ""]
+
+
+def _feedforward_comparison(walks) -> list:
+    """Where more than one feed-forward variant walked a plant: per variant and controller,
+    the runs that reached the end, the mean fall time of the others and the joint error."""
+    out = []
+    for plant in sorted({r["plant"] for r in walks}):
+        ws = [r for r in walks if r["plant"] == plant]
+        ffs = sorted({r.get("feedforward", "exact") for r in ws})
+        if len(ffs) < 2:
+            continue
+        ctrls = sorted({r["controller"] for r in ws})
+        rows = []
+        for ff in ffs:
+            row = [ff]
+            for c in ctrls:
+                rs = [r for r in ws if r.get("feedforward", "exact") == ff and r["controller"] == c]
+                ok = [r for r in rs if not _fall(r)]
+                fell = [_fall(r)["time_s"] for r in rs if _fall(r)]
+                err = (np.mean([np.mean(list(r["metrics"]["joint_error_rad"].values())) for r in ok])
+                       if ok else None)
+                row.append(f"{len(ok)}/{len(rs)}" + (f", fell at {np.mean(fell):.2f} s" if fell else "")
+                           + (f", error {err:.4f} rad" if err is not None else ""))
+            rows.append(row)
+        out += [f"## Feed-forward variants on the {plant} plant", "",
+                "Runs that walked to the end of each variant (coman experiment walk --feedforward), the "
+                "mean time of the falls and the mean joint error (ankle, knee, hip) of the runs that "
+                "walked; docs/experiments.md says why the exact feed-forward falls.", "",
+                _table(["feed-forward", *ctrls], rows), ""]
+    return out
 
 
 def _html(md: str) -> str:
