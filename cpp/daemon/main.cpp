@@ -1,7 +1,7 @@
 // coman_daemon: the real-time control loop of the COMAN sagittal controllers.
 //
 //   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
-//                [--realtime on|off] [--rate HZ] [--controller A|B|C]
+//                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--gains FILE] [--feedforward F]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
@@ -61,6 +61,8 @@ const char* kHelp =
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
     "  --rate HZ            control rate, 100..5000\n"
     "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
+    "  --gains FILE         controller gains (overrides gains; e.g. coman tune's output)\n"
+    "  --feedforward F      exact | gravity | none | terms joined by + (overrides feedforward)\n"
     "  --mode M             initial mode: idle, hold, balance, walk\n"
     "  --setpoint a,b,c,d,e,f   balance set-point, rad, drive order LA LK LH RH RK RA\n"
     "  --duration S         run S seconds of loop time, then shut down cleanly\n"
@@ -164,6 +166,10 @@ int main(int argc, char** argv) {
       cfg.rate_hz = number(val());
     } else if (a == "--controller") {
       cfg.controller = val();
+    } else if (a == "--gains") {
+      cfg.gains = val();
+    } else if (a == "--feedforward") {
+      cfg.feedforward = val();
     } else if (a == "--mode") {
       cfg.initial_mode = val();
     } else if (a == "--setpoint") {
@@ -375,6 +381,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: run ended at t = %.3f s: %s (faults 0x%x)\n",
                  static_cast<double>(rr.ticks) / cfg.rate_hz, loop.fatal_error(),
                  static_cast<unsigned>(loop.faults()));
+  }
+  if (const char* why = hal.fallen()) {
+    // The simulated robot's truth, for the experiment runner (coman experiment keeps it
+    // beside what `coman analyze` finds in the log).
+    hal::Backend* b = &hal.backend();
+    if (auto* idle = dynamic_cast<hal::IdleBackend*>(b)) b = &idle->inner();
+    const auto* s = dynamic_cast<hal::SimBackend*>(b);
+    std::fprintf(stderr, "coman_daemon: the simulated robot fell at t = %.4f s: %s\n",
+                 s ? s->plant().truth().fall_time : std::nan(""), why);
   }
   // The run summary: what was controlled, and how complete its record is (docs/daemon.md).
   const LogCounts lc = io.log_counts();
