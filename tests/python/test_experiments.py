@@ -126,7 +126,7 @@ def test_main_job_writes_logs_and_report(tmp_path):
     assert (tmp_path / "report.md").stat().st_size > 2000
     assert (tmp_path / "report.html").read_text().startswith("<!doctype html>")
     text = (tmp_path / "report.md").read_text()
-    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 20 runs"):
+    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 21 runs"):
         assert needle in text
     # step on each plant, 5 force pushes, 5 speed shoves on each plant, one walk per controller
     # and plant
@@ -146,7 +146,7 @@ def test_step_with_compressed_and_without_logs(tmp_path):
     from pathlib import Path
     from coman import strict_json
     c = tmp_path / "compressed"
-    r = cli("experiment", "step", "--logs", "compressed", "--out", c)
+    r = cli("experiment", "step", "--plants", "reduced", "--logs", "compressed", "--out", c)
     assert "logs (compressed): 1 files" in r.stdout and "MB as the daemon wrote them" in r.stdout
     run = _strict((c / "runs.json").read_text())[0]
     log = Path(run["log"])
@@ -158,7 +158,7 @@ def test_step_with_compressed_and_without_logs(tmp_path):
     from_plain["log"] = str(log)
     assert from_plain == run["metrics"]                     # the same numbers as from the plain log
     n = tmp_path / "none"
-    r = cli("experiment", "step", "--logs", "none", "--out", n)
+    r = cli("experiment", "step", "--plants", "reduced", "--logs", "none", "--out", n)
     assert "deleted after the analysis" in r.stdout
     run_n = _strict((n / "runs.json").read_text())[0]
     assert run_n["log"] is None and not list((n / "logs").iterdir())

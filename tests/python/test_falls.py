@@ -18,15 +18,17 @@ from coman.msgs import controller_status_t
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """paper preset on the contact plant, controller A: exact feed-forward (falls at about
-    4.1 s with the joint controllers alone) and gravity compensation (walks); the short
-    preset (walks); Fig. 2's step on the contact plant (tips over)."""
+    """paper preset on the contact plant, controller A, the joint controllers alone (the CoP
+    feedback layer off: with it the paper walk walks): exact feed-forward (falls at about
+    4 s) and gravity compensation (walks); the short preset (walks); Fig. 2's step on the
+    contact plant (tips over)."""
     base = tmp_path_factory.mktemp("falls")
     out = {}
     for name, preset, ffs in (("paper", "paper", ["exact", "gravity"]), ("short", "short", ["exact"])):
         d = base / name
         (d / "logs").mkdir(parents=True)
-        for r in experiment.run_walk(d, 2, ["contact"], ["A"], 1, preset, ffs):
+        for r in experiment.run_walk(d, 2, ["contact"], ["A"], 1, preset, feedforwards=ffs,
+                                     extra=("--no-cop-feedback",)):
             out[(name, r["feedforward"])] = r
     d = base / "step"
     (d / "logs").mkdir(parents=True)

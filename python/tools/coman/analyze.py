@@ -13,7 +13,7 @@ import numpy as np
 
 from . import falls, lcm_io, logs, strict_json
 from .cli_types import existing_file
-from .msgs import operator_command_t
+from .msgs import controller_status_t, operator_command_t
 
 HELP = "metrics of coman_daemon runs from their LCM logs (Tables 9 and 10 quantities)"
 JOINTS = {"ankle": (0, 5), "knee": (1, 4), "hip": (2, 3)}   # drive indices LA LK LH RH RK RA

@@ -176,7 +176,8 @@ def make_trajectory(out: Path, preset: str) -> Path:
 
 
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
-             feedforwards=("exact",)):
+             feedforwards=("exact",), extra=()):
+    """extra: more coman_daemon options for every run (e.g. --no-cop-feedback)."""
     traj = make_trajectory(out, preset)
     todo = [(p, c, k, ff) for ff in feedforwards for p in plants for c in controllers for k in range(trials)]
 
@@ -184,9 +185,10 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: st
         tag = "" if tuple(feedforwards) == ("exact",) else f"_{ff.replace('+', '-')}"
         log = out / "logs" / f"walk_{c}_{p}{tag}_{k:02d}.lcmlog"
         summary, log, fall = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
-                                      "--sensor-noise", 1000 + k, "--feedforward", ff], log, keep)
+                                      "--sensor-noise", 1000 + k, "--feedforward", ff, *extra], log, keep)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
-                "feedforward": ff, "log": str(log), "daemon": summary, "plant_fall": fall}
+                "feedforward": ff, "daemon_options": list(extra), "log": str(log), "daemon": summary,
+                "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
 
