@@ -84,10 +84,13 @@ TEST(CopFeedback, CommandStaysInsideThePolygonByTheEq27Margin) {
     EXPECT_LE(out.cop_command, in.toe - out.margin + 1e-12);
     // Where the margin fits, the command satisfies eq. (27) for any switch within t_s.
     const double eps = std::min(out.cop_command - in.heel, in.toe - out.cop_command);
-    if (need < half) EXPECT_GE(in.alpha_cop * eps - in.t_s * in.v_cop, -1e-12);
+    if (need < half) {
+      EXPECT_GE(in.alpha_cop * eps - in.t_s * in.v_cop, -1e-12);
+    }
     // Inside the allowed band the command is the DCM law itself.
-    if (out.cop_desired > in.heel + out.margin && out.cop_desired < in.toe - out.margin)
+    if (out.cop_desired > in.heel + out.margin && out.cop_desired < in.toe - out.margin) {
       EXPECT_EQ(out.cop_command, out.cop_desired);
+    }
   }
 }
 
@@ -124,8 +127,11 @@ TEST(CopFeedback, DirectionsOfTheCorrections) {
     s.reset();
     s.lean = 0.05;
     for (int k = 0; k < 3000; ++k) cop_feedback_step(g, in, 1e-3, s, out);
-    if (leak) EXPECT_LT(std::abs(s.lean), 0.05 * 0.06);
-    else EXPECT_EQ(s.lean, 0.05);
+    if (leak) {
+      EXPECT_LT(std::abs(s.lean), 0.05 * 0.06);
+    } else {
+      EXPECT_EQ(s.lean, 0.05);
+    }
   }
 }
 
