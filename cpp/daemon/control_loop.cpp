@@ -141,7 +141,8 @@ void ControlLoop::estimate_cop() {
   cop_prev_ = x;
   v_cop_max_ = std::max(std::abs(v_cop_), v_cop_max_ * cop_speed_decay_);
   // eq. (24): distance to the polygon edge.  In single support the support foot (model
-  // origin at its sole); in double support the feet as the model has them (together).
+  // origin at its sole); in double support the feet as the model has them (together), or
+  // with the CoP layer the hull of the loaded soles where they are.
   eps_ = layer ? SwitchingCondition::edge_distance(cop_.x, cop_layer_.heel(), cop_layer_.toe())
               : SwitchingCondition::edge_distance(cop_.x, foot_.heel, foot_.toe);
   margin_ = condition_.margin(eps_, v_cop_max_, cfg_.max_switch_delay);
