@@ -10,6 +10,9 @@ an LCM log:
          --feedforward variant (exact, gravity, none or terms joined by '+')
   all    step + push + walk, then `coman report` (the README's main job; short by default,
          --full for the paper's 10 trials of the paper preset on both plants)
+  feedforward  why the exact feed-forward falls on the contact plant: the paper walk with the
+         feed-forward split into its terms and K_m1 scaled per phase (feedforward_study.py;
+         <out>/feedforward.md)
 Runs execute in parallel on the available cores and print progress.  Each run records the
 simulated robot's fall as the daemon reports it (plant_fall: its time and reason, the
 plant's own truth) beside what `coman analyze` finds in the log (metrics.fall)."""
@@ -58,7 +61,7 @@ def feedforward_list(s: str) -> str:
 
 
 def add_arguments(p):
-    p.add_argument("which", choices=["step", "push", "walk", "all"])
+    p.add_argument("which", choices=["step", "push", "walk", "all", "feedforward"])
     p.add_argument("--out", type=output_dir,
                    help="output folder, created if missing (default out/experiment-<time>)")
     p.add_argument("--plants", type=comma_choices(("reduced", "contact"), "plant"), default=None,
@@ -189,6 +192,13 @@ def run(args) -> int:
             print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant) and "
                   f"shoves for CoM speeds {PUSH_SPEEDS} m/s (both plants), controller A", flush=True)
             runs += run_push(out, args.jobs)
+        if args.which == "feedforward":
+            from . import feedforward_study
+            print("feedforward: the paper walk on the contact plant, the feed-forward split into its "
+                  "terms and K_m1 scaled per phase", flush=True)
+            feedforward_study.run_study(out, args.jobs)
+            print(f"{time.time() - t0:.1f} s; results: {out / 'feedforward.md'}")
+            return 0
         if args.which in ("walk", "all"):
             ffs = args.feedforward.split(",")
             print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}, "
