@@ -461,7 +461,9 @@ TEST(ReducedPlant, StepStaysStableForTheFrictionTheConfigAccepts) {
     std::printf("[N x %.1f] friction rate %.1f /s, spring frequency %.1f rad/s: %d substep(s) of %.3g ms, c h = %.3f\n",
                 scale, r.damping, r.omega, p.substeps(), 1e3 * p.internal_step(), r.damping * p.internal_step());
     EXPECT_LE(r.damping * p.internal_step(), kMaxDampingStep);
-    if (scale == 1.0) EXPECT_EQ(p.substeps(), 1);   // the stock robot keeps its 1 ms step
+    if (scale == 1.0) {
+      EXPECT_EQ(p.substeps(), 1);   // the stock robot keeps its 1 ms step
+    }
     InitialState s;
     s.phase = Phase::LSS;
     s.qdot[kRA] = 2.0;
