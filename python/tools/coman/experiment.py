@@ -77,7 +77,7 @@ def add_arguments(p):
     p.add_argument("--controllers", type=comma_choices(("A", "B", "C"), "controller"), default="A,B,C")
     p.add_argument("--trials", type=positive_int, default=None, help="walk trials per controller")
     p.add_argument("--preset", choices=("paper", "short", "long"), default=None,
-                   help="walk trajectory preset (default short; paper with --full)")
+                   help="walk trajectory preset (default paper)")
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
     p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
@@ -209,7 +209,7 @@ def run(args) -> int:
             print(f"coman experiment: --controllers: unknown controller '{c}' (A, B, C)", file=sys.stderr)
             return 2
     trials = args.trials or (10 if args.full else 2)
-    preset = args.preset or ("paper" if args.full else "short")
+    preset = args.preset or "paper"
     keep = args.logs or ("compressed" if args.full else "full")
     runs = []
     t0 = time.time()
