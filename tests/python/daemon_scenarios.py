@@ -62,6 +62,28 @@ class Bus:
         self.t.join()
 
 
+def stand_in_robot(state):
+    """The stand-in robot: a still robot at the stance publishing joint state and foot FT at
+    1 kHz on the robot channels while state["publish"]; state["seq"] counts the frames."""
+    pub = lcm.LCM(URL)
+    js = joint_state_t()
+    js.num_joints = 6
+    js.joint_name = ["LA", "LK", "LH", "RH", "RK", "RA"]
+    js.q = js.qdot = js.theta = js.theta_dot = js.tau = [0.0] * 6
+    ft = force_torque_t()
+    ft.left = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
+    ft.right = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
+    t_next = time.monotonic()
+    while state["publish"]:
+        state["seq"] += 1
+        js.seq = ft.seq = state["seq"]
+        js.utime = ft.utime = int(time.monotonic() * 1e6)
+        pub.publish("COMAN_ROBOT_SENSORS", js.encode())
+        pub.publish("COMAN_ROBOT_FT", ft.encode())
+        t_next += 0.001
+        time.sleep(max(0.0, t_next - time.monotonic()))
+
+
 def rate():
     raw = []
     with Bus() as bus:
@@ -138,24 +160,7 @@ def robot():
         bus.lc.subscribe("COMAN_ROBOT_VOLTAGE", lambda ch, d: got.append(voltage_command_t.decode(d)))
         bus.lc.subscribe("COMAN_STATUS", lambda ch, d: statuses.append((time.monotonic(), controller_status_t.decode(d))))
 
-        def robot_io():   # the stand-in robot: a still robot at the stance, 1 kHz
-            pub = lcm.LCM(URL)
-            js = joint_state_t()
-            js.num_joints = 6
-            js.joint_name = ["LA", "LK", "LH", "RH", "RK", "RA"]
-            js.q = js.qdot = js.theta = js.theta_dot = js.tau = [0.0] * 6
-            ft = force_torque_t()
-            ft.left = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
-            ft.right = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
-            t_next = time.monotonic()
-            while state["publish"]:
-                state["seq"] += 1
-                js.seq = ft.seq = state["seq"]
-                js.utime = ft.utime = int(time.monotonic() * 1e6)
-                pub.publish("COMAN_ROBOT_SENSORS", js.encode())
-                pub.publish("COMAN_ROBOT_FT", ft.encode())
-                t_next += 0.001
-                time.sleep(max(0.0, t_next - time.monotonic()))
+        robot_io = lambda: stand_in_robot(state)
         t = threading.Thread(target=robot_io, daemon=True)
         t.start()
         time.sleep(0.3)

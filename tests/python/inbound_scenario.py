@@ -19,7 +19,7 @@ import lcm
 
 from coman import repo_root
 from coman.msgs import controller_status_t, force_torque_t, joint_state_t, operator_command_t, voltage_command_t
-from daemon_scenarios import URL, Bus, netns_setup, start_daemon
+from daemon_scenarios import URL, Bus, netns_setup, stand_in_robot, start_daemon
 
 NAMES = ["LA", "LK", "LH", "RH", "RK", "RA"]
 
@@ -54,23 +54,7 @@ def main():
         bus.lc.subscribe("COMAN_STATUS", lambda ch, d: statuses.append(controller_status_t.decode(d)))
         bus.lc.subscribe("COMAN_ROBOT_VOLTAGE", lambda ch, d: commands.append(voltage_command_t.decode(d).seq))
 
-        def robot_io():   # a still robot at the stance, about 1 kHz
-            pub = lcm.LCM(URL)
-            js = joint_state_t()
-            js.num_joints = 6
-            js.joint_name = NAMES
-            js.q = js.qdot = js.theta = js.theta_dot = js.tau = [0.0] * 6
-            ft = force_torque_t()
-            ft.left = ft.right = [0.0, 0.0, 84.8, 0.0, 0.0, 0.0]
-            t_next = time.monotonic()
-            while state["publish"]:
-                state["seq"] += 1
-                js.seq = ft.seq = state["seq"]
-                js.utime = ft.utime = int(time.monotonic() * 1e6)
-                pub.publish("COMAN_ROBOT_SENSORS", js.encode())
-                pub.publish("COMAN_ROBOT_FT", ft.encode())
-                t_next += 0.001
-                time.sleep(max(0.0, t_next - time.monotonic()))
+        robot_io = lambda: stand_in_robot(state)   # a still robot at the stance, 1 kHz
 
         t = threading.Thread(target=robot_io, daemon=True)
         t.start()
