@@ -13,6 +13,8 @@
 // 1 when the run had to end early (the backend cannot go on: a diverged simulated plant)
 // or for any other failure.
 #include <atomic>
+#include <pthread.h>
+#include <sched.h>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -342,6 +344,15 @@ int main(int argc, char** argv) {
   io.set_origin(origin);
   std::fprintf(stderr, "coman_daemon: run id %lld%s (operator, gains and reference messages must carry it)\n",
                static_cast<long long>(origin.run_id), origin.key.empty() ? "" : ", commands HMAC-SHA256 signed");
+  // Paced: every thread but the loop's (the I/O thread, the log writer) starts on
+  // realtime.io_cpu, inheriting this thread's affinity; the loop thread moves itself to
+  // realtime.cpu (setup_thread).  Unpaced runs keep both cores for both.
+  if (paced && cfg.io_cpu >= 0 && cfg.io_cpu < static_cast<int>(std::thread::hardware_concurrency())) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cfg.io_cpu, &set);
+    pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+  }
   try {
     io.start();
   } catch (const std::exception& e) {
