@@ -393,14 +393,16 @@ void ControlLoop::tick(std::int64_t now_us) {
   const Vec6 desired = rule == OutputRule::Controlled ? mode_output(now_us, ctrl_sat) : Vec6::Zero();
   if (rule == OutputRule::Controlled) mode_ = mode_under_faults(mode_, faults_);   // controller fault
 
-  // 3. Safety post-check: what each rule lets through.
+  // 3. Safety post-check: what the rule of the mode now in force lets through (a controller
+  // fault above has already moved it to safe).
   std::uint8_t sat = 0, slew = 0;
   bool soft = false;
   Vec6 cmd;
-  if (output_rule(mode_, shutdown_) == OutputRule::Controlled) {
+  const OutputRule post = output_rule(mode_, shutdown_);
+  if (post == OutputRule::Controlled) {
     cmd = safety_.apply(desired, frame_, last_volts_, sat, slew, soft);
     sat |= ctrl_sat;   // saturated: the controller's law or the safety chain hit the limit
-  } else if (output_rule(mode_, shutdown_) == OutputRule::RampToZero) {
+  } else if (post == OutputRule::RampToZero) {
     cmd = safety_.ramp_to_zero(last_volts_, slew);
   } else {
     cmd = mode_ == Mode::Estop ? Vec6::Zero() : safety_.safe_output(frame_.theta_dot, cfg_.safe_damping, sat);

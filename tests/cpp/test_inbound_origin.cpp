@@ -9,19 +9,15 @@
 #include "coman/gains_update_t.hpp"
 #include "hmac_sha256.hpp"
 #include "inbound.hpp"
+#include "inbound_fuzz.hpp"
 #include "test_support.hpp"
 
 using namespace coman;
 using namespace coman::daemon;
 
 namespace {
-using Bytes = std::vector<std::uint8_t>;
-template <class M>
-Bytes encode(const M& m) {
-  Bytes b(static_cast<std::size_t>(m.getEncodedSize()));
-  m.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
-}
+using coman::fuzz::Bytes;
+using coman::fuzz::encode;
 // Signs an encoded command in place: HMAC over the message with its mac (last 32 bytes) zeroed.
 void sign(Bytes& b, const std::vector<std::uint8_t>& key) {
   std::fill(b.end() - 32, b.end(), 0);

@@ -5,10 +5,6 @@
 
 namespace coman::hal {
 
-namespace {
-double max_abs(const Eigen::Ref<const Eigen::VectorXd>& x) { return x.cwiseAbs().maxCoeff(); }
-}  // namespace
-
 std::uint8_t FrameChecker::check(const SensorFrame& f) {
   const bool fresh = !have_prev_ || f.seq != prev_seq_;
   ++counts_.frames;
@@ -23,8 +19,10 @@ std::uint8_t FrameChecker::check(const SensorFrame& f) {
       f.qdot.cwiseAbs().maxCoeff() > l.max_link_velocity ||
       f.theta_dot.cwiseAbs().maxCoeff() > l.max_link_velocity)
     st |= kReadOutOfRange;
-  if (max_abs(f.ft_left.head<3>()) > l.max_ft_force || max_abs(f.ft_right.head<3>()) > l.max_ft_force ||
-      max_abs(f.ft_left.tail<3>()) > l.max_ft_torque || max_abs(f.ft_right.tail<3>()) > l.max_ft_torque)
+  if (f.ft_left.head<3>().cwiseAbs().maxCoeff() > l.max_ft_force ||
+      f.ft_right.head<3>().cwiseAbs().maxCoeff() > l.max_ft_force ||
+      f.ft_left.tail<3>().cwiseAbs().maxCoeff() > l.max_ft_torque ||
+      f.ft_right.tail<3>().cwiseAbs().maxCoeff() > l.max_ft_torque)
     st |= kReadFtOutOfRange;
   // Velocity jumps: only between frames that are new samples (the robot bridge may deliver
   // the same sample twice, once per message it is assembled from).
