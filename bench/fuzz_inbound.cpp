@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
       daemon::Verdict v;
       switch (t) {
         case fuzz::MsgType::Operator: v = daemon::decode_operator(b.data(), b.size(), lim, in); break;
-        case fuzz::MsgType::Reference: v = daemon::decode_reference(b.data(), b.size(), in); break;
+        case fuzz::MsgType::Reference: v = daemon::decode_reference(b.data(), b.size(), lim, in); break;
         case fuzz::MsgType::Gains: v = daemon::decode_gains(b.data(), b.size(), in); break;
         case fuzz::MsgType::JointState: v = daemon::decode_joint_state(b.data(), b.size(), f); break;
         case fuzz::MsgType::ForceTorque: v = daemon::decode_force_torque(b.data(), b.size(), f, s); break;

@@ -221,7 +221,7 @@ Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits
   return v;
 }
 
-Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out) {
+Verdict decode_reference(const void* data, std::size_t size, const SetpointLimits& limits, InboundMsg& out) {
   Verdict v;
   Layout w(data, size, "joint_reference_t");
   // utime, seq, run_id, q, qd, qdd, q3, q4, phase, mac.
@@ -234,6 +234,11 @@ Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out) {
     return refuse(Reject::kNonFinite, "joint_reference_t: NaN or infinity in q, qd, qdd, q3 or q4", true);
   if (m.phase < 0 || m.phase > 2)
     return refuse(Reject::kBadCode, "joint_reference_t.phase: " + std::to_string(m.phase) + ", must be 0 (DS), 1 (LSS) or 2 (RSS)", true);
+  for (int i = 0; i < 6; ++i)
+    if (!(m.q[i] >= limits.lower[i] && m.q[i] <= limits.upper[i]))
+      return refuse(Reject::kOutOfLimits, "joint_reference_t.q[" + std::to_string(i) + "]: " + std::to_string(m.q[i]) +
+                                              " rad outside the joint limits [" + std::to_string(limits.lower[i]) + ", " +
+                                              std::to_string(limits.upper[i]) + "]", true);
   out = InboundMsg{};
   out.kind = InboundMsg::kReference;
   out.utime = m.utime;

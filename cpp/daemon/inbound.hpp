@@ -33,7 +33,7 @@ struct Verdict {
   bool ok() const { return reason == Reject::kNone; }
 };
 
-// The limits an operator set-point is checked against, drive order (rad): the URDF joint
+// The limits an operator set-point and a streamed reference's positions are checked against, drive order (rad): the URDF joint
 // limits (the LSS model's order is the drive order).
 struct SetpointLimits {
   Vec6 lower = Vec6::Zero(), upper = Vec6::Zero();
@@ -41,8 +41,9 @@ struct SetpointLimits {
 
 // operator_command_t -> InboundMsg kOperator.  `out` is written only when accepted.
 Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits& limits, InboundMsg& out);
-// joint_reference_t -> InboundMsg kReference.
-Verdict decode_reference(const void* data, std::size_t size, InboundMsg& out);
+// joint_reference_t -> InboundMsg kReference; its positions q must lie inside `limits` (the
+// set-point's bounds: a reference stream may not drive a joint where a set-point may not).
+Verdict decode_reference(const void* data, std::size_t size, const SetpointLimits& limits, InboundMsg& out);
 // gains_update_t -> InboundMsg kGains.  When rejected with `decoded` set, out.utime and
 // out.seq hold the request's, so the refusal can be acknowledged with `why`.
 Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out);

@@ -148,7 +148,7 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
   if (ch == c.op || ch == c.reference) {
     // Commands only from this run (and, with a key, only signed: with_origin).
     const Verdict v = with_origin(ch == c.op ? decode_operator(data, size, setpoint_limits_, in)
-                                             : decode_reference(data, size, in), data, size, origin_);
+                                             : decode_reference(data, size, setpoint_limits_, in), data, size, origin_);
     if (!v.ok()) return reject(v.reason);
     if (!q_.inbox.push(in)) reject(Reject::kInboxFull);
   } else if (ch == c.gains) {

@@ -264,7 +264,8 @@ int main(int argc, char** argv) {
     gains = load_gains(cfg.gains);
     const std::string out_of_bounds = check_gain_bounds(gains, cfg);
     if (!out_of_bounds.empty()) throw std::runtime_error(cfg.gains + ": " + out_of_bounds);
-    if (!cfg.trajectory.empty()) trajectory = Trajectory::load(cfg.trajectory);
+    if (!cfg.trajectory.empty())
+      trajectory = Trajectory::load(cfg.trajectory, models->lss.rigid.lower, models->lss.rigid.upper);   // drive order
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
     return 2;

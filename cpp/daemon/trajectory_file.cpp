@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,6 +16,11 @@ const char* kCols[] = {"t", "phase"};
 }  // namespace
 
 Trajectory Trajectory::load(const std::string& path) {
+  const double inf = std::numeric_limits<double>::infinity();
+  return load(path, Vec6::Constant(-inf), Vec6::Constant(inf));
+}
+
+Trajectory Trajectory::load(const std::string& path, const Vec6& lower, const Vec6& upper) {
   if (const std::string why = unreadable_file_reason(path); !why.empty())
     throw std::runtime_error(path + ": cannot open trajectory file (" + why + ")");
   std::ifstream in(path);
@@ -63,6 +69,10 @@ Trajectory Trajectory::load(const std::string& path) {
     Vec6* parts[] = {&s.ref.q, &s.ref.qd, &s.ref.qdd, &s.ref.q3, &s.ref.q4};
     for (int p = 0; p < 5; ++p)
       for (int j = 0; j < 6; ++j) (*parts[p])[j] = num(2 + 6 * p + j);
+    for (int j = 0; j < 6; ++j)
+      if (!(s.ref.q[j] >= lower[j] && s.ref.q[j] <= upper[j]))
+        fail("column '" + header[static_cast<std::size_t>(2 + j)] + "': " + std::to_string(s.ref.q[j]) +
+             " rad outside the joint limits [" + std::to_string(lower[j]) + ", " + std::to_string(upper[j]) + "]");
     s.com_x = num(32);
     s.zmp_x = num(34);
     s.left_sole_x = num(35);

@@ -29,6 +29,10 @@ class Trajectory {
  public:
   // Throws std::runtime_error naming the file, line and column on any problem.
   static Trajectory load(const std::string& path);
+  // The same, and every row's positions q_* inside [lower, upper] (drive order, rad): a
+  // trajectory is a stream of references and may not put a joint where a streamed
+  // joint_reference_t may not (inbound.hpp).
+  static Trajectory load(const std::string& path, const Vec6& lower, const Vec6& upper);
   bool empty() const { return samples_.empty(); }
   double duration() const { return samples_.empty() ? 0.0 : samples_.back().t; }
   double dt() const { return dt_; }

@@ -241,8 +241,13 @@ inline bool content_valid(MsgType t, const Parsed& p, const SetpointLimits& lim)
             return false;
       return true;
     }
-    case MsgType::Reference:
-      return finite_all(p.dbls) && p.ints[2] >= 0 && p.ints[2] <= 2;
+    case MsgType::Reference: {
+      if (!finite_all(p.dbls) || p.ints[2] < 0 || p.ints[2] > 2) return false;
+      for (int i = 0; i < 6; ++i)   // q, the first six doubles: inside the joint limits
+        if (!(p.dbls[static_cast<std::size_t>(i)] >= lim.lower[i] && p.dbls[static_cast<std::size_t>(i)] <= lim.upper[i]))
+          return false;
+      return true;
+    }
     case MsgType::Gains: {
       if (p.ints[2] < 0 || p.ints[2] > 2 || p.ints[3] < 0 || p.ints[3] > 2) return false;
       PhaseGains g;
@@ -298,7 +303,8 @@ class Fuzzer {
         joint_reference_t m{};
         m.utime = static_cast<std::int64_t>(rng_());
         m.seq = static_cast<std::int64_t>(rng_());
-        for (double* v : {m.q, m.qd, m.qdd, m.q3, m.q4})
+        for (int i = 0; i < 6; ++i) m.q[i] = real(lim_.lower[i], lim_.upper[i]);
+        for (double* v : {m.qd, m.qdd, m.q3, m.q4})
           for (int i = 0; i < 6; ++i) v[i] = real(-3.0, 3.0);
         m.phase = static_cast<std::int8_t>(uniform(0, 2));
         return encode(m);
@@ -618,7 +624,7 @@ inline Outcome judge(MsgType t, const Bytes& b, const SetpointLimits& lim) {
                         in.tracking == (p.ints[5] == 1) && same6(in.setpoint, p.dbls, 0);
       break;
     case MsgType::Reference:
-      o.verdict = daemon::with_origin(daemon::decode_reference(data, b.size(), in), data, b.size(), origin);
+      o.verdict = daemon::with_origin(daemon::decode_reference(data, b.size(), lim, in), data, b.size(), origin);
       if (o.verdict.ok())
         o.same_values = in.kind == daemon::InboundMsg::kReference && in.utime == p.ints[0] && in.seq == p.ints[1] &&
                         same6(in.reference.q, p.dbls, 0) && same6(in.reference.qd, p.dbls, 6) &&

@@ -205,3 +205,25 @@ def test_daemon_accepts_a_setpoint_within_the_limits(paths):
                         "--mode", "balance", "--setpoint", "-0.3,0.3,-0.3,-0.3,0.3,-0.3"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
+
+
+def test_daemon_refuses_a_trajectory_beyond_a_joint_limit(tmp_path):
+    # A trajectory file is a stream of references: a row that puts a joint past its URDF
+    # limit is refused at start (as a streamed joint_reference_t is), naming file, row and column.
+    good = tmp_path / "short.csv"
+    assert cli.main(["trajectory", "--preset", "short", "--output", str(good)]) == 0
+    lines = good.read_text().splitlines()
+    header_at = next(i for i, l in enumerate(lines) if l and not l.startswith("#"))
+    cols = lines[header_at].split(",")
+    row = header_at + 1 + 100
+    f = lines[row].split(",")
+    f[cols.index("q_RK")] = "2.5"   # the knee's upper limit is 1.92 rad
+    lines[row] = ",".join(f)
+    bad = tmp_path / "beyond.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    r = subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--duration", "0.05", "--mode", "walk",
+                        "--trajectory", str(bad)], capture_output=True, text=True, timeout=60)
+    out = r.stderr.strip().splitlines()
+    assert r.returncode == 2, r.stderr
+    assert len(out) == 1 and str(bad) in out[0] and f":{row + 1}:" in out[0] and "q_RK" in out[0] \
+        and "limit" in out[0], r.stderr
