@@ -226,3 +226,30 @@ TEST(DsLegs, EachLegFollowsItsOwnReference) {
     }
   }
 }
+
+// A shove from behind: the DCM asks for a CoP beyond the toe, the polygon gives its edge, and
+// the measured CoP sits ahead of the command on the toe.  The ankle admittance must not
+// lean the body forward then (that carried the CoM over the toe: the 0.3 m/s shove tipped
+// the robot, docs/experiments.md "Pushes"); the hip strategy takes the excess.  Without
+// saturation the admittance still yields to a CoP ahead of its command.
+TEST(CopFeedback, NoLeanTowardsAnExcessThePolygonCannotTake) {
+  CopFeedbackGains g;
+  g.ankle_admittance = 40.0;   // the standing value
+  CopFeedbackOutput out;
+  CopFeedbackInput in = standing_input();
+  in.leak = false;
+  in.dcm = 0.12;               // capture point beyond the 0.09 m toe
+  in.cop = in.toe;             // the foot on its toe edge, ahead of the command
+  CopFeedbackState s;
+  for (int k = 0; k < 100; ++k) cop_feedback_step(g, in, 1e-3, s, out);
+  ASSERT_GT(out.cop_desired, out.cop_command);
+  ASSERT_GT(in.cop, out.cop_command);
+  EXPECT_LE(s.lean, 0.0);
+  EXPECT_GT(s.trunk, 0.0);
+  // The same CoP error with p_d inside the polygon: the ankle yields (leans forward).
+  in.dcm = in.dcm_ref;
+  s.reset();
+  for (int k = 0; k < 100; ++k) cop_feedback_step(g, in, 1e-3, s, out);
+  ASSERT_EQ(out.cop_desired, out.cop_command);
+  EXPECT_GT(s.lean, 0.0);
+}

@@ -116,7 +116,7 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
 # Masses x (1 + mass), CoMs moved com m along each link's x axis; the walks that fall with
 # the stock gains (docs/experiments.md, "Walking with the CoP feedback layer").
 WRONG_MODELS = [(0.1, 0.01), (-0.1, 0.01), (0.1, -0.01), (-0.1, -0.01)]
-KNOWN_FALLS = {(0.1, 0.01, "B"), (0.1, -0.01, "A")}
+KNOWN_FALLS = {(0.1, 0.01, "B")}
 
 
 @pytest.mark.parametrize("mass,com", WRONG_MODELS)

@@ -30,6 +30,9 @@ void cop_feedback_step(const CopFeedbackGains& g, const CopFeedbackInput& in, do
   // Ankle admittance: a CoP behind its command leans the legs back (which first moves the
   // CoP forward); no measurement, no correction.
   double lean_rate = in.cop_valid ? -g.ankle_admittance * (out.cop_command - in.cop) : 0.0;
+  // Anti-windup: while the polygon cannot take p_d, yielding towards the excess would only
+  // carry the CoM further out over the edge the CoP already sits on.
+  if (excess * lean_rate > 0.0) lean_rate = 0.0;
   if (in.leak && g.ankle_leak_time > 0.0) lean_rate -= s.lean / g.ankle_leak_time;
   const double lean = std::clamp(s.lean + dt * lean_rate, -g.max_lean, g.max_lean);
   s.lean_rate = (lean - s.lean) / dt;
