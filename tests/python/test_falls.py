@@ -21,7 +21,7 @@ def runs(tmp_path_factory):
     """paper preset on the contact plant, controller A, the joint controllers alone (the CoP
     feedback layer off: with it the paper walk walks): exact feed-forward (falls at about
     4 s) and gravity compensation (walks); the short preset (walks); Fig. 2's step on the
-    contact plant (tips over)."""
+    contact plant without the layer (tips over) and with it (stands)."""
     base = tmp_path_factory.mktemp("falls")
     out = {}
     for name, preset, ffs in (("paper", "paper", ["exact", "gravity"]), ("short", "short", ["exact"])):
@@ -32,7 +32,8 @@ def runs(tmp_path_factory):
             out[(name, r["feedforward"])] = r
     d = base / "step"
     (d / "logs").mkdir(parents=True)
-    out["step"] = experiment.run_step(d, ["contact"])[0]
+    out["step"] = experiment.run_step(d, ["contact"], extra=("--no-cop-feedback",))[0]
+    out["step_cop"] = experiment.run_step(d, ["contact"])[0]
     for r in out.values():
         r["metrics"] = analyze.metrics(logs.read(r["log"]))
     return out
@@ -105,6 +106,10 @@ def test_the_step_experiment_runs_on_the_contact_plant(runs):
     assert r["plant_fall"] is not None and f is not None
     assert abs(f["time_s"] - r["plant_fall"]["time_s"]) < 0.1
     assert f["step"].startswith("balance")
+    # With the CoP feedback layer (the default on the contact plant) the same step stands:
+    # the layer leans the legs back and pitches the trunk so the CoP stays on the sole.
+    c = runs["step_cop"]
+    assert c["plant_fall"] is None and c["metrics"]["fall"] is None
 
 
 def test_report_leaves_fallen_runs_out_of_the_averages(runs, tmp_path):

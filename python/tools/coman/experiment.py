@@ -127,13 +127,15 @@ def _parallel(jobs, n_workers, label):
     return results
 
 
-def run_step(out: Path, plants, jobs: int = 1, keep: str = "full"):
+def run_step(out: Path, plants, jobs: int = 1, keep: str = "full", extra=()):
+    """extra: more coman_daemon options for every run (e.g. --no-cop-feedback)."""
     def one(plant):
-        log = out / "logs" / f"step_A_{plant}.lcmlog"
+        tag = "_no_cop" if "--no-cop-feedback" in extra else ""
+        log = out / "logs" / f"step_A_{plant}{tag}.lcmlog"
         summary, log, fall = _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--setpoint",
-                                      ",".join(map(str, STEP)), "--duration", "4"], log, keep)
-        return {"experiment": "step", "controller": "A", "plant": plant, "log": str(log), "daemon": summary,
-                "plant_fall": fall}
+                                      ",".join(map(str, STEP)), "--duration", "4", *extra], log, keep)
+        return {"experiment": "step", "controller": "A", "plant": plant, "daemon_options": list(extra),
+                "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda p=p: one(p) for p in plants], jobs, "step")
 
 
