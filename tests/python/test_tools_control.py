@@ -69,10 +69,15 @@ def test_tune_verifies_and_writes(tmp_path):
     g = _core.load_gains(str(out))
     assert g["lss_mirrored"]["B"]
     np.testing.assert_allclose(g["LSS"]["B"]["K_m1"], g["RSS"]["B"]["K_m1"][::-1])
-    # The header names the kept file inside the repository, not a machine's folders.
-    header = "# Written by `coman tune` (controller B); A and C kept from config/gains.yaml."
-    assert out.read_text().splitlines()[0] == header
-    assert (coman.repo_root() / "config" / "gains.yaml").read_text().splitlines()[0] == header
+    # The header says which command wrote each controller's blocks, naming files inside the
+    # repository, not a machine's folders.
+    text = out.read_text()
+    assert text.splitlines()[0] == "# Written by `coman tune`; per controller, the command that wrote its blocks:"
+    assert "# controller B: `coman tune --controller B --method truncate` (LQR, weights config/lqr.yaml)" in text
+    repo_header = (coman.repo_root() / "config" / "gains.yaml").read_text()
+    for ctrl in "ABC":
+        assert f"# controller {ctrl}: `coman tune --controller {ctrl}" in repo_header
+    assert "/work" not in text and "/tmp" not in text
 
 
 def test_tune_refuses_an_unstable_set(tmp_path):
@@ -145,19 +150,20 @@ def test_bandwidth_tables_and_plot(tmp_path):
 
 
 def test_gains_file_errors(tmp_path):
+    import re
     p = tmp_path / "g.yaml"
-    base = (gains_io.default_gains_path()).read_text()
-    p.write_text(base.replace("    K_j2: [-1.34, -0.55, -1.28, -1.28, -0.55, -1.34]\n", "", 1))
+    base = (gains_io.default_gains_path()).read_text()   # edited by pattern: its numbers come from coman tune
+    p.write_text(re.sub(r"    K_j2: \[[^\]]*\]\n", "", base, count=1))          # DS.A's K_j2
     with pytest.raises(coman.ConfigError, match=r"DS\.A\.K_j2: missing"):
         _core.load_gains(str(p))
-    p.write_text(base.replace("C:\n    K_m1: [33, 33, 33, 33, 33, 33]", "C:\n    K_m1: [33, 33, 0, 33, 33, 33]", 1))
+    p.write_text(re.sub(r"(  C:\n    K_m1: \[[^,]*, [^,]*, )[^,]*,", r"\g<1>0,", base, count=1))
     with pytest.raises(coman.ConfigError, match=r"DS\.C\.K_m1\[2\]: expected a gain > 0"):
         _core.load_gains(str(p))
-    p.write_text(base.replace("  C:\n    K_m1: [33, 33, 33, 33, 33, 33]\n",
-                              "  C:\n    K_j1: [1, 1, 1, 1, 1, 1]\n    K_m1: [33, 33, 33, 33, 33, 33]\n", 1))
+    p.write_text(re.sub(r"  C:\n", "  C:\n    K_j1: [1, 1, 1, 1, 1, 1]\n", base, count=1))
     with pytest.raises(coman.ConfigError, match=r"DS\.C\.K_j1: controller C does not use this gain"):
         _core.load_gains(str(p))
-    p.write_text(base.replace("K_m1: [55, 55, 55, 55, 55, 55]", "K_m1: [55, 55, 55]", 1))
+    rss = base.index("RSS:")
+    p.write_text(base[:rss] + re.sub(r"K_m1: \[[^\]]*\]", "K_m1: [55, 55, 55]", base[rss:], count=1))
     with pytest.raises(coman.ConfigError, match=r"RSS\.A\.K_m1: expected a list of 6"):
         _core.load_gains(str(p))
 
@@ -168,7 +174,7 @@ def test_lqr_weights_non_numeric_value_names_file_and_field(tmp_path, models):
     p.write_text(base.replace("Q_thetadot: 0.01", "Q_thetadot: lots", 1))
     with pytest.raises(ValueError, match=r"lqr\.yaml: DS\.Q_thetadot: expected a number or 6 numbers"):
         lt.load_weights(p, "DS", models.model("DS"))
-    p.write_text(base.replace("Q_q: [4009, 3037, 12269]", "Q_q: [4009, x, 12269]", 1))
+    p.write_text(base.replace("Q_q: [40000, 47020, 62100]", "Q_q: [40000, x, 62100]", 1))
     with pytest.raises(ValueError, match=r"lqr\.yaml: DS\.Q_q: expected a number or 3 numbers"):
         lt.load_weights(p, "DS", models.model("DS"))
 
@@ -198,7 +204,7 @@ def test_tune_along_a_trajectory_file(tmp_path, models):
     traj = tmp_path / "short.csv"
     r = coman_cli("trajectory", "--preset", "short", "--output", str(traj))
     assert r.returncode == 0, r.stderr
-    r = coman_cli("tune", "--trajectory", str(traj), "--stride", "400", "--json")
+    r = coman_cli("tune", "--trajectory", str(traj), "--stride", "400", "--method", "structured", "--json")
     rep = json.loads(r.stdout)
     assert all(rep["phases"][p]["stable"] for p in ("DS", "LSS", "RSS"))
     # The stable set designed along this walk is not one the daemon may load: its RSS
@@ -245,7 +251,7 @@ def test_tune_never_writes_a_set_check_or_the_daemon_would_refuse(tmp_path, repo
         if r.returncode == 0:
             assert out.exists()
             c = coman_cli("check", "--gains", str(out))
-            assert "expected a gain > 0" not in c.stderr, c.stderr
+            assert c.returncode == 0, c.stdout + c.stderr
             _core.load_gains(str(out))
         else:
             assert r.returncode == 1

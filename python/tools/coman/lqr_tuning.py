@@ -171,32 +171,54 @@ def design_phase(model, phase, Q, R, points, structured=True, controllability_to
     return d
 
 
-def fit_weights_to_bandwidths(model, phase, target_hz, points, v_max=23.0, iters=12,
-                              q_theta=1.0, q_qdot=1.0, q_thetadot=0.01, r=1.0, q_start=2000.0):
-    """Per-joint link-position weights Q_q that bring the PPDD link bandwidths (structured
-    design) towards `target_hz` (per joint, model coordinates) while the linearised 0.3 rad
-    step stays below v_max volts.  Multiplicative updates Q_i <- Q_i (target_i / bw_i)^2,
-    with all weights scaled down whenever the voltage bound is exceeded.  Returns
-    (Q_q, design, bandwidths, peak voltage)."""
-    from .linear_analysis import link_bandwidths_hz, step_peak_voltage
+def fit_weights_to_bandwidths(model, phase, target_hz, points, v_max=None, iters=16,
+                              q_theta=1.0, q_qdot=1.0, q_thetadot=0.01, r=1.0, q_start=2000.0,
+                              method="structured"):
+    """Per-joint link-position weights Q_q that bring the PPDD link bandwidths (the `method`
+    decentralisation: structured or truncate) towards `target_hz` (per joint, model
+    coordinates) while the linearised 0.3 rad verification step stays within v_max volts
+    (default the model's voltage limit).  Multiplicative updates Q_i <- Q_i (target_i / bw_i)^2;
+    when the step needs more than v_max, only the weight of the joint whose drive peaks is
+    lowered, and that joint is recorded as voltage-capped (its drive and the voltage).  An
+    iterate is admissible when its closed loop is stable and K_m1, K_m2 > 0 on every drive (what
+    the loader accepts).  Returns (Q_q, design, bandwidths, peak voltage, capped) for the
+    admissible iterate closest to the targets; capped: {joint index: (drive index, volts)}."""
+    from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage
     n = model.dof
+    v_max = float(model.voltage_limit) if v_max is None else v_max
+    target_hz = np.asarray(target_hz, float)
     qq = np.full(n, q_start)
     best = None
     warm = None
+    capped = {}
     for _ in range(iters):
         Q = np.diag(np.concatenate([qq, np.full(6, q_theta), np.full(n, q_qdot), np.full(6, q_thetadot)]))
         R = np.eye(6) * r
-        d = design_phase(model, phase, Q, R, points, warm_start=warm)
-        warm = d.structured
-        bw = link_bandwidths_hz(model, "B", d.structured)
-        vpk = float(step_peak_voltage(model, "B", d.structured).max())
+        d = design_phase(model, phase, Q, R, points, structured=method == "structured", warm_start=warm)
+        g = d.structured if method == "structured" else d.truncated
+        stable = all(max_real_eig(_core.closed_loop(model, "B", g, np.asarray(q, float))[0]) < -1e-6
+                     for q in points)
+        positive = bool(np.all(np.asarray(g["K_m1"]) > 0) and np.all(np.asarray(g["K_m2"]) > 0))
+        if not (stable and positive):
+            qq *= 0.7          # back off every weight: a gentler design
+            continue
+        if method == "structured":
+            warm = d.structured
+        bw = link_bandwidths_hz(model, "B", g)
+        vpk = step_peak_voltage(model, "B", g)
         err = float(np.max(np.abs(np.log(bw / target_hz))))
-        if vpk <= v_max and (best is None or err < best[0]):
-            best = (err, qq.copy(), d, bw, vpk)
-        if vpk > v_max:
-            qq *= (v_max / vpk) ** 2
+        if vpk.max() <= v_max and (best is None or err < best[0]):
+            best = (err, qq.copy(), d, bw, float(vpk.max()), dict(capped))
+        if vpk.max() > v_max:
+            h = int(np.argmax(vpk))
+            j = int(np.argmax(model.S[h]))
+            capped[j] = (h, float(vpk[h]))
+            qq[j] *= (v_max / vpk[h]) ** 2
         else:
-            qq *= np.clip((target_hz / bw) ** 2, 0.25, 4.0)
+            step = np.clip((target_hz / bw) ** 2, 0.25, 4.0)
+            for j in capped:           # a capped joint's weight may only come down
+                step[j] = min(step[j], 1.0)
+            qq *= step
     if best is None:
-        raise TuningError(f"{phase}: no weights within {v_max} V found")
-    return best[1], best[2], best[3], best[4]
+        raise TuningError(f"{phase}: no admissible weights within {v_max:g} V found")
+    return best[1], best[2], best[3], best[4], best[5]

@@ -18,17 +18,28 @@ from .cli_args import add_model_arguments
 from .cli_types import existing_file, nonnegative_float, output_file, positive_int
 from .errors import InputError
 
-HELP = "LQR tuning of controller B (PPDD) with two decentralisations; verified before writing"
+HELP = ("gain tuning, verified before writing: B (PPDD) by LQR with two decentralisations, "
+        "A (PDD) and C (PD) per joint by the Routh-Hurwitz criterion")
 
 
 def add_arguments(p):
     add_model_arguments(p)
+    p.add_argument("--controller", choices=["A", "B", "C"], default="B",
+                   help="B: LQR (default); A, C: per-joint Routh-Hurwitz design for the bandwidth "
+                        "and damping targets of --targets")
+    p.add_argument("--targets", type=existing_file,
+                   help="A, C: bandwidth and damping targets (default config/routh.yaml)")
+    p.add_argument("--no-cap", action="store_true",
+                   help="exit 1 when a bandwidth target needs more than the voltage limit on the "
+                        "verification step, instead of lowering that joint's target until it fits")
     p.add_argument("--weights", type=existing_file, help="LQR weights file (default config/lqr.yaml)")
-    p.add_argument("--gains", type=existing_file, help="gains file whose A and C blocks are kept (default config/gains.yaml)")
+    p.add_argument("--gains", type=existing_file,
+                   help="gains file whose other controllers' blocks are kept (default config/gains.yaml)")
     p.add_argument("--output", type=output_file,
                    help="write the gain set here (nothing is written without it)")
-    p.add_argument("--method", choices=["structured", "truncate"], default="structured",
-                   help="which decentralisation is written (both are computed and reported)")
+    p.add_argument("--method", choices=["structured", "truncate"], default="truncate",
+                   help="which decentralisation is written: truncate (the paper's, default; the weights of "
+                        "config/lqr.yaml are fitted for it) or structured (both are computed and reported)")
     p.add_argument("--trajectory", type=existing_file, help="a `coman trajectory` file (its rows of each phase) or rows "
                    "of 6 drive-order angles (CSV, .npy): linearise at each (every --stride-th row) "
                    "instead of the stance")
@@ -37,7 +48,8 @@ def add_arguments(p):
     p.add_argument("--eig-tol", type=nonnegative_float, default=1e-6,
                    help="closed-loop eigenvalues must have real part < -EIG_TOL (1/s)")
     p.add_argument("--fit-table7", action="store_true",
-                   help="fit per-joint Q_q weights towards Table 7 within 23 V (prints them)")
+                   help="fit per-joint Q_q weights towards Table 7 within the voltage limit (prints them and "
+                        "the joints the limit caps)")
     p.add_argument("--json", action="store_true")
 
 
@@ -72,6 +84,9 @@ def _points(args, model):
 
 
 def run(args) -> int:
+    if args.controller in ("A", "C"):
+        from . import routh_tune
+        return routh_tune.run(args)
     models = load_models(args.config, args.damping_variant)
     weights = args.weights or gains_io.default_weights_path()
     base = gains_io.load(args.gains)
@@ -92,8 +107,15 @@ def run(args) -> int:
             if args.fit_table7:
                 target = np.array(paper.TABLE7_PPDD[phase])
                 target = np.array([target[np.argmax(m.S[:, i])] for i in range(m.dof)])
-                qq, d, _, _ = fit_weights_to_bandwidths(m, phase, target, pts)
-                report["phases"].setdefault(phase, {})["fitted_Q_q"] = qq.tolist()
+                qq, d, bw_fit, _, capped = fit_weights_to_bandwidths(m, phase, target, pts,
+                                                                     method=args.method)
+                rp = report["phases"].setdefault(phase, {})
+                rp["fitted_Q_q"] = qq.tolist()
+                # Joints more than 15 % below Table 7 where the voltage limit stopped the fit.
+                rp["voltage_capped"] = [
+                    {"joint": m.joint_labels[j], "drive": DRIVES[h], "volts": v,
+                     "target_hz": float(target[j]), "reached_hz": float(bw_fit[j])}
+                    for j, (h, v) in sorted(capped.items()) if bw_fit[j] < 0.85 * target[j]]
             else:
                 Q, R = load_weights(weights, phase, m)
                 d = design_phase(m, phase, Q, R, pts)
@@ -102,6 +124,9 @@ def run(args) -> int:
             return 1
         g = d.structured if args.method == "structured" else d.truncated
         new[phase]["B"] = g
+        if not args.fit_table7:
+            report["phases"].setdefault(phase, {})["voltage_capped"] = _capped_joints(
+                m, phase, g, weights, pts, args.method)
         report["phases"].setdefault(phase, {}).update({
             "controllability_defect": d.controllability,
             "cost_centralised": d.centralised_cost, "cost_truncated": d.truncated_cost,
@@ -152,12 +177,36 @@ def run(args) -> int:
               file=sys.stderr)
         return 1
     if args.output:
-        gains_io.save(new, args.output,
-                      "Written by `coman tune` (controller B); A and C kept from "
-                      f"{_portable(args.gains or gains_io.default_gains_path())}.")
+        gains_io.save(new, args.output, provenance_header(
+            args.gains or gains_io.default_gains_path(), "B",
+            f"`coman tune --controller B --method {args.method}` (LQR, weights {_portable(weights)})"))
         if not args.json:
             print(f"wrote {args.output}")
     return 0
+
+
+def _capped_joints(m, phase, g, weights, pts, method) -> list:
+    """Joints more than 15 % below Table 7: the verification step's peak voltage with that
+    joint's position weight raised by (target / reached)^2 (what reaching the table would
+    take), named when it exceeds the voltage limit."""
+    target = np.array(paper.TABLE7_PPDD[phase])
+    target = np.array([target[np.argmax(m.S[:, i])] for i in range(m.dof)])
+    bw = link_bandwidths_hz(m, "B", g)
+    out = []
+    Q, R = load_weights(weights, phase, m)
+    for j in np.nonzero(bw < 0.85 * target)[0]:
+        Qj = Q.copy()
+        Qj[j, j] *= (target[j] / bw[j]) ** 2
+        try:
+            dj = design_phase(m, phase, Qj, R, pts, structured=method == "structured")
+        except TuningError:
+            continue
+        gj = dj.structured if method == "structured" else dj.truncated
+        v = step_peak_voltage(m, "B", gj)
+        h = int(np.argmax(v))
+        out.append({"joint": m.joint_labels[j], "drive": DRIVES[h], "volts": float(v[h]),
+                    "target_hz": float(target[j]), "reached_hz": float(bw[j])})
+    return [c for c in out if c["volts"] > m.voltage_limit]
 
 
 def _loader_refusal(gains: dict) -> str:
@@ -173,6 +222,23 @@ def _loader_refusal(gains: dict) -> str:
         except _core.ConfigError as e:
             return str(e).replace(str(f) + ": ", "")
     return ""
+
+
+def provenance_header(base_path, ctrl: str, text: str) -> str:
+    """A gains-file header saying which command wrote each controller's blocks: the base
+    file's `controller X:` lines for the other controllers kept, this controller's replaced."""
+    keep = []
+    try:
+        for line in open(base_path, encoding="utf-8"):
+            if not line.startswith("#"):
+                break
+            body = line[1:].strip()
+            if body.startswith("controller ") and not body.startswith(f"controller {ctrl}:"):
+                keep.append(body)
+    except OSError:
+        pass
+    lines = sorted(keep + [f"controller {ctrl}: {text}"])
+    return "Written by `coman tune`; per controller, the command that wrote its blocks:\n" + "\n".join(lines)
 
 
 def _portable(path) -> str:
@@ -195,6 +261,11 @@ def _print(r):
                   f"  structured {p['cost_structured']:.4g}")
         if "fitted_Q_q" in p:
             print("  fitted Q_q " + " ".join(f"{x:.4g}" for x in p["fitted_Q_q"]))
+        if "voltage_capped" in p:
+            for c in p["voltage_capped"]:
+                print(f"  voltage-capped: {c['joint']} (drive {c['drive']}) reached {c['reached_hz']:.2f} Hz "
+                      f"of Table 7's {c['target_hz']:.2f}: a higher weight needs {c['volts']:.1f} V on the "
+                      "0.3 rad verification step")
         print(f"  max Re(eig) {p['max_real_eig']:.4g} 1/s ({'stable' if p['stable'] else 'UNSTABLE'})"
               f"   lambda_min(gamma_LQR) {p['lambda_min_gamma_lqr']:.4g}"
               f"   0.3 rad step peak |V| {p['step_peak_voltage']:.1f} V")
