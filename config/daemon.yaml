@@ -86,6 +86,9 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
   early_window: 0.05              # s before t_d a force-driven switch may happen
   max_switch_delay: 0.05          # s after t_d (the bound t_s of eq. 26); later switches are forced
   alpha_cop: 0.5                  # alpha_CoP of eq. (27)
+  bumpless_transfer: true         # the controller-output jump at a switch as a 50 ms decaying
+                                  # offset; false: the raw jump reaches the motors (the paper's
+                                  # robot; --bumpless off)
 
 cop_feedback:                     # CoP / ZMP feedback above the joint controllers (docs/daemon.md)
   enabled: auto                   # auto: on with free feet (contact plant, robot), off on the

@@ -164,14 +164,18 @@ void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointRefere
   last_jump_ = (after - before).cwiseAbs().maxCoeff();
   jump_this_tick_ = last_jump_;
   // Bumpless transfer: the new controller starts from the old one's output; the offset
-  // decays with a 50 ms time constant (docs/daemon.md).
-  bump_ += before - after;
+  // decays with a 50 ms time constant (docs/daemon.md).  Off (walk.bumpless_transfer): the
+  // raw jump reaches the motors.
+  if (cfg_.bumpless_transfer) bump_ += before - after;
   max_jump_ = std::max(max_jump_, last_jump_);
   ++switch_count_;
   if (!scheduled) return;
   // eq. (26)-(27) with the actual switching-time error; the fault latches like the others.
   const double t_s = std::abs(t - t_d);
-  if (condition_.margin(eps_, v_cop_max_, t_s) < 0.0) {
+  // This tick's record carries the margin of eq. (27) with the actual t_s (every other tick:
+  // the bound max_switch_delay), so the log holds each switch's verdict and margin.
+  margin_ = condition_.margin(eps_, v_cop_max_, t_s);
+  if (margin_ < 0.0) {
     ++violations_;
     faults_ |= kFaultSwitchCondition;
   }

@@ -132,13 +132,14 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
   const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
-                              "max_switch_delay", "alpha_cop"});
+                              "max_switch_delay", "alpha_cop", "bumpless_transfer"});
   d.switch_on = text(c, child(c, wk, "walk", "switch_on"), "walk.switch_on");
   d.unload_fraction = number(c, child(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
   d.load_fraction = number(c, child(c, wk, "walk", "load_fraction"), "walk.load_fraction");
   d.early_window = number(c, child(c, wk, "walk", "early_window"), "walk.early_window");
   d.max_switch_delay = number(c, child(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
   d.alpha_cop = number(c, child(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
+  d.bumpless_transfer = boolean(c, child(c, wk, "walk", "bumpless_transfer"), "walk.bumpless_transfer");
   const YAML::Node cf = child(c, r, "", "cop_feedback");
   check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
@@ -306,7 +307,8 @@ std::string to_yaml(const DaemonConfig& d) {
     << "walk:\n  switch_on: " << d.switch_on << "   # " << (switch_on_forces(d) ? "forces" : "schedule")
     << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
-    << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop << "\n"
+    << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop
+    << "\n  bumpless_transfer: " << (d.bumpless_transfer ? "true" : "false") << "\n"
     << "cop_feedback:\n  enabled: " << d.cop_feedback << "   # " << (cop_feedback_on(d) ? "on" : "off")
     << "\n  ds_legs: " << (d.cop_ds_legs ? "true" : "false") << "\n  balance_cop_x: " << d.cop_balance_x
     << "\n  balance_ankle_admittance: " << d.cop_balance_admittance

@@ -67,6 +67,10 @@ struct DaemonConfig {
   double early_window = 0.05;           // s before t_d a force-driven switch may happen
   double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
   double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
+  // Bumpless transfer: the controller-output jump at a switch carried as a decaying offset
+  // (50 ms) so the motors see no step; off: the raw jump reaches the motors, as on the paper's
+  // robot, which kept it inside the stiction band by its gains (section 5.2).
+  bool bumpless_transfer = true;
   // CoP / ZMP feedback above the joint controllers (cop_feedback.hpp, docs/daemon.md).
   // auto: on with free feet (contact plant, robot), off on the reduced plant (the paper's
   // simulation, feet bolted down); off: the paper's pure joint tracking (--no-cop-feedback).

@@ -41,6 +41,7 @@ def metrics(run: logs.RunLog) -> dict:
                       "peak_V": float(np.abs(run.volts).max()),
                       "saturated_fraction": float(run.saturated.any(axis=1).mean())}
     switches = np.nonzero(np.diff(run.phase) != 0)[0] + 1
+    t_walk0 = float(run.t[sel][0])
     # what reached the motors at the switch tick (after the bumpless transfer)
     applied = [float(np.abs(run.volts[i] - run.volts[i - 1]).max()) for i in switches]
     out["switches"] = {"count": int(len(switches)), "times_s": run.t[switches].tolist(),
@@ -48,7 +49,14 @@ def metrics(run: logs.RunLog) -> dict:
                        "max_voltage_jump_V": float(run.jump.max()) if len(run.jump) else 0.0,
                        "jumps_V": run.jump[switches].tolist(),
                        "applied_jumps_V": applied,
-                       "max_applied_jump_V": max(applied, default=0.0)}
+                       "max_applied_jump_V": max(applied, default=0.0),
+                       # eq. (27)'s margin at each switch with its actual t_s (the daemon records it
+                       # on the switch tick), and the switches that violated it
+                       "margins": run.margin[switches].tolist(),
+                       "walk_t0_s": t_walk0,
+                       "violations": [{"time_s": float(run.t[i] - t_walk0), "margin": float(run.margin[i]),
+                                       "to_phase": int(run.phase[i])}
+                                      for i in switches if run.margin[i] < 0]}
     # CoP against the polygon of the support sole(s): heel -0.05, toe +0.09 about the ankle.
     valid = run.cop_valid & sel
     rel = run.cop_x[valid] - run.support_sole_x[valid]
@@ -169,7 +177,10 @@ def run(args) -> int:
         print(f"  X-CoM error (mm)   mean {xe['mean']:.1f}  final {xe['final']:.1f}  "
               f"gradient {xe['gradient_mm_per_s']:.2f} mm/s")
         print(f"  phase switches: controller-output jump up to {r['switches']['max_voltage_jump_V']:.3f} V, "
-              f"applied to the motors (bumpless transfer) up to {r['switches']['max_applied_jump_V']:.3f} V")
+              f"applied to the motors up to {r['switches']['max_applied_jump_V']:.3f} V; "
+              f"{len(r['switches']['violations'])} switching-condition (eq. 27) violations")
+        for v in r["switches"]["violations"]:
+            print(f"    violation at {v['time_s']:.3f} s of the walk: margin {v['margin']:.3g}")
         for w in completeness_warnings(r):
             print(f"  WARNING: {w}")
         print("  " + fall_line(r))
