@@ -5,7 +5,7 @@
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
-//                [--sensor-noise SEED] [--log FILE] [--log-max-bytes N] [--lcm-url URL]
+//                [--sensor-noise SEED] [--initial-offset A,A,A,A,A,A] [--walk-start S] [--log FILE] [--log-max-bytes N] [--lcm-url URL]
 //                [--run-id N] [--auth-key-file F] [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
@@ -76,6 +76,11 @@ const char* kHelp =
     "  --log-max-bytes N    stop logging (not controlling) at N bytes (overrides log.max_bytes)\n"
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
+    "  --bumpless on|off    the decaying offset at phase switches (walk.bumpless_transfer)\n"
+    "  --initial-offset A,A,A,A,A,A  sim HAL: rad added to the plant's initial posture per drive\n"
+    "                       (LA..RA, each within 0.05; a trial's posture error, docs/experiments.md)\n"
+    "  --walk-start S       --mode walk: enter the trajectory S s in (0..1 s; a trial's start\n"
+    "                       against the gait phase), the plant starting in that posture\n"
     "  --plant-model-error M,C   sim HAL: the plant's link masses x (1 + M) and CoMs moved C m\n"
     "                       along each link's x axis, the controller keeping the nominal model\n"
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
@@ -138,6 +143,8 @@ int main(int argc, char** argv) {
   std::vector<sim::Push> pushes;     // sim HAL only: experiments
   long long noise_seed = -1;         // sim HAL only: seeded sensor noise
   double mass_error = 0.0, com_error = 0.0;   // sim HAL only: plant model != controller model
+  Vec6 initial_offset = Vec6::Zero();         // sim HAL only: the trial's initial posture error
+  double walk_start = 0.0;                    // s into the trajectory where the walk begins
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -207,6 +214,19 @@ int main(int argc, char** argv) {
       if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
         usage_error("--sensor-noise: expected an integer seed >= 0");
       noise_seed = static_cast<long long>(seed);
+    } else if (a == "--initial-offset") {
+      std::stringstream ss(val());
+      int n = 0;
+      for (std::string item; std::getline(ss, item, ',');) {
+        if (n >= 6) usage_error("--initial-offset: expected 6 comma-separated angles (LA LK LH RH RK RA)");
+        const double x = number(item);
+        if (!(std::abs(x) <= 0.05)) usage_error("--initial-offset: each angle must be within [-0.05, 0.05] rad");
+        initial_offset[n++] = x;
+      }
+      if (n != 6) usage_error("--initial-offset: expected 6 comma-separated angles (LA LK LH RH RK RA)");
+    } else if (a == "--walk-start") {
+      walk_start = number(val());
+      if (!(walk_start >= 0.0 && walk_start <= 1.0)) usage_error("--walk-start: expected seconds in [0, 1]");
     } else if (a == "--plant-model-error") {
       std::stringstream ss(val());
       std::vector<double> f;
@@ -222,6 +242,10 @@ int main(int argc, char** argv) {
       cfg.switch_on = val();
     } else if (a == "--cop-feedback") {
       cfg.cop_feedback = val();
+    } else if (a == "--bumpless") {
+      const std::string v = val();
+      if (v != "on" && v != "off") usage_error("--bumpless: expected on or off, got '" + v + "'");
+      cfg.bumpless_transfer = v == "on";
     } else if (a == "--no-cop-feedback") {
       cfg.cop_feedback = "off";
     } else if (a == "--log") {
@@ -299,13 +323,15 @@ int main(int argc, char** argv) {
       parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
       // Walking from the command line: the simulated robot starts at rest in the
       // trajectory's first posture (the robot itself would be brought there in hold).
-      if (cfg.initial_mode == "walk" && !trajectory.empty()) s0.q = trajectory.at(0.0).ref.q;
+      if (cfg.initial_mode == "walk" && !trajectory.empty()) s0.q = trajectory.at(walk_start).ref.q;
+      s0.q += initial_offset;
       plant->reset(s0);
       for (const auto& p : pushes) plant->add_push(p);
       backend = std::make_unique<hal::SimBackend>(std::move(plant));
     }
-    if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0))
-      usage_error("--push, --sensor-noise and --plant-model-error need the sim HAL");
+    if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0 ||
+                  initial_offset != Vec6::Zero()))
+      usage_error("--push, --sensor-noise, --initial-offset and --plant-model-error need the sim HAL");
     if (cfg.hal == "idle") backend = std::make_unique<hal::IdleBackend>(std::move(backend));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
@@ -382,7 +408,10 @@ int main(int argc, char** argv) {
                      "jitter):\n%s", problems.c_str());
       }
     }
-    loop.set_mode_local(parse_mode(cfg.initial_mode), 0);
+    // --walk-start: the walk's clock starts S s before the first tick (the trajectory is
+    // entered S s in, the plant already in that posture).
+    loop.set_mode_local(parse_mode(cfg.initial_mode),
+                        cfg.initial_mode == "walk" ? -std::llround(1e6 * walk_start) : 0);
     if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
     rr = run_loop(loop, *queues, cfg, paced, g_stop, robot && cfg.pacing == "frames" ? &hal : nullptr);
   });

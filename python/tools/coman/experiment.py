@@ -47,8 +47,17 @@ PUSH_DURATION = 0.2   # s, a hand push
 PUSH_SPEEDS = [0.2, 0.3, 0.4, 0.5, 0.6]   # m/s, initial CoM speeds of sec. 5.1
 SHOVE_DURATION = 0.1  # s
 PUSH_START = 1.0      # s
+# Fig. 5 (below): the robot pushed several times in a row; three 15 N hand pushes 1 s apart.
+MULTI_PUSH_FORCE = 15.0
+MULTI_PUSH_STARTS = [1.0, 2.0, 3.0]
 FF_TERMS = ("gravity", "coriolis", "inertia", "friction", "motor", "motor-inertia", "motor-damping",
             "rates")   # coman/core/feedforward.hpp
+# What varies between walk trials, as between the paper's ten trials on the robot: the initial
+# posture (uniform within +-TRIAL_POSTURE_RAD per drive), the start against the gait phase (the
+# trajectory entered up to TRIAL_START_S in) and the sensor noise; all from the trial's seed.
+TRIAL_POSTURE_RAD = 0.003
+TRIAL_START_S = 0.05
+TRIAL_SEED0 = 1000
 FALL_LINE = re.compile(r"the simulated robot fell at t = (\S+) s: (.*)")
 
 
@@ -78,6 +87,9 @@ def add_arguments(p):
     p.add_argument("--trials", type=positive_int, default=None, help="walk trials per controller")
     p.add_argument("--preset", choices=("paper", "short", "long"), default=None,
                    help="walk trajectory preset (default paper)")
+    p.add_argument("--bumpless", choices=("on", "off"), default="off",
+                   help="walk: the daemon's decaying offset at phase switches (default off: the raw "
+                        "controller jump reaches the motors, as in the paper)")
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
     p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
@@ -157,10 +169,14 @@ def shove_force_per_speed() -> float:
 def run_push(out: Path, jobs: int, keep: str = "full"):
     def one(series, plant, F, dur, v0):
         log = out / "logs" / f"push_{series}_{F:.3g}N_{dur:g}s_A_{plant}.lcmlog"
+        starts = MULTI_PUSH_STARTS if series == "multiple" else [PUSH_START]
+        pushes = [a for t0 in starts for a in ("--push", f"{F},{t0},{dur}")]
         summary, log, fall = _daemon(["--plant", plant, "--controller", "A", "--mode", "balance", "--duration", "6",
-                                      "--push", f"{F},{PUSH_START},{dur}"], log, keep)
+                                      *pushes], log, keep)
+        # a train of pushes is analysed as one disturbance from the first push to the end of the last
         return {"experiment": "push", "series": series, "controller": "A", "plant": plant,
-                "force_N": F, "push_start_s": PUSH_START, "push_duration_s": dur,
+                "force_N": F, "push_start_s": starts[0], "push_duration_s": starts[-1] + dur - starts[0],
+                "push_starts_s": starts, "single_push_duration_s": dur,
                 "v0_target_m_s": v0, "log": str(log), "daemon": summary, "plant_fall": fall}
     # The paper's forces as hand pushes; then shoves sized for the paper's initial CoM
     # speeds (the same force on both plants): 5-25 N cannot give 0.6 m/s (docs/experiments.md).
@@ -168,6 +184,7 @@ def run_push(out: Path, jobs: int, keep: str = "full"):
     k = shove_force_per_speed()
     todo += [("speeds", p, round(k * v, 1), SHOVE_DURATION, v) for p in ("reduced", "contact")
              for v in PUSH_SPEEDS]
+    todo += [("multiple", p, MULTI_PUSH_FORCE, PUSH_DURATION, None) for p in ("reduced", "contact")]
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "push")
 
 
@@ -180,8 +197,18 @@ def make_trajectory(out: Path, preset: str) -> Path:
     return path
 
 
+def trial_variation(k: int) -> dict:
+    """Trial k's seeded variation: the noise seed, the initial posture offset per drive (rad)
+    and the walk's start into the trajectory (s)."""
+    seed = TRIAL_SEED0 + k
+    rng = np.random.default_rng(seed)
+    return {"noise_seed": seed,
+            "initial_offset_rad": [round(float(x), 6) for x in rng.uniform(-TRIAL_POSTURE_RAD, TRIAL_POSTURE_RAD, 6)],
+            "walk_start_s": round(float(rng.uniform(0.0, TRIAL_START_S)), 4)}
+
+
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
-             feedforwards=("exact",), extra=()):
+             feedforwards=("exact",), extra=(), bumpless="off"):
     """extra: more coman_daemon options for every run (e.g. --no-cop-feedback)."""
     traj = make_trajectory(out, preset)
     todo = [(p, c, k, ff) for ff in feedforwards for p in plants for c in controllers for k in range(trials)]
@@ -189,11 +216,15 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: st
     def one(p, c, k, ff):
         tag = "" if tuple(feedforwards) == ("exact",) else f"_{ff.replace('+', '-')}"
         log = out / "logs" / f"walk_{c}_{p}{tag}_{k:02d}.lcmlog"
+        v = trial_variation(k)
         summary, log, fall = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
-                                      "--sensor-noise", 1000 + k, "--feedforward", ff, *extra], log, keep)
+                                      "--sensor-noise", v["noise_seed"],
+                                      "--initial-offset", ",".join(map(str, v["initial_offset_rad"])),
+                                      "--walk-start", v["walk_start_s"], "--bumpless", bumpless,
+                                      "--feedforward", ff, *extra], log, keep)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
-                "feedforward": ff, "daemon_options": list(extra), "log": str(log), "daemon": summary,
-                "plant_fall": fall}
+                "feedforward": ff, "bumpless": bumpless, "trial_variation": v, "daemon_options": list(extra),
+                "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
 
@@ -220,8 +251,9 @@ def run(args) -> int:
             print(f"step: 0.3 rad set-point steps, double support, controller A, plants {plants}", flush=True)
             runs += run_step(out, plants, args.jobs, keep)
         if args.which in ("push", "all"):
-            print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant) and "
-                  f"shoves for CoM speeds {PUSH_SPEEDS} m/s (both plants), controller A", flush=True)
+            print(f"push: rear pushes of {PUSH_FORCES} N for {PUSH_DURATION} s (contact plant), "
+                  f"shoves for CoM speeds {PUSH_SPEEDS} m/s and {len(MULTI_PUSH_STARTS)} pushes of "
+                  f"{MULTI_PUSH_FORCE:g} N in a row (both plants), controller A", flush=True)
             runs += run_push(out, args.jobs, keep)
         if args.which == "feedforward":
             from . import feedforward_study
@@ -233,8 +265,9 @@ def run(args) -> int:
         if args.which in ("walk", "all"):
             ffs = args.feedforward.split(",")
             print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}, "
-                  f"feed-forward {ffs}", flush=True)
-            runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep, ffs)
+                  f"feed-forward {ffs}, bumpless transfer {args.bumpless}", flush=True)
+            runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep, ffs,
+                             bumpless=args.bumpless)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1
