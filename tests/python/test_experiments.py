@@ -129,11 +129,17 @@ def test_main_job_writes_logs_and_report(tmp_path):
     assert (tmp_path / "report.md").stat().st_size > 2000
     assert (tmp_path / "report.html").read_text().startswith("<!doctype html>")
     text = (tmp_path / "report.md").read_text()
-    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 21 runs"):
+    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 23 runs",
+                   "Fig. 5 (below)", "Switching (eqs. 24-27", "Coverage of each average", "Fig. 13"):
         assert needle in text
-    # step on each plant, 5 force pushes, 5 speed shoves on each plant, one walk per controller
-    # and plant
-    assert len(list((tmp_path / "logs").glob("*.lcmlog.gz"))) == 2 + 5 + 2 * 5 + 2 * 2
+    html_text = (tmp_path / "report.html").read_text()
+    assert "`" not in html_text and "<code>" in html_text          # no raw backticks
+    # every switch of every walk listed beside the stiction band
+    sw = (tmp_path / "switches_reduced.md").read_text()
+    assert sw.count("| A |") + sw.count("| B |") >= 2 * 8
+    # step on each plant, 5 force pushes, 5 speed shoves on each plant, a multiple push on
+    # each plant, one walk per controller and plant
+    assert len(list((tmp_path / "logs").glob("*.lcmlog.gz"))) == 2 + 5 + 2 * 5 + 2 + 2 * 2
     assert not list((tmp_path / "logs").glob("*.lcmlog"))
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
 

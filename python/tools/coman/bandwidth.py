@@ -47,16 +47,17 @@ def bode_plot(models, gains, path):
         for ctrl, style in (("A", "-"), ("B", "--"), ("C", ":")):
             H = frequency_response(m, ctrl, gains[phase][ctrl], f)
             for i in range(m.dof):
-                lab = f"{ctrl} {m.joint_labels[i]}" if col == 0 else None   # legend: first column only
-                axes[0, col].semilogx(f, 20 * np.log10(np.abs(H[i])), style, lw=1, label=lab)
-                axes[1, col].semilogx(f, np.degrees(np.unwrap(np.angle(H[i]))), style, lw=1)
+                lab = f"{ctrl} {m.joint_labels[i]}"    # every curve named, in its own column's legend
+                axes[0, col].semilogx(f, 20 * np.log10(np.abs(H[i])), style, color=f"C{i}", lw=1, label=lab)
+                axes[1, col].semilogx(f, np.degrees(np.unwrap(np.angle(H[i]))), style, color=f"C{i}", lw=1)
         axes[0, col].axhline(-3, color="k", lw=0.5)
         axes[0, col].set_title(f"{phase}: q_d,i -> q_i")
         axes[0, col].set_ylim(-40, 10)
         axes[1, col].set_xlabel("frequency (Hz)")
     axes[0, 0].set_ylabel("magnitude (dB)")
     axes[1, 0].set_ylabel("phase (deg)")
-    axes[0, 0].legend(fontsize=6, ncol=3)
+    for col in range(3):
+        axes[0, col].legend(fontsize=5, ncol=3, loc="lower left")
     fig.suptitle("Link-side closed loops (A solid, B dashed, C dotted), linearised at the stance")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -134,10 +134,21 @@ def write_report(folder: Path, runs: list) -> None:
     # Tables 6-8.
     bw = bandwidths(models, gains)
     for ctrl, r in bw.items():
+        cells = [(o, p) for v in r["phases"].values() for o, p in zip(v["ours"], v["paper"])]
+        within = sum(abs(o / p - 1) <= 0.15 for o, p in cells)
         md += [f"## {r['paper_table']}: controller {ctrl} link-side bandwidths (Hz), ours / paper", "",
                _table(["phase", *DRIVES],
-                      [[ph] + [f"{o:.2f} / {p:.2f}" for o, p in zip(v["ours"], v["paper"])]
-                       for ph, v in r["phases"].items()]), ""]
+                      [[ph] + [f"{o:.2f} / {p:.2f}" + ("" if abs(o / p - 1) <= 0.15 else " (*)")
+                               for o, p in zip(v["ours"], v["paper"])]
+                       for ph, v in r["phases"].items()]), "",
+               f"{within} of {len(cells)} entries within 15 % of the paper; (*) marks the others "
+               "(`coman tune` names the joints the 24 V limit caps; docs/controllers.md).", ""]
+    from .bandwidth import bode_plot
+    bode_plot(models, gains, figs / "bode.png")
+    md += ["![bode](figures/bode.png)", "",
+           "*Bode plot.* The paper shows no Bode plot, only the bandwidths of Tables 6-8. Ours: every "
+           "joint's closed loop q_d,i -> q_i of the linearised model at the stance, for A (solid), B "
+           "(dashed) and C (dotted), one colour per joint; the -3 dB line gives the tables above.", ""]
 
     # Step (Fig. 2), on each plant it ran on.
     steps = sorted([r for r in runs if r["experiment"] == "step"], key=lambda r: r["plant"] != "reduced")
@@ -169,6 +180,7 @@ def write_report(folder: Path, runs: list) -> None:
     pushes = [r for r in runs if r["experiment"] == "push"]
     if pushes:
         fig, ax = plt.subplots(figsize=(7, 3.5))
+        figm, axm = plt.subplots(figsize=(7, 3.5))
         tables = {}
         for r in sorted(pushes, key=lambda r: (r.get("series", "forces"), r["plant"], r["force_N"])):
             lg = logs.read(r["log"])
@@ -180,13 +192,27 @@ def write_report(folder: Path, runs: list) -> None:
                  f"{pm['peak_com_speed_m_s']:.2f}", f"{1e3 * pm['cop_excursion_m']:.1f}",
                  (f"fell at {_fall(r)['time_s']:.2f} s" if _fall(r) else "fell") if pm["fell"]
                  else f"{pm['recovery_s']:.2f}"])
-            if r.get("series", "forces") == "forces":
+            if r.get("series", "forces") in ("forces", "multiple"):
                 t = lg.t - lg.t[0]
                 cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
-                ax.plot(t, 1e3 * (cop - pm["rest_cop_x"]), label=f"{r['force_N']:g} N")
+                if r.get("series", "forces") == "forces":
+                    ax.plot(t, 1e3 * (cop - pm["rest_cop_x"]), label=f"{r['force_N']:g} N")
+                else:
+                    axm.plot(t, 1e3 * (cop - pm["rest_cop_x"]), label=f"{r['plant']} plant")
+                    if _fall(r):
+                        _mark_fall(axm, _fall(r)["time_s"] - lg.t[0], f"{r['plant']} fell")
         ax.set_xlabel("t (s)"); ax.set_ylabel("CoP - rest (mm)"); ax.legend()
         ax.set_title("rear pushes, controller A, contact plant")
         fig.tight_layout(); fig.savefig(figs / "fig5_push_cop.png", dpi=100); plt.close(fig)
+        multi = [r for r in pushes if r.get("series") == "multiple"]
+        if multi:
+            for t0 in multi[0].get("push_starts_s", []):
+                axm.axvspan(t0, t0 + multi[0].get("single_push_duration_s", 0.2), color="0.85")
+            axm.set_xlabel("t (s)"); axm.set_ylabel("CoP - rest (mm)"); axm.legend()
+            axm.set_title(f"{len(multi[0].get('push_starts_s', []))} rear pushes of {multi[0]['force_N']:g} N in a row, "
+                          "controller A")
+            figm.tight_layout(); figm.savefig(figs / "fig5_multiple_push_cop.png", dpi=100)
+        plt.close(figm)
         head = ["force N", "duration s", "target CoM speed m/s", "peak CoM speed m/s", "CoP excursion mm",
                 "recovery s"]
         md += ["## Fig. 5: rear pushes on the standing robot (controller A)", "",
@@ -196,9 +222,19 @@ def write_report(folder: Path, runs: list) -> None:
                "the ankle) the faster ones tip the robot over its toes: an ankle strategy cannot stop a "
                "CoM beyond the capture-point bound (docs/experiments.md).", ""]
         for (series, plant), rows in sorted(tables.items()):
-            what = "the paper's forces" if series == "forces" else "shoves sized for the paper's CoM speeds"
+            what = {"forces": "the paper's forces", "speeds": "shoves sized for the paper's CoM speeds",
+                    "multiple": "several pushes in a row (Fig. 5 below; duration: first push to the end "
+                                "of the last, recovery after the last)"}.get(series, series)
             md += [f"{what}, {plant} plant:", "", _table(head, rows), ""]
-        md += ["![push](figures/fig5_push_cop.png)", ""]
+        md += ["![push](figures/fig5_push_cop.png)", "",
+               "*Fig. 5 (above).* The paper: the CoP of the robot under one rear push. Ours: the CoP "
+               "(from the FT sensors) about its rest position under the paper's forces, contact plant.", ""]
+        if multi:
+            md += ["![multiple pushes](figures/fig5_multiple_push_cop.png)", "",
+                   "*Fig. 5 (below).* The paper: the CoP under several disturbances in a row. Ours: "
+                   f"{len(multi[0].get('push_starts_s', []))} rear pushes of {multi[0]['force_N']:g} N, "
+                   f"{multi[0].get('single_push_duration_s', 0.2):g} s each, at "
+                   + ", ".join(f"{t:g}" for t in multi[0].get("push_starts_s", [])) + " s (grey), both plants.", ""]
 
     # Walk (Tables 9, 10): one section per plant and feed-forward variant.
     walks = [r for r in runs if r["experiment"] == "walk"]
@@ -280,7 +316,10 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
                   "vpeak": float(np.max([r["metrics"]["voltage"]["peak_V"] for r in all_c])),
                   "jump": float(np.max([r["metrics"]["switches"]["max_voltage_jump_V"] for r in all_c])),
                   "applied": float(np.max([r["metrics"]["switches"]["max_applied_jump_V"] for r in all_c])),
-                  "switches": int(np.median([r["metrics"]["switches"]["count"] for r in all_c]))}
+                  "switches": int(np.median([r["metrics"]["switches"]["count"] for r in all_c])),
+                  # what each average covers: the walking time and distance of the runs in it
+                  "time_s": float(sum(_num(m.get("time_walked_s")) for m in ms)),
+                  "distance_m": float(sum(_num(m.get("distance_walked_m")) for m in ms))}
     cell = lambda c, v, fmt, ref: (f"{v:{fmt}} / {ref}" if agg[c]["n"] else f"- / {ref}")
     head = [f"{c} ({agg[c]['n']} of {agg[c]['of']} runs)" for c in ctrls]
     fallen = [r for r in ws if _fall(r)]
@@ -298,6 +337,9 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
           "are left out.", "",
           _table(["joint"] + head, [[j] + [cell(c, agg[c]["joint"][j], ".4f", f"{paper.TABLE9[c][j]:.4f}")
                                          for c in ctrls] for j in ("ankle", "knee", "hip")]), "",
+          "Coverage of each average (the runs in it, their walking time and distance summed): "
+          + "; ".join(f"{c}: {agg[c]['n']} runs, {agg[c]['time_s']:.1f} s, {agg[c]['distance_m']:.2f} m"
+                      for c in ctrls) + ". Table 10 covers the same runs.", "",
           "### Table 10: X-CoM tracking error (mm), ours / paper", "",
           _table(["", *head], [
               ["mean"] + [cell(c, agg[c]["xcom"]["mean"], ".1f", paper.TABLE10[c]["mean"]) for c in ctrls],
@@ -327,13 +369,8 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
                             f"and above it at the {' and '.join(worse)}")
             md += [sentence + f" (the paper: below at every joint; B over {agg['B']['n']} runs, "
                    f"A over {agg['A']['n']}).", ""]
-    md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) +
-           "; largest controller-output jump at a phase switch: " +
-           ", ".join(f"{c} {agg[c]['jump']:.2f} V" for c in ctrls) +
-           "; largest voltage step applied to the motors at a switch (bumpless transfer): " +
-           ", ".join(f"{c} {agg[c]['applied']:.2f} V" for c in ctrls) +
-           " (the paper keeps the jumps inside the 0.8-1.2 V stiction band)."
-           f" Median switches per run: {agg[ctrls[0]]['switches']}.", ""]
+    md += [f"Peak |V| over all runs: " + ", ".join(f"{c} {agg[c]['vpeak']:.2f} V" for c in ctrls) + ".", ""]
+    md += _switching_section(figs.parent, plant, ff, tag, ws, ctrls)
     # Figures: the first trial per controller; a fall is a dashed red line.
     fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     fig2, ax2 = plt.subplots(figsize=(8, 3.5))
@@ -348,7 +385,6 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
         t = lg.t[sel] - lg.t[sel][0]
         for k, j in enumerate((5, 4, 3)):   # right leg: ankle, knee, hip
             axs[k].plot(t, lg.q[sel, j], label=f"{c}")
-        ax2.plot(t, 1e3 * np.abs(lg.com_x[sel] - lg.com_x_d[sel]), label=c)
         ax3.plot(t, lg.volts[sel, 5], label=f"{c} RA")
         ax4[1].plot(t, lg.com_z[sel], label=c)
         if c == ctrls[0]:
@@ -358,6 +394,17 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
         if f and f["walk_time_s"] is not None:
             for ax in (*axs, ax2, ax3, *ax4):
                 _mark_fall(ax, f["walk_time_s"], f"{c} fell")
+    for c in ctrls:       # Fig. 14: |X-CoM error| averaged over the runs that walked to the end
+        okr = [r for r in ws if r["controller"] == c and not _fall(r)]
+        curves = []
+        for r in okr:
+            lg = trial_logs[c] if r is first[c] else logs.read(r["log"])
+            sel = lg.mode == analyze.WALK
+            curves.append((lg.t[sel] - lg.t[sel][0], 1e3 * np.abs(lg.com_x[sel] - lg.com_x_d[sel])))
+        if curves:
+            tt = min(curves, key=lambda x: x[0][-1])[0]
+            mean = np.mean([np.interp(tt, t, e) for t, e in curves], axis=0)
+            ax2.plot(tt, mean, label=f"{c} (mean of {len(curves)})")
     c0 = ws[0]["controller"]
     lg0 = trial_logs[c0]; sel0 = lg0.mode == analyze.WALK; t0 = lg0.t[sel0] - lg0.t[sel0][0]
     ax5.plot(t0, lg0.ft_right[sel0, 2], label="fz")
@@ -368,14 +415,14 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
     ax5.set_title(f"Fig. 11: right-foot force/torque sensor, controller {c0}, {plant} plant")
     fig5.tight_layout(); fig5.savefig(figs / f"fig11_grf_{plant}{tag}.png", dpi=100)
     ax4[0].set_ylabel("X-CoM (m)"); ax4[1].set_ylabel("CoM height (m)"); ax4[1].set_xlabel("t (s)")
-    ax4[0].legend(ncol=4); ax4[0].set_title(f"Figs. 10/13: CoM during walking, {plant} plant")
+    ax4[0].legend(ncol=4); ax4[0].set_title(f"Fig. 10: X-CoM and CoM height during walking, {plant} plant")
     fig4.tight_layout(); fig4.savefig(figs / f"fig10_com_{plant}{tag}.png", dpi=100)
     for k, (j, name) in enumerate(((5, "ankle"), (4, "knee"), (3, "hip"))):
         axs[k].plot(t0, lg0.q_d[sel0, j], "k:", label="desired"); axs[k].set_ylabel(f"{name} (rad)")
     axs[0].legend(ncol=4); axs[-1].set_xlabel("t (s)")
     fig.suptitle(f"Figs. 9/15: right-leg joint tracking, {plant} plant"); fig.tight_layout()
     fig.savefig(figs / f"fig9_joints_{plant}{tag}.png", dpi=100)
-    ax2.set_xlabel("t (s)"); ax2.set_ylabel("|X-CoM error| (mm)"); ax2.legend()
+    ax2.set_xlabel("t (s)"); ax2.set_ylabel("mean |X-CoM error| (mm)"); ax2.legend()
     ax2.set_title(f"Fig. 14: X-CoM error, {plant} plant"); fig2.tight_layout()
     fig2.savefig(figs / f"fig14_xcom_{plant}{tag}.png", dpi=100)
     ax3.set_xlabel("t (s)"); ax3.set_ylabel("V"); ax3.legend(); ax3.set_title(f"Fig. 12: right-ankle voltage, {plant} plant")
@@ -384,11 +431,86 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
         plt.close(f)
     note = ["The figures show the first trial of each controller; a dashed red line marks where it fell.", ""] \
         if any(_fall(first[c]) for c in ctrls) else []
-    return md + note + [f"![joints](figures/fig9_joints_{plant}{tag}.png)", "",
-                        f"![xcom](figures/fig14_xcom_{plant}{tag}.png)", "",
-                        f"![volts](figures/fig12_volts_{plant}{tag}.png)", "",
-                        f"![com](figures/fig10_com_{plant}{tag}.png)", "",
-                        f"![grf](figures/fig11_grf_{plant}{tag}.png)", ""]
+    first_trials = ", ".join(f"{c} trial {first[c].get('trial', 0)}" for c in ctrls)
+    spikes = (" On the reduced plant the error spikes at every double support, the same for A, B "
+              "and C: its DS model carries both legs as one, and the CoM taken from both legs' "
+              "measured angles jumps where the frozen swing-leg offsets enter (docs/sim.md); these "
+              "spikes are not the paper's growing cumulative error." if plant == "reduced" else "")
+    return md + note + [
+        f"![joints](figures/fig9_joints_{plant}{tag}.png)", "",
+        "*Figs. 9/15.* The paper: ankle, knee and hip tracking on the robot, Fig. 9 with controller A, "
+        f"Fig. 15 with A, B and C. Ours: the right leg's joints, {first_trials}, desired dotted.", "",
+        f"![xcom](figures/fig14_xcom_{plant}{tag}.png)", "",
+        "*Fig. 14.* The paper: the absolute X-CoM error averaged over its ten trials per controller, "
+        "growing along the walk (Table 10's gradient). Ours: |X-CoM error| averaged over the runs "
+        "that walked to the end (the count in the legend; a fallen run's curve is not in the "
+        "average)." + spikes, "",
+        f"![volts](figures/fig12_volts_{plant}{tag}.png)", "",
+        "*Fig. 12.* The paper: the joints' control voltages with controller A, within 24 V. Ours: the "
+        f"right ankle's drive voltage, {first_trials}.", "",
+        f"![com](figures/fig10_com_{plant}{tag}.png)", "",
+        "*Fig. 10.* The paper: the Cartesian X and Y CoM positions on the robot. Ours: X-CoM (desired "
+        "dotted) and the CoM height, from the measured link positions. *Fig. 13* (the paper's lateral "
+        "Y-CoM of A, B and C) is dropped: the models and plants here are sagittal (planar), so there "
+        "is no lateral CoM to show.", "",
+        f"![grf](figures/fig11_grf_{plant}{tag}.png)", "",
+        f"*Fig. 11.* The paper: the right foot's GRFs on the robot, rectangular segments per phase. "
+        f"Ours: the right foot's FT sensor (fz, fx), controller {c0}.", ""]
+
+
+STICTION_BAND_V = (0.8, 1.2)    # the paper's switching band (section 5.2)
+
+
+def _switching_section(folder, plant, ff, tag, ws, ctrls) -> list:
+    """Every switch's raw controller jump beside the paper's 0.8-1.2 V stiction band, the step
+    applied to the motors, and each eq. (27) violation with its time and margin: a summary
+    here, every switch of every run in switches_<plant><tag>.md."""
+    lo, hi = STICTION_BAND_V
+    rows, detail, viol = [], [], []
+    for c in ctrls:
+        rs = [r for r in ws if r["controller"] == c]
+        raw = np.concatenate([np.asarray(r["metrics"]["switches"]["jumps_V"], float) for r in rs] or [np.zeros(0)])
+        app = np.concatenate([np.asarray(r["metrics"]["switches"]["applied_jumps_V"], float) for r in rs]
+                             or [np.zeros(0)])
+        v = [(r, x) for r in rs for x in r["metrics"]["switches"].get("violations", [])]
+        viol += v
+        bump = sorted({r.get("bumpless", "on") for r in rs})
+        if raw.size:
+            rows.append([c, "/".join(bump), raw.size, f"{raw.min():.2f} / {np.median(raw):.2f} / {raw.max():.2f}",
+                         f"{int(((raw >= lo) & (raw <= hi)).sum())} / {int((raw < lo).sum())} / {int((raw > hi).sum())}",
+                         f"{app.max():.2f}", len(v), f"{min(x['margin'] for _, x in v):.3g}" if v else "-"])
+        for r in sorted(rs, key=lambda r: r.get("trial", 0)):
+            sw = r["metrics"]["switches"]
+            t0 = sw.get("walk_t0_s", 0.0)
+            for k, (t, j, a) in enumerate(zip(sw["times_s"], sw["jumps_V"], sw["applied_jumps_V"])):
+                mg = sw.get("margins", [float("nan")] * len(sw["jumps_V"]))[k]
+                band = "inside" if lo <= j <= hi else ("below" if j < lo else "above")
+                detail.append([c, r.get("trial", "-"), k + 1, f"{t - t0:.3f}",
+                               f"{j:.3f}", band, f"{a:.3f}", f"{mg:.3g}", "**violated**" if mg < 0 else ""])
+    name = f"switches_{plant}{tag}.md"
+    (Path(folder) / name).write_text("\n".join([
+        f"# Every phase switch, {plant} plant, feed-forward {ff}", "",
+        "Time: of the switch tick from the walk's start (s). Raw jump: the largest |dV| over the drives "
+        "between the two controllers on the same state (the daemon's record). Applied: the largest "
+        "|dV| that reached the motors at that tick. Margin: eq. (27) with the switch's actual t_s.", "",
+        _table(["controller", "trial", "switch", "time s", "raw jump V", f"vs {lo}-{hi} V", "applied V",
+                "eq. (27) margin", ""], detail), ""]))
+    md = ["### Switching (eqs. 24-27, section 5.2)", "",
+          f"The paper kept the raw controller jump at every switch inside the {lo}-{hi} V stiction band by "
+          "its choice of gains, with no bumpless transfer. Ours, over every switch of every run "
+          f"(every switch listed in [{name}]({name})); bumpless: the daemon's decaying offset "
+          "(`walk.bumpless_transfer`, off in these comparison runs unless said):", "",
+          _table(["controller", "bumpless", "switches", "raw jump V min / median / max",
+                  f"inside / below / above {lo}-{hi} V", "largest applied step V", "eq. (27) violations",
+                  "worst margin"], rows), ""]
+    if viol:
+        md += [f"{len(viol)} switches violated the switching condition of eq. (27) (margin < 0):", "",
+               _table(["controller", "trial", "walk time s", "margin", "into phase"],
+                      [[r["controller"], r.get("trial", "-"), f"{x['time_s']:.3f}", f"{x['margin']:.3g}",
+                        {0: "DS", 1: "LSS", 2: "RSS"}.get(x["to_phase"], x["to_phase"])] for r, x in viol]), ""]
+    else:
+        md += ["No switch violated the switching condition of eq. (27).", ""]
+    return md
 
 
 def _feedforward_comparison(walks) -> list:
@@ -421,14 +543,22 @@ def _feedforward_comparison(walks) -> list:
     return out
 
 
+def _inline(text: str) -> str:
+    """Escaped text with the Markdown inline markup the report uses: `code` and **bold**."""
+    import re
+    t = html.escape(text)
+    t = re.sub(r"`([^`]+)`", r"<code>\1</code>", t)
+    return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", t)
+
+
 def _html(md: str) -> str:
-    """A plain HTML rendering of the report (tables, headings, images, lists)."""
+    """A plain HTML rendering of the report (tables, headings, images, lists, inline code)."""
     out, in_table, in_list = ["<!doctype html><meta charset='utf-8'><title>COMAN report</title>",
                               "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
                               "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}</style>"], False, False
     for line in md.splitlines():
         if line.startswith("|"):
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            cells = [_inline(c.strip()) for c in line.strip("|").split("|")]
             if set("".join(cells)) <= set("-"):
                 continue
             if not in_table:
@@ -445,19 +575,19 @@ def _html(md: str) -> str:
             if not in_list:
                 out.append("<ul>")
                 in_list = True
-            out.append(f"<li>{html.escape(line[2:])}</li>")
+            out.append(f"<li>{_inline(line[2:])}</li>")
             continue
         if in_list:
             out.append("</ul>")
             in_list = False
         if line.startswith("#"):
             level = len(line) - len(line.lstrip("#"))
-            out.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
+            out.append(f"<h{level}>{_inline(line.lstrip('#').strip())}</h{level}>")
         elif line.startswith("!["):
             src = line[line.index("(") + 1:line.rindex(")")]
             out.append(f"<img src='{html.escape(src)}' style='max-width:100%'>")
         elif line.strip():
-            out.append(f"<p>{html.escape(line)}</p>")
+            out.append(f"<p>{_inline(line)}</p>")
     if in_table:
         out.append("</table>")
     if in_list:
