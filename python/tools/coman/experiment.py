@@ -208,8 +208,9 @@ def trial_variation(k: int) -> dict:
 
 
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
-             feedforwards=("exact",), extra=(), bumpless="off"):
-    """extra: more coman_daemon options for every run (e.g. --no-cop-feedback)."""
+             feedforwards=("exact",), extra=(), bumpless="on"):
+    """extra: more coman_daemon options for every run (e.g. --no-cop-feedback); bumpless: the
+    daemon's switch offset (coman experiment walk passes off, its --bumpless default)."""
     traj = make_trajectory(out, preset)
     todo = [(p, c, k, ff) for ff in feedforwards for p in plants for c in controllers for k in range(trials)]
 
