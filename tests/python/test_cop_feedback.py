@@ -116,7 +116,9 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
 # Masses x (1 + mass), CoMs moved com m along each link's x axis; the walks that fall with
 # the stock gains (docs/experiments.md, "Walking with the CoP feedback layer").
 WRONG_MODELS = [(0.1, 0.01), (-0.1, 0.01), (0.1, -0.01), (-0.1, -0.01)]
-KNOWN_FALLS = {(0.1, 0.01, "B")}
+# With issue 13's Routh-tuned A (the stock gains since) A falls in two of the four (B, which
+# fell in the first with the earlier gains, walks all four): docs/experiments.md.
+KNOWN_FALLS = {(0.1, 0.01, "A"), (-0.1, -0.01, "A")}
 
 
 @pytest.mark.parametrize("mass,com", WRONG_MODELS)
@@ -131,10 +133,11 @@ def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
         m = assert_walked_to_the_end(lg, fell, 20, f"{c}, masses x {1 + mass}, CoMs {com:+} m")
         print(f"    max joint error {max(m['joint_error_rad'].values()):.4f} rad")
     if (mass, com) == (0.1, 0.01):
-        # The CoP feedback is what carries it: with only the per-leg DS law A falls.
+        # The CoP feedback is what carries it: with only the per-leg DS law A falls (with the
+        # hand-set gains this was measured with, before issue 13's tuning).
         cfg = config(tmp_path, repo, ankle_admittance=0.0, hip_gain=0.0)
         lg, fell = walk(paper, tmp_path / "no_cop.lcmlog", "A", "--plant-model-error", f"{mass},{com}",
-                        "--config", cfg)
+                        "--config", cfg, "--gains", repo / "config" / "gains-feedforward-study.yaml")
         print(f"[A] without the CoP feedback (ankle_admittance 0, hip_gain 0): fell at {fell}")
         assert fell is not None
 

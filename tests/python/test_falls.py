@@ -11,6 +11,8 @@ import sys
 import numpy as np
 import pytest
 
+import coman
+
 from coman import analyze, experiment, falls, logs, report
 from coman.daemon_proc import daemon_binary
 from coman.msgs import controller_status_t
@@ -27,8 +29,11 @@ def runs(tmp_path_factory):
     for name, preset, ffs in (("paper", "paper", ["exact", "gravity"]), ("short", "short", ["exact"])):
         d = base / name
         (d / "logs").mkdir(parents=True)
+        # the hand-set gains these outcomes were measured with (issue 13's A falls with gravity
+        # compensation alone here: docs/experiments.md)
+        study = str(coman.repo_root() / "config" / "gains-feedforward-study.yaml")
         for r in experiment.run_walk(d, 2, ["contact"], ["A"], 1, preset, feedforwards=ffs,
-                                     extra=("--no-cop-feedback",)):
+                                     extra=("--no-cop-feedback", "--gains", study)):
             out[(name, r["feedforward"])] = r
     d = base / "step"
     (d / "logs").mkdir(parents=True)

@@ -48,14 +48,22 @@ SWINGS_3 = 3.2        # s: the end of swing 3 in the paper preset (docs/trajecto
 DS_WINDOW = (1.6, 3.4)  # s: the first three double supports with the feet apart
 
 
+def study_gains_path() -> Path:
+    """The gains the study was measured with (the hand-set A and C of before issue 13's
+    Routh tuning): its findings are about those gains, so every case runs on them."""
+    from . import repo_root
+    return repo_root() / "config" / "gains-feedforward-study.yaml"
+
+
 def scaled_gains(path: Path, factors: dict) -> Path:
     """A gains file with K_m1 of A and C times factors['DS'] / factors['SS'] (SS: both
-    single-support phases; the LSS gains mirror the RSS ones as in config/gains.yaml)."""
-    g = gains_io.load()
+    single-support phases; the LSS gains mirror the RSS ones as in the study's gains)."""
+    g = gains_io.load(study_gains_path())
     for ph, key in (("DS", "DS"), ("RSS", "SS"), ("LSS", "SS")):
         for c in ("A", "C"):
             g[ph][c]["K_m1"] = [k * factors.get(key, 1.0) for k in g[ph][c]["K_m1"]]
-    gains_io.save(g, path, f"coman experiment feedforward: config/gains.yaml with K_m1 of A and C x {factors}")
+    gains_io.save(g, path, f"coman experiment feedforward: config/gains-feedforward-study.yaml with K_m1 of "
+                  f"A and C x {factors}")
     return path
 
 
@@ -132,7 +140,8 @@ def run_study(out: Path, jobs: int, cases=None, controllers="ABC", trajectory_me
     for k, (label, ff, factors, ctrls) in enumerate(CASES):
         if cases is not None and k not in cases:
             continue
-        extra = ["--gains", scaled_gains(out / f"gains_case{k:02d}.yaml", factors)] if factors else []
+        extra = ["--gains", scaled_gains(out / f"gains_case{k:02d}.yaml", factors) if factors
+                 else study_gains_path()]
         todo += [(k, c, ff, extra) for c in ctrls if c in controllers]
 
     def one(k, c, ff, extra):
@@ -150,7 +159,8 @@ def run_study(out: Path, jobs: int, cases=None, controllers="ABC", trajectory_me
     result = {"cases": [{"label": l, "feedforward": ff, "K_m1_factors": f, "controllers": c}
                         for l, ff, f, c in CASES],
               "runs": runs,
-              "trajectory": trajectory_measures(traj, models, gains_io.load()) if trajectory_measures_too else None}
+              "trajectory": trajectory_measures(traj, models, gains_io.load(study_gains_path()))
+              if trajectory_measures_too else None}
     (out / "feedforward.json").write_text(json.dumps(result, indent=1))
     (out / "feedforward.md").write_text(markdown(result))
     return result
