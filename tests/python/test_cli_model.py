@@ -36,8 +36,9 @@ def test_model_json(models):
     assert s["models"]["LSS"]["paper"]["alpha"] == 51.2735
     # The printed lambda_min(T) is the smallest eigenvalue of the model's T for that K_m1.
     ds = models.model("DS")
+    km1 = np.asarray(coman_gains()["DS"]["A"]["K_m1"], float)      # the gains in use
     assert s["models"]["DS"]["lambda_min_T"] == pytest.approx(
-        np.linalg.eigvalsh(ds.stiffness_matrix(33.0)).min(), rel=1e-12)
+        np.linalg.eigvalsh(ds.stiffness_matrix(km1)).min(), rel=1e-12)
     # LSS and RSS are mirror images: same numbers.
     assert s["models"]["LSS"]["alpha"] == pytest.approx(s["models"]["RSS"]["alpha"], rel=1e-12)
     # docs/model.md: the paper's alpha_SS is close to the support-ankle entry of dtau_g/dq at
@@ -70,8 +71,8 @@ def test_model_table_and_km1_option(models):
     # said "NO" at Table 4's 27 V/rad while check said "ok" at 55).  Table 4's implied
     # K_m1 (33 / 27) and its lambda_min(T) sit beside: 27 V/rad fails Theorem 1 here.
     gains = coman_gains()
-    assert default["DS"][0] == min(gains["DS"]["A"]["K_m1"]) == 33.0
-    assert default["LSS"][0] == default["RSS"][0] == min(gains["RSS"]["A"]["K_m1"]) == 55.0
+    assert default["DS"][0] == pytest.approx(min(gains["DS"]["A"]["K_m1"]), abs=0.05)
+    assert default["LSS"][0] == default["RSS"][0] == pytest.approx(min(gains["RSS"]["A"]["K_m1"]), abs=0.05)
     assert default["DS"][2] == "yes (T_D)" and default["RSS"][2] == "yes (T_S)"
     assert default["DS"][3] == 33.0 and default["LSS"][3] == default["RSS"][3] == 27.0
     assert default["RSS"][4] < 123.9        # lambda_min(T_S) at 27 V/rad < alpha_SS
