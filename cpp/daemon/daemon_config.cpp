@@ -58,10 +58,15 @@ DaemonConfig load_daemon_config(const std::string& path) {
     if (const std::string why = unreadable_file_reason(*file); !why.empty()) c.fail(key, *file + ": " + why);
   d.hal = text(c, child(c, r, "", "hal"), "hal");
   const YAML::Node sim = child(c, r, "", "sim");
-  check_known(c, sim, "sim", {"plant", "realtime", "initial_phase"});
+  check_known(c, sim, "sim", {"plant", "realtime", "initial_phase", "imperfections"});
   d.plant = text(c, child(c, sim, "sim", "plant"), "sim.plant");
   d.realtime = boolean(c, child(c, sim, "sim", "realtime"), "sim.realtime");
   d.initial_phase = text(c, child(c, sim, "sim", "initial_phase"), "sim.initial_phase");
+  if (sim["imperfections"]) {   // optional: a preset or a file relative to this one
+    d.imperfections = text(c, sim["imperfections"], "sim.imperfections");
+    if (d.imperfections != "none" && d.imperfections != "paper-like")
+      d.imperfections = resolve_path(path, d.imperfections);
+  }
   d.rate_hz = number(c, child(c, r, "", "rate_hz"), "rate_hz");
   d.controller = text(c, child(c, r, "", "controller"), "controller");
   d.feedforward = text(c, child(c, r, "", "feedforward"), "feedforward");
@@ -275,7 +280,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "gains: " << d.gains << "\n"
     << "hal: " << d.hal << "\n"
     << "sim:\n  plant: " << d.plant << "\n  realtime: " << (d.realtime ? "true" : "false")
-    << "\n  initial_phase: " << d.initial_phase << "\n"
+    << "\n  initial_phase: " << d.initial_phase << "\n  imperfections: " << d.imperfections << "\n"
     << "rate_hz: " << d.rate_hz << "\n"
     << "controller: " << d.controller << "\n"
     << "feedforward: " << d.feedforward << "\n"

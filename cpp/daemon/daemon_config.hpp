@@ -25,6 +25,9 @@ struct DaemonConfig {
   std::string plant = "reduced";   // reduced | contact
   bool realtime = false;
   std::string initial_phase = "DS";
+  // The simulated robot's imperfections: none, paper-like or a YAML file with an
+  // `imperfections:` block (docs/sim.md; --imperfections, seed: --imperfections-seed).
+  std::string imperfections = "none";
   double rate_hz = 1000.0;
   std::string controller = "A";
   // The controllers' feed-forward: exact (eqs. C1-C2), gravity (Fig. 7's G_ff at q_d), none,

@@ -5,6 +5,7 @@
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
+//                [--imperfections none|paper-like|FILE] [--imperfections-seed N]
 //                [--sensor-noise SEED] [--log FILE] [--log-max-bytes N] [--lcm-url URL]
 //                [--run-id N] [--auth-key-file F] [--require-rt] [--print-config]
 //
@@ -36,6 +37,7 @@
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
+#include "imperfections_config.hpp"
 #include "gain_bounds.hpp"
 #include "hal_limits.hpp"
 #include "io_thread.hpp"
@@ -77,6 +79,9 @@ const char* kHelp =
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
     "  --plant-model-error M,C   sim HAL: the plant's link masses x (1 + M) and CoMs moved C m\n"
+    "  --imperfections SPEC  sim HAL: none, paper-like or a YAML file with an imperfections: block\n"
+    "                        (overrides sim.imperfections; docs/sim.md)\n"
+    "  --imperfections-seed N  sim HAL: the seed of the imperfections' draws (integer >= 0)\n"
     "                       along each link's x axis, the controller keeping the nominal model\n"
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
     "  --run-id N           this run's id, which commands must carry (default: random, printed)\n"
@@ -96,20 +101,6 @@ void check_setpoint(const Vec6& q, const ComanModels& m) {
       << m.robot.source;
     usage_error(o.str());
   }
-}
-
-// The simulated robot built from a model that is not the controller's (robustness runs):
-// every link with mass m_i carries (1 + mass_error) m_i, its CoM moved com_error along the
-// link's x axis (forward at the zero posture).
-std::shared_ptr<const ComanModels> perturbed_models(const ComanModels& m, double mass_error, double com_error) {
-  RobotDescription robot = m.robot;
-  for (LinkInfo& l : robot.links) {
-    if (!l.has_inertial || l.mass <= 0.0) continue;
-    l.mass *= 1.0 + mass_error;
-    l.inertia *= 1.0 + mass_error;
-    l.com.x() += com_error;
-  }
-  return build_coman_models(m.config, robot);
 }
 
 Mode parse_mode(const std::string& s) {
@@ -138,6 +129,8 @@ int main(int argc, char** argv) {
   std::vector<sim::Push> pushes;     // sim HAL only: experiments
   long long noise_seed = -1;         // sim HAL only: seeded sensor noise
   double mass_error = 0.0, com_error = 0.0;   // sim HAL only: plant model != controller model
+  long long imperfections_seed = -1;          // sim HAL only: -1 = the file's or 1
+  bool imperfections_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -216,6 +209,14 @@ int main(int argc, char** argv) {
       if (!(std::abs(f[1]) <= 0.05)) usage_error("--plant-model-error: CoM offset must be within [-0.05, 0.05] m");
       mass_error = f[0];
       com_error = f[1];
+    } else if (a == "--imperfections") {
+      cfg.imperfections = val();
+      imperfections_given = true;
+    } else if (a == "--imperfections-seed") {
+      const double seed = number(val());
+      if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
+        usage_error("--imperfections-seed: expected an integer seed >= 0");
+      imperfections_seed = static_cast<long long>(seed);
     } else if (a == "--trajectory") {
       cfg.trajectory = val();
     } else if (a == "--switch-on") {
@@ -290,11 +291,15 @@ int main(int argc, char** argv) {
         po.sensors.noise = true;
         po.sensors.seed = static_cast<std::uint64_t>(noise_seed);
       }
+      // The plant differs from the controller's model by its imperfections (docs/sim.md);
+      // --plant-model-error adds its systematic mass and CoM errors to them.
+      po.imperfections = load_imperfections(cfg.imperfections, imperfections_seed);
+      if (mass_error != 0.0 || com_error != 0.0) {
+        po.imperfections.mass_bias = mass_error;
+        po.imperfections.com_bias = com_error;
+      }
       auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
-                                   mass_error != 0.0 || com_error != 0.0
-                                       ? perturbed_models(*models, mass_error, com_error)
-                                       : models,
-                                   po);
+                                   models, po);
       sim::InitialState s0;
       parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
       // Walking from the command line: the simulated robot starts at rest in the
@@ -304,8 +309,9 @@ int main(int argc, char** argv) {
       for (const auto& p : pushes) plant->add_push(p);
       backend = std::make_unique<hal::SimBackend>(std::move(plant));
     }
-    if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0))
-      usage_error("--push, --sensor-noise and --plant-model-error need the sim HAL");
+    if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0 ||
+                  imperfections_given || imperfections_seed >= 0))
+      usage_error("--push, --sensor-noise, --plant-model-error and --imperfections need the sim HAL");
     if (cfg.hal == "idle") backend = std::make_unique<hal::IdleBackend>(std::move(backend));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());

@@ -6,6 +6,7 @@ add_library(coman_sim
   src/floating_base.cpp
   src/contact_plant.cpp
   src/simulate.cpp
+  src/imperfections.cpp
 )
 add_library(coman::sim ALIAS coman_sim)
 target_include_directories(coman_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -147,6 +147,32 @@ py::dict need_dict(const py::handle& h, const std::string& key) {
   return py::reinterpret_borrow<py::dict>(h);
 }
 
+// imperfections: a preset name ("none", "paper-like") or a dict with an optional "preset"
+// and any field of Imperfections (docs/sim.md).
+Imperfections imperfections_from(const py::handle& h) {
+  if (py::isinstance<py::str>(h)) return imperfections_preset(h.cast<std::string>(), 1);
+  py::dict d = need_dict(h, "imperfections");
+  Imperfections imp;
+  if (d.contains("preset")) imp = imperfections_preset(py::str(d["preset"]), 1);
+  for (auto item : d) {
+    const std::string k = py::str(item.first);
+    if (k == "preset") continue;
+    double v = 0.0;
+    try {
+      v = py::isinstance<py::bool_>(item.second) ? (item.second.cast<bool>() ? 1.0 : 0.0) : item.second.cast<double>();
+    } catch (const py::cast_error&) {
+      throw OptionsError("plant option 'imperfections." + k + "': wrong type (" +
+                         std::string(py::str(py::type::of(item.second))) + ")");
+    }
+    if (!set_imperfection(imp, k, v)) {
+      std::string all;
+      for (const auto& f : imperfection_fields()) all += " " + f;
+      throw OptionsError("plant option 'imperfections." + k + "' is unknown; expected one of: preset" + all);
+    }
+  }
+  return imp;
+}
+
 PlantOptions options_from(const py::dict& d) {
   PlantOptions o;
   py::dict top;
@@ -177,6 +203,8 @@ PlantOptions options_from(const py::dict& d) {
       set_fields(need_dict(item.second, k), "fall.", fall_fields(o.fall));
     } else if (k == "contact") {
       set_fields(need_dict(item.second, k), "contact.", contact_fields(o.contact));
+    } else if (k == "imperfections") {
+      o.imperfections = imperfections_from(item.second);
     } else {
       top[item.first] = item.second;
     }
@@ -185,7 +213,7 @@ PlantOptions options_from(const py::dict& d) {
     bool found = false;
     for (const Field& f : fields) found = found || item.first.cast<std::string>() == f.name;
     if (!found)
-      unknown("", py::str(item.first), fields, "integrator sensors fall contact");
+      unknown("", py::str(item.first), fields, "integrator sensors fall contact imperfections");
   }
   set_fields(top, "", fields);
   validate(o);
@@ -201,6 +229,9 @@ py::dict options_dict(PlantOptions o) {
   d["sensors"] = s;
   d["fall"] = as_dict(fall_fields(o.fall));
   d["contact"] = as_dict(contact_fields(o.contact));
+  py::dict imp;
+  for (const auto& f : imperfection_fields()) imp[py::str(f)] = get_imperfection(o.imperfections, f);
+  d["imperfections"] = imp;
   return d;
 }
 

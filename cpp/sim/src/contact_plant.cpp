@@ -106,7 +106,7 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
   Mat9 M = fb_mass_matrix(fbm_, fbd_);
   Vec9 gen = -fb_bias(fbm_, fbd_);
   const Vec6 qj = q.segment<6>(3), vj = v.segment<6>(3);
-  const Vec6 spring = P_.cwiseProduct(th - qj);      // SEA torque on each joint
+  const Vec6 spring = P_.cwiseProduct(backlash_theta(drives_, th, qj) - qj);   // SEA torque on each joint
   gen.segment<6>(3) += spring - N_.cwiseProduct(vj);
   if (implicit_h > 0.0) {
     // Implicit damping: M + h B, B = -d(force)/d(velocity) of link friction and contacts
@@ -128,7 +128,9 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
   fb_factor(fbm_, M, fbd_);   // tree-sparse L^T D L (M + h B keeps M's pattern)
   vdot = fb_solve(fbm_, fbd_, gen);
   // Motor equation (2): J thdd + D thd + P (theta - q) = K_VT V.
-  thdd = (KVT_.cwiseProduct(V) - D_.cwiseProduct(thd) - spring).cwiseQuotient(J_);
+  // (with the imperfections' torque-constant drop and motor friction; identity when off).
+  thdd = motor_friction(drives_, (KVT_.cwiseProduct(effective_volts(drives_, V)) - D_.cwiseProduct(thd) - spring).cwiseQuotient(J_),
+                        thd, J_, h_);
 }
 
 void ContactPlant::accelerations(const Vec6& V, Vec9& vdot, Vec6& thdd) {
@@ -260,7 +262,7 @@ void ContactPlant::perturb_velocity(const Vec6& dqdot, const Vec3& dbase) {
 
 double ContactPlant::energy() {
   fb_kinematics(fbm_, fbd_, st_.q, st_.v);
-  const Vec6 defl = st_.theta - st_.q.segment<6>(3);
+  const Vec6 defl = backlash_theta(drives_, st_.theta, st_.q.segment<6>(3)) - st_.q.segment<6>(3);
   double e = fb_kinetic_energy(fbm_, fbd_) + fb_potential_energy(fbm_, fbd_) +
              0.5 * st_.theta_dot.dot(J_.cwiseProduct(st_.theta_dot)) +
              0.5 * defl.dot(P_.cwiseProduct(defl));
@@ -295,7 +297,7 @@ void ContactPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   f.qdot = st_.v.segment<6>(3);
   f.theta = st_.theta;
   f.theta_dot = st_.theta_dot;
-  f.tau = P_.cwiseProduct(st_.theta - f.q);
+  f.tau = P_.cwiseProduct(backlash_theta(drives_, st_.theta, f.q) - f.q);
   for (int side = 0; side < 2; ++side) {
     FootTruth& ft = side == 0 ? tr.left : tr.right;
     const int body = fbm_.foot[side];

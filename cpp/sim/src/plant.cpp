@@ -126,6 +126,12 @@ void apply_sensor_model(const SensorOptions& o, SensorFrame& f) {
   }
 }
 
+// The plant's own models: the controller's with the imperfections' model errors drawn in.
+std::shared_ptr<const ComanModels> plant_models(std::shared_ptr<const ComanModels> models, const PlantOptions& o) {
+  validate(o.imperfections);
+  return perturbed_models(std::move(models), o.imperfections);
+}
+
 }  // namespace
 
 void validate(const PlantOptions& o) {
@@ -176,6 +182,7 @@ void validate(const PlantOptions& o) {
   need_nonnegative("contact.friction", c.friction);
   need_positive("contact.tangential_stiffness", c.tangential_stiffness);
   need_nonnegative("contact.tangential_damping", c.tangential_damping);
+  validate(o.imperfections);
 }
 
 StiffRates stiff_rates(const ComanModels& models) {
@@ -211,7 +218,7 @@ bool stable_step(const StiffRates& r, double h) {
 
 Plant::Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, PlantKind kind,
              double default_step, Integrator default_integrator)
-    : models_(std::move(models)), opt_(o) {
+    : models_(plant_models(std::move(models), o)), opt_(o) {
   if (!models_) throw OptionsError("plant: models must not be null");
   validate(opt_);
   // Default: the largest step not above the plant's default that divides the period, and
@@ -232,6 +239,9 @@ Plant::Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, P
   h_ = opt_.io_period / substeps_;   // exact division of the period
   integrator_ = opt_.integrator == Integrator::Default ? default_integrator : opt_.integrator;
   st_.kind = kind;
+  drives_ = realise_drives(opt_.imperfections, models_->config.sea);
+  sensor_imp_ = realise_sensors(opt_.imperfections, opt_.io_period, opt_.sensors.quantisation.q,
+                                opt_.sensors.quantisation.theta);
 }
 
 void Plant::step(const Vec6& volts) {
@@ -295,8 +305,20 @@ void Plant::finish_tick(bool new_tick) {
   ideal.utime = static_cast<std::int64_t>(std::llround(time() * 1e6));
   ideal.seq = st_.tick;
   apply_sensor_model(opt_.sensors, ideal);
+  apply_sensor_imperfections(sensor_imp_, time() - st_.t0, ideal);
   const bool first = st_.tick == 0 && new_tick;   // nothing earlier to delay
-  if (opt_.sensors.delay_one_tick && !first) {
+  if (sensor_imp_.delay_ticks > 0) {
+    // The imperfections' delay of d ticks (d >= the one-tick option's): the frame of tick
+    // max(0, k - d), stamped with tick k's utime and seq.
+    const int d = sensor_imp_.delay_ticks;
+    constexpr std::int64_t n = kMaxSensorDelayTicks + 1;
+    st_.delay_line[st_.tick % n] = ideal;
+    if (new_tick || st_.tick == 0) {
+      st_.reported = st_.delay_line[std::max<std::int64_t>(0, st_.tick - d) % n];
+      st_.reported.utime = ideal.utime;
+      st_.reported.seq = ideal.seq;
+    }
+  } else if (opt_.sensors.delay_one_tick && !first) {
     if (new_tick) {
       st_.reported = st_.measured;   // the previous tick's sample
       st_.reported.utime = ideal.utime;

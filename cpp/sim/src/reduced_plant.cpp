@@ -11,12 +11,23 @@ namespace {
 
 inline Vec2 perp(const Vec2& r) { return Vec2(r[1], -r[0]); }   // E r, as in coman_core
 
-// Motor equation (2)/(4) of coman_core (the springs act on S q - (theta - offset)).  The
-// link accelerations do not depend on V, so the plant reuses the link part of one
-// evaluation for a new voltage and recomputes only this.
+// The motor position the springs see: theta - offset (the frozen DS leg offsets), through
+// the gear backlash of the imperfections when there is one.
+inline Vec6 spring_theta(const FlexibleJointModel& fm, const VecN& q, const Vec6& theta, const Vec6& offset,
+                         const DriveImperfections& dr) {
+  return dr.backlash_half > 0.0 ? backlash_theta(dr, theta - offset, drive_side(fm, q)) : Vec6(theta - offset);
+}
+
+// Motor equation (2)/(4) of coman_core (the springs act on S q - (theta - offset)), with the
+// imperfections' torque-constant drop and motor friction (identity when off).  The link
+// accelerations do not depend on V, so the plant reuses the link part of one evaluation for
+// a new voltage and recomputes only this.
 inline Vec6 motor_acc(const FlexibleJointModel& fm, const VecN& q, const Vec6& theta,
-                      const Vec6& theta_dot, const Vec6& V, const Vec6& offset) {
-  return flexible_motor_accelerations(fm, q, theta - offset, theta_dot, V);
+                      const Vec6& theta_dot, const Vec6& V, const Vec6& offset,
+                      const DriveImperfections& dr, double h) {
+  const Vec6 a = flexible_motor_accelerations(fm, q, spring_theta(fm, q, theta, offset, dr), theta_dot,
+                                              effective_volts(dr, V));
+  return motor_friction(dr, a, theta_dot, fm.J, h);
 }
 
 int need_frame(const PlanarModel& m, const std::string& name) {
@@ -73,7 +84,7 @@ void ReducedPlant::link_acc(double t, const VecN& q, const VecN& v, const Vec6& 
   const FlexibleJointModel& fm = model();
   PlanarData& d = data();
   // Springs act on S q + offset - theta (offset: frozen leg offsets in DS, zero in SS).
-  flexible_link_accelerations(fm, d, q, v, th - st_.ds_offset, qdd);
+  flexible_link_accelerations(fm, d, q, v, spring_theta(fm, q, th, st_.ds_offset, drives_), qdd);
   // Pushes: J^T F on the kinematics of q and the factor of M that the call above left in d.
   bool any = false;
   VecN gen = VecN::Zero(fm.nq());
@@ -99,12 +110,13 @@ void ReducedPlant::accelerations(const Vec6& V, VecN& qdd, Vec6& thdd) {
   const int n = model().nq();
   const VecN q = st_.q.head(n), v = st_.v.head(n);
   link_acc(time(), q, v, st_.theta, st_.theta_dot, qdd);
-  thdd = motor_acc(model(), q, st_.theta, st_.theta_dot, V, st_.ds_offset);
+  thdd = motor_acc(model(), q, st_.theta, st_.theta_dot, V, st_.ds_offset, drives_, h_);
 }
 
 double ReducedPlant::energy() {
   const int n = model().nq();
-  return flexible_energy(model(), data(), st_.q.head(n), st_.v.head(n), st_.theta - st_.ds_offset,
+  const VecN q = st_.q.head(n);
+  return flexible_energy(model(), data(), q, st_.v.head(n), spring_theta(model(), q, st_.theta, st_.ds_offset, drives_),
                          st_.theta_dot);
 }
 
@@ -120,19 +132,19 @@ void ReducedPlant::advance(const Vec6& V) {
     if (integrator_ == Integrator::RK4) {
       // Classical RK4; k1's link part is the cached acceleration of the current state.
       const VecN a1 = qdd_;
-      const Vec6 b1 = motor_acc(fm, q, th, thd, V, st_.ds_offset);
+      const Vec6 b1 = motor_acc(fm, q, th, thd, V, st_.ds_offset, drives_, h_);
       VecN q2 = q + 0.5 * h * v, v2 = v + 0.5 * h * a1, a2;
       Vec6 th2 = th + 0.5 * h * thd, thd2 = thd + 0.5 * h * b1;
       link_acc(t + 0.5 * h, q2, v2, th2, thd2, a2);
-      const Vec6 b2 = motor_acc(fm, q2, th2, thd2, V, st_.ds_offset);
+      const Vec6 b2 = motor_acc(fm, q2, th2, thd2, V, st_.ds_offset, drives_, h_);
       VecN q3 = q + 0.5 * h * v2, v3 = v + 0.5 * h * a2, a3;
       Vec6 th3 = th + 0.5 * h * thd2, thd3 = thd + 0.5 * h * b2;
       link_acc(t + 0.5 * h, q3, v3, th3, thd3, a3);
-      const Vec6 b3 = motor_acc(fm, q3, th3, thd3, V, st_.ds_offset);
+      const Vec6 b3 = motor_acc(fm, q3, th3, thd3, V, st_.ds_offset, drives_, h_);
       VecN q4 = q + h * v3, v4 = v + h * a3, a4;
       Vec6 th4 = th + h * thd3, thd4 = thd + h * b3;
       link_acc(t + h, q4, v4, th4, thd4, a4);
-      const Vec6 b4 = motor_acc(fm, q4, th4, thd4, V, st_.ds_offset);
+      const Vec6 b4 = motor_acc(fm, q4, th4, thd4, V, st_.ds_offset, drives_, h_);
       q += (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
       v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
       th += (h / 6.0) * (thd + 2.0 * thd2 + 2.0 * thd3 + thd4);
@@ -141,7 +153,7 @@ void ReducedPlant::advance(const Vec6& V) {
       // Velocity Verlet (kick-drift-kick); the accelerations at the new positions take the
       // velocities predicted by a full kick with the old ones (O(h^2) off, so the scheme
       // stays second order with one evaluation per step).
-      const Vec6 b0 = motor_acc(fm, q, th, thd, V, st_.ds_offset);
+      const Vec6 b0 = motor_acc(fm, q, th, thd, V, st_.ds_offset, drives_, h_);
       const VecN vh = v + 0.5 * h * qdd_;
       const Vec6 thdh = thd + 0.5 * h * b0;
       q += h * vh;
@@ -150,11 +162,11 @@ void ReducedPlant::advance(const Vec6& V) {
       const Vec6 thdp = thdh + 0.5 * h * b0;
       link_acc(t + h, q, vp, th, thdp, qdd_);
       v = vh + 0.5 * h * qdd_;
-      thd = thdh + 0.5 * h * motor_acc(fm, q, th, thdp, V, st_.ds_offset);
+      thd = thdh + 0.5 * h * motor_acc(fm, q, th, thdp, V, st_.ds_offset, drives_, h_);
       continue;
     } else {
       // Semi-implicit (symplectic) Euler: velocities first, positions with the new velocities.
-      const Vec6 b = motor_acc(fm, q, th, thd, V, st_.ds_offset);
+      const Vec6 b = motor_acc(fm, q, th, thd, V, st_.ds_offset, drives_, h_);
       v += h * qdd_;
       thd += h * b;
       q += h * v;
@@ -269,7 +281,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   const double M = m.total_mass;
   const Vec2 F(M * a_com[0] - f_push[0], M * (a_com[1] + g) - f_push[1]);
   // Support-ankle equation: joint 0 torque on the foot (actuators minus link friction).
-  const Vec6 u = fm.P.cwiseProduct(st_.theta - st_.ds_offset - drive_side(fm, q));
+  const Vec6 u = fm.P.cwiseProduct(spring_theta(fm, q, st_.theta, st_.ds_offset, drives_) - drive_side(fm, q));
   const double tau_ankle = fm.S.col(0).dot(u) - fm.N[0] * v[0];
   const Vec2 A = d.joint_pos[0];
   const double tau_A = -tau_ankle - m.base_mass * g * (m.base_com_world[0] - A[0]);
@@ -321,7 +333,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   f.qdot = drive_side(fm, v);
   f.theta = st_.theta;
   f.theta_dot = st_.theta_dot;
-  f.tau = fm.P.cwiseProduct(st_.theta - f.q);
+  f.tau = drives_.backlash_half > 0.0 ? u : Vec6(fm.P.cwiseProduct(st_.theta - f.q));   // through the backlash
   f.ft_left = right_support ? w_sw : w_sup;
   f.ft_right = right_support ? w_sup : w_sw;
 }

@@ -22,6 +22,7 @@
 #include "coman/core/flexible_joint.hpp"
 #include "coman/core/sensor_frame.hpp"
 #include "coman/core/types.hpp"
+#include "coman/sim/imperfections.hpp"
 
 namespace coman::sim {
 
@@ -110,6 +111,9 @@ struct PlantOptions {
   SensorOptions sensors;
   FallBounds fall;
   ContactOptions contact;         // contact plant only
+  // The robot differing from the controller's model (imperfections.hpp, docs/sim.md):
+  // all off by default; paper_like(seed) for the robustness campaigns.
+  Imperfections imperfections;
 };
 
 // Throws OptionsError naming the field.
@@ -210,6 +214,8 @@ struct PlantState {
   Vec6 volts = Vec6::Zero();
   SensorFrame measured;             // this tick's measurement (after noise/quantisation)
   SensorFrame reported;             // what sensors() returns (delay applied)
+  // Imperfections' sensor delay: the measurement of tick k at delay_line[k % size].
+  std::array<SensorFrame, kMaxSensorDelayTicks + 1> delay_line{};
   bool fallen = false;
   FallReason fall_reason = FallReason::None;
   double fall_time = std::numeric_limits<double>::quiet_NaN();
@@ -295,6 +301,8 @@ class Plant {
   double h_ = 1e-3;
   int substeps_ = 1;
   Integrator integrator_ = Integrator::SemiImplicitEuler;
+  DriveImperfections drives_;      // realised from opt_.imperfections (friction, backlash, K_VT drop)
+  SensorImperfections sensor_imp_; // (delay, FT noise/bias/drift, encoder quantisation)
 
  private:
   void check_fall();
