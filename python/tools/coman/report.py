@@ -207,6 +207,8 @@ def write_report(folder: Path, runs: list) -> None:
         ws = [r for r in walks if r["plant"] == plant and r.get("feedforward", "exact") == ff]
         md += _walk_section(figs, plt, plant, ff, ws, several=len({g[1] for g in groups}) > 1)
     md += _feedforward_comparison(walks)
+    from . import campaign_analysis   # a campaign run into <folder>/campaign (scripts/run --full)
+    md += campaign_analysis.report_section(folder, figs)
     md += _completeness(runs)
     md += ["## Where and why the numbers differ", "",
            "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
