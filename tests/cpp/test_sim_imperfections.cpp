@@ -119,7 +119,9 @@ TEST(Imperfections, MotorFrictionOnlyDissipates) {
                 f ? "on" : "off", e0, e_prev, max_rise, p.sensors().theta_dot.cwiseAbs().maxCoeff());
     EXPECT_LE(max_rise, 1e-9 * e0) << "friction " << f;
     EXPECT_LT(e_prev, e0);
-    if (f) EXPECT_LT(p.sensors().theta_dot.cwiseAbs().maxCoeff(), 1e-12);
+    if (f) {
+      EXPECT_LT(p.sensors().theta_dot.cwiseAbs().maxCoeff(), 1e-12);
+    }
   }
 }
 
