@@ -53,6 +53,17 @@ COMAN_CASES = {
     "report garbage runs.json": (["report", "{garbage}"], ["{garbage}/runs.json", "JSON"]),
     "report runs.json not a list": (["report", "{notlist}"], ["{notlist}/runs.json", "list"]),
     "report run of no kind": (["report", "{nokind}"], ["{nokind}/runs.json", "run 0"]),
+    # coman replay
+    "replay DIR": (["replay", "{dir}", "--out", "{tmp}/a.gif"], ["{dir}", "is a folder"]),
+    "replay not a log": (["replay", "{file}", "--out", "{tmp}/a.gif"], ["{file}"]),
+    "replay --out .avi": (["replay", "{file}", "--out", "{tmp}/a.avi"], ["--out", ".gif or .mp4"]),
+    "replay --out missing/": (["replay", "{file}", "--out", "{tmp}/missing/a.gif"], ["--out", "does not exist"]),
+    "replay --size 10x10": (["replay", "{file}", "--out", "{tmp}/a.gif", "--size", "10x10"], ["--size", "16..1920"]),
+    "replay --size big": (["replay", "{file}", "--out", "{tmp}/a.gif", "--size", "big"], ["--size", "WIDTHxHEIGHT"]),
+    "replay --fps 0": (["replay", "{file}", "--out", "{tmp}/a.gif", "--fps", "0"], ["--fps", ">= 1"]),
+    "replay --fps 500": (["replay", "{file}", "--out", "{tmp}/a.gif", "--fps", "500"], ["--fps", "1..60"]),
+    "replay --start -1": (["replay", "{file}", "--out", "{tmp}/a.gif", "--start", "-1"], ["--start", ">= 0"]),
+    "replay mp4 odd size": (["replay", "{file}", "--out", "{tmp}/a.mp4", "--size", "161x120"], ["--size 161x120", "even"]),
 }
 
 

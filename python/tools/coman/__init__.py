@@ -21,6 +21,11 @@ def repo_root() -> Path:
     return Path(REPO_ROOT)
 
 
+def data_path(*parts: str) -> Path:
+    """A file of the robot's data (config/, models/, msgs/) that the tools read."""
+    return repo_root().joinpath(*parts)
+
+
 def default_config() -> Path:
     return repo_root() / "config" / "coman.yaml"
 
