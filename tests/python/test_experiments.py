@@ -136,6 +136,8 @@ def test_main_job_writes_logs_and_report(tmp_path):
     assert len(list((tmp_path / "logs").glob("*.lcmlog.gz"))) == 2 + 5 + 2 * 5 + 2 * 2
     assert not list((tmp_path / "logs").glob("*.lcmlog"))
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
+    assert len(list((tmp_path / "animations").glob("*.gif"))) == 2 * 2    # each walk, animated
+    assert text.count("](animations/walk_") == 2 * 2
 
 
 def _strict(text):

@@ -149,3 +149,18 @@ def test_bad_time_range_and_missing_ffmpeg_are_refused(walk_log, tmp_path):
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "ffmpeg" in r.stderr, r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "a.mp4").exists()
     assert shutil.which("ffmpeg") is not None      # scripts/setup installs it
+
+
+def test_the_report_shows_each_walk_as_an_animation(walk_log, tmp_path):
+    from coman import report, report_animations
+    runs = [{"experiment": "walk", "log": str(walk_log), "plant": "reduced", "controller": c, "trial": 0,
+             "metrics": {"fall": None}} for c in "AB"]
+    md = report_animations.section(tmp_path, runs)
+    gifs = sorted((tmp_path / "animations").glob("*.gif"))
+    assert [g.name for g in gifs] == ["walk.gif"]       # one per log (both runs share this one)
+    frames = gif_frames(gifs[0])
+    assert len(frames) > 10 and frames[0].shape == (report_animations.SIZE[1], report_animations.SIZE[0], 3)
+    assert all(robot_mask(f).sum() > 0.02 * f.shape[0] * f.shape[1] for f in frames)
+    text = "\n".join(md)
+    assert text.count("](animations/walk.gif)") == 2 and "controller B" in text
+    assert "<img src='animations/walk.gif'" in report._html(text)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DRIVES, analyze, check, gains_io, load_models, logs, paper
+from . import DRIVES, analyze, check, gains_io, load_models, logs, paper, report_animations
 from .bandwidth import bandwidths
 from .cli_types import existing_dir
 from .errors import InputError
@@ -207,6 +207,7 @@ def write_report(folder: Path, runs: list) -> None:
         ws = [r for r in walks if r["plant"] == plant and r.get("feedforward", "exact") == ff]
         md += _walk_section(figs, plt, plant, ff, ws, several=len({g[1] for g in groups}) > 1)
     md += _feedforward_comparison(walks)
+    md += report_animations.section(folder, walks)
     md += _completeness(runs)
     md += ["## Where and why the numbers differ", "",
            "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
