@@ -59,3 +59,5 @@ if(COMAN_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+include(cmake/ComanExport.cmake)   # find_package(coman): the installed coman::core

@@ -18,6 +18,6 @@ add_library(coman_core
   src/ds_legs.cpp
 )
 add_library(coman::core ALIAS coman_core)
-target_include_directories(coman_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(coman_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(coman_core SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
 target_link_libraries(coman_core PUBLIC Eigen3::Eigen PRIVATE ${urdfdom_LIBRARIES} yaml-cpp)

@@ -6,7 +6,6 @@ target_link_libraries(coman_daemon_lib PUBLIC coman_core coman_hal coman_msgs ya
 
 add_executable(coman_daemon main.cpp)
 target_link_libraries(coman_daemon PRIVATE coman_daemon_lib)
-target_compile_definitions(coman_daemon PRIVATE COMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(SKBUILD)
   # Shipped inside the Python package so the tools can start it (coman.daemon_binary()).

@@ -38,6 +38,7 @@
 #include "daemon_config.hpp"
 #include "gain_bounds.hpp"
 #include "hal_limits.hpp"
+#include "install_layout.hpp"
 #include "io_thread.hpp"
 #include "rt_runner.hpp"
 #include "trajectory_file.hpp"
@@ -57,7 +58,7 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 
 const char* kHelp =
     "usage: coman_daemon [options]\n"
-    "  --config FILE        daemon configuration (default: the repo's config/daemon.yaml)\n"
+    "  --config FILE        daemon configuration (default: the installed data/config/daemon.yaml)\n"
     "  --hal sim|robot|idle backend (overrides hal)\n"
     "  --plant reduced|contact   simulated plant (overrides sim.plant)\n"
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
@@ -123,7 +124,7 @@ Mode parse_mode(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path = COMAN_SOURCE_DIR "/config/daemon.yaml";
+  std::string config_path = default_daemon_config_path();
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) config_path = argv[i + 1];
   DaemonConfig cfg;

@@ -167,12 +167,12 @@ def robot():
         # A Python stand-in cannot promise 1 kHz on a loaded machine (seen to stall for over
         # 50 ms beside other builds): allow 250 ms between frames.
         import tempfile
-        from coman import repo_root
+        from coman import data_path
         cfgdir = Path(tempfile.mkdtemp())
-        text = (repo_root() / "config" / "daemon.yaml").read_text()
+        text = data_path("config", "daemon.yaml").read_text()
         text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.25")
-        text = text.replace("robot_config: coman.yaml", f"robot_config: {repo_root()}/config/coman.yaml")
-        text = text.replace("gains: gains.yaml", f"gains: {repo_root()}/config/gains.yaml")
+        text = text.replace("robot_config: coman.yaml", f"robot_config: {data_path('config', 'coman.yaml')}")
+        text = text.replace("gains: gains.yaml", f"gains: {data_path('config', 'gains.yaml')}")
         (cfgdir / "daemon.yaml").write_text(text)
         d = start_daemon("--config", cfgdir / "daemon.yaml", "--hal", "robot", "--duration", "4",
                          "--mode", "hold")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import lcm
 
-from coman import repo_root
+from coman import data_path
 from coman.msgs import controller_status_t, force_torque_t, joint_state_t, operator_command_t, voltage_command_t
 from daemon_scenarios import URL, Bus, netns_setup, stand_in_robot, start_daemon
 
@@ -61,11 +61,11 @@ def main():
         # A Python stand-in on a loaded machine can pause for a good fraction of a second;
         # staleness is not what this scenario is about, so the sensor timeout is 0.5 s.
         cfgdir = Path(tempfile.mkdtemp())
-        text = (repo_root() / "config" / "daemon.yaml").read_text()
+        text = data_path("config", "daemon.yaml").read_text()
         assert "sensor_timeout: 0.005" in text
         text = text.replace("sensor_timeout: 0.005", "sensor_timeout: 0.5")
-        text = text.replace("robot_config: coman.yaml", f"robot_config: {repo_root()}/config/coman.yaml")
-        text = text.replace("gains: gains.yaml", f"gains: {repo_root()}/config/gains.yaml")
+        text = text.replace("robot_config: coman.yaml", f"robot_config: {data_path('config', 'coman.yaml')}")
+        text = text.replace("gains: gains.yaml", f"gains: {data_path('config', 'gains.yaml')}")
         (cfgdir / "daemon.yaml").write_text(text)
         d = start_daemon("--config", cfgdir / "daemon.yaml", "--hal", "robot", "--duration", "4", "--mode", "hold")
         time.sleep(1.5)

@@ -199,7 +199,7 @@ def test_numpy_conversion():
 
 def test_daemon_yaml_channels(tmp_path):
     cfg = lcm_io.load_config()
-    assert cfg.path == coman.repo_root() / "config" / "daemon.yaml"
+    assert cfg.path == coman.data_path("config", "daemon.yaml")
     assert cfg.url.startswith("udpm://") and "ttl=0" in cfg.url
     assert cfg.channel("status") == "COMAN_STATUS" and cfg.channel("gains_ack") == "COMAN_GAINS_ACK"
     assert cfg.type_of("state") is joint_state_t and cfg.type_of("robot_command") is voltage_command_t

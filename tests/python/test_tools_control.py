@@ -72,7 +72,7 @@ def test_tune_verifies_and_writes(tmp_path):
     # The header names the kept file inside the repository, not a machine's folders.
     header = "# Written by `coman tune` (controller B); A and C kept from config/gains.yaml."
     assert out.read_text().splitlines()[0] == header
-    assert (coman.repo_root() / "config" / "gains.yaml").read_text().splitlines()[0] == header
+    assert (coman.data_path("config", "gains.yaml")).read_text().splitlines()[0] == header
 
 
 def test_tune_refuses_an_unstable_set(tmp_path):

@@ -1,15 +1,15 @@
 """Reading and writing the gains file through the C++ loader (one validation)."""
 from __future__ import annotations
 
-from . import _core, repo_root
+from . import _core, data_path
 
 
 def default_gains_path():
-    return repo_root() / "config" / "gains.yaml"
+    return data_path("config", "gains.yaml")
 
 
 def default_weights_path():
-    return repo_root() / "config" / "lqr.yaml"
+    return data_path("config", "lqr.yaml")
 
 
 def load(path=None) -> dict:

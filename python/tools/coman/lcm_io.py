@@ -2,7 +2,7 @@
 that reports malformed messages instead of raising, numpy conversion, and the names of the
 constants in the .lcm files (modes, phases, fault bits).
 
-    cfg = lcm_io.load_config()                  # repo's config/daemon.yaml
+    cfg = lcm_io.load_config()                  # the installed config/daemon.yaml
     lc = lcm_io.open_lcm(cfg.url)
     def on_status(channel, data):
         d = lcm_io.safe_decode(controller_status_t, data)
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DRIVES, ConfigError, lcm_schema, repo_root
+from . import DRIVES, ConfigError, data_path, lcm_schema
 
 DRIVE_NAMES = DRIVES
 
@@ -45,7 +45,7 @@ CHANNEL_TYPES = {
 
 
 def default_daemon_config() -> Path:
-    return repo_root() / "config" / "daemon.yaml"
+    return data_path("config", "daemon.yaml")
 
 
 @dataclass(frozen=True)
@@ -71,7 +71,7 @@ class LcmConfig:
 
 
 def load_config(path=None) -> LcmConfig:
-    """The ``lcm`` section of a daemon configuration (default: the repo's config/daemon.yaml)."""
+    """The ``lcm`` section of a daemon configuration (default: the installed config/daemon.yaml)."""
     import yaml
 
     p = Path(path) if path else default_daemon_config()

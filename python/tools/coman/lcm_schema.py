@@ -153,12 +153,8 @@ def parse_text(text: str, source: str = "") -> list:
 
 def default_msgs_dir() -> Path:
     """The .lcm files installed beside the generated modules (coman/msgs/*.lcm, the ones
-    they were generated from), else the source checkout's msgs/."""
-    here = Path(__file__).resolve().parent / "msgs"
-    if any(here.glob("*.lcm")):
-        return here
-    from . import repo_root
-    return repo_root() / "msgs"
+    they were generated from)."""
+    return Path(__file__).resolve().parent / "msgs"
 
 
 def load(msgs_dir=None) -> dict:

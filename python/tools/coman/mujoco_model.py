@@ -161,12 +161,12 @@ def joint_order_to_drive(model) -> list[int]:
 
 
 def main(argv=None) -> int:
-    from . import repo_root
-    root = repo_root()
+    from . import data_path
     p = argparse.ArgumentParser(prog="python -m coman.mujoco_model", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--urdf", default=str(root / "models" / "coman_sagittal.urdf"))
-    p.add_argument("--out", default=str(root / "models" / "coman_sagittal_mujoco.xml"))
+    p.add_argument("--urdf", default=str(data_path("models", "coman_sagittal.urdf")))
+    # run from the source checkout: the file to regenerate is its models/ (not the installed copy)
+    p.add_argument("--out", default="models/coman_sagittal_mujoco.xml")
     p.add_argument("--heel", type=float, default=-0.05)
     p.add_argument("--toe", type=float, default=0.09)
     a = p.parse_args(argv)

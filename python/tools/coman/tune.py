@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DRIVES, _core, gains_io, load_models, paper, repo_root, strict_json, trajectory
+from . import DRIVES, _core, data_path, gains_io, load_models, paper, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -176,11 +176,12 @@ def _loader_refusal(gains: dict) -> str:
 
 
 def _portable(path) -> str:
-    """A path for a file header: relative to the repository inside it, else the file name
-    (a header must not name one machine's folders)."""
+    """A path for a file header: relative to the package's data inside it (config/lqr.yaml,
+    as in the source checkout), else the file name (a header must not name one machine's
+    folders)."""
     p = Path(path).resolve()
     try:
-        return str(p.relative_to(repo_root().resolve()))
+        return str(p.relative_to(data_path().resolve()))
     except ValueError:
         return p.name
 
