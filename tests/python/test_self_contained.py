@@ -118,7 +118,8 @@ def test_setup_does_not_rebuild_a_copied_checkout(tmp_path):
     env = dict(os.environ, COMAN_VENV=sys.prefix)
     env.pop("COMAN_BUILD_DIR", None)
     here = subprocess.run([str(REPO / "scripts" / "setup"), "--check"], capture_output=True, text=True, env=env)
-    assert here.returncode == 0, "this checkout is not set up (run scripts/setup): " + here.stderr
+    assert here.returncode == 0, ("this checkout is not set up as this environment builds it (run "
+                                  "scripts/setup with the same CI setting): " + here.stderr)
     copy = tmp_path / "copied checkout"
     for p in ("CMakeLists.txt", "cmake", "cpp", "python", "bench", "tests/cpp", "msgs", "config", "models", "scripts"):
         src = REPO / p

@@ -120,6 +120,13 @@ class Clip:
 
 
 CAMERA = {"distance": 1.5, "azimuth": 90.0, "elevation": -10.0, "lookat_z": 0.4}
+FOVY = 45.0                  # deg, MuJoCo's default free-camera field of view (vertical)
+FIXED_CAMERA_SPAN = 0.6      # follow=None: a fixed camera while the path spans less of the view
+
+
+def visible_width(w: int, h: int) -> float:
+    """Metres of the robot's plane (y = 0) across the picture at the camera's distance."""
+    return 2 * CAMERA["distance"] * np.tan(np.radians(FOVY) / 2) * w / h
 
 
 def mujoco_offscreen():
@@ -168,7 +175,8 @@ def follow_x(x: np.ndarray, t: np.ndarray, window: float = 0.6) -> np.ndarray:
 
 def render_log(lg: logs.RunLog, size=(480, 360), fps: int = 25, start: float = 0.0,
                end: float | None = None, follow: bool = True) -> Clip:
-    """The frames of a log (see the module's docstring); nothing written."""
+    """The frames of a log (see the module's docstring); nothing written.  follow: True, False
+    or None (follow only when the robot's path would not fit in a fixed picture)."""
     mujoco = mujoco_offscreen()
     ticks = frame_ticks(lg.t, fps, start, end)
     model = replay_pose.render_model(mujoco, size)
@@ -177,9 +185,12 @@ def render_log(lg: logs.RunLog, size=(480, 360), fps: int = 25, start: float = 0
     base = base_all[ticks]
     t_rel = lg.t[ticks] - lg.t[0]
     frame_t = start + np.arange(len(ticks)) / fps
+    w, h = size
+    span = float(base[:, 0].max() - base[:, 0].min())
+    if follow is None:      # auto: a fixed camera while the whole path fits in the picture
+        follow = span > FIXED_CAMERA_SPAN * visible_width(w, h)
     lookat = follow_x(base[:, 0], frame_t) if follow else \
         np.full(len(ticks), 0.5 * (base[:, 0].min() + base[:, 0].max()))
-    w, h = size
     data = mujoco.MjData(model)
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE

@@ -9,7 +9,8 @@ import os
 from pathlib import Path
 
 # Small enough for a report of 60 walks (scripts/run --full): 240x180 px, 10 frames per
-# second of walk, the camera following the robot.
+# second of walk, the camera fixed while the walk fits in the picture (the robot crosses it;
+# a still background also makes the GIF about three times smaller than a following camera).
 SIZE = (240, 180)
 FPS = 10
 
@@ -23,7 +24,7 @@ def gif_name(log: str) -> str:
 
 def render_one(log: str, out: str) -> str:
     from . import logs, replay
-    clip = replay.render_log(logs.read(log), size=SIZE, fps=FPS, follow=True)
+    clip = replay.render_log(logs.read(log), size=SIZE, fps=FPS, follow=None)
     replay.write_gif(clip.frames, clip.fps, Path(out))
     return out
 
@@ -43,7 +44,8 @@ def section(folder: Path, walks: list, jobs: int | None = None) -> list:
         list(ex.map(render_one, list(render.values()), list(render)))
     md = ["## The walks, animated", "",
           f"Each walk run rendered from its log by `coman replay` (MuJoCo, offscreen; {FPS} frames "
-          "per second of walk, the camera following the robot). The joint angles are the log's; "
+          "per second of walk; the camera stays put while the walk fits in the picture, else it "
+          "follows the robot). The joint angles are the log's; "
           "the upper body's pose is reconstructed from them with the support foot flat on the "
           "ground (docs/sim.md, \"Watching a run\"), so a slipping or rolling foot is not shown "
           "and a fallen robot stays standing where its sensors stopped.", ""]
