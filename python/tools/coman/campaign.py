@@ -363,11 +363,13 @@ def latest_rows(rows: list) -> dict:
 
 
 def git_revision() -> str:
-    from . import repo_root
+    """The revision of the checkout the campaign is run from (the working directory: the
+    installed package knows no source folder), "-dirty" with local changes; "unknown"
+    outside a checkout."""
     try:
-        rev = subprocess.run(["git", "-C", str(repo_root()), "rev-parse", "HEAD"], capture_output=True, text=True,
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                              timeout=30).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(repo_root()), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
                                capture_output=True, text=True, timeout=30).stdout.strip()
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
