@@ -71,6 +71,17 @@ realtime:
                                   # the command goes out at once) | clock (the loop's own 1 kHz)
   require: false                  # --require-rt: refuse to start without SCHED_FIFO/mlockall
 
+robot_hal:                        # hal: robot, the LCM robot bridge (docs/robot_contract.md)
+  lockstep: false                 # wait for each sensor frame and answer it once, no wall clock:
+                                  # an outside simulator is the robot (--lockstep; coman sim-robot)
+  lockstep_timeout: 10.0          # s without a frame in lockstep: the robot is gone (DRIVER_ROBOT_SILENT)
+  calibration:                    # subtracted from the robot's raw readings, in the bridge only
+                                  # (docs/bringup.md measures them); drive order LA LK LH RH RK RA
+    link_offset: [0, 0, 0, 0, 0, 0]     # rad, link encoder reading at the true zero
+    motor_offset: [0, 0, 0, 0, 0, 0]    # rad (link side), motor encoder reading at the true zero
+    ft_bias_left: [0, 0, 0, 0, 0, 0]    # N N N Nm Nm Nm, left foot sensor with the foot unloaded
+    ft_bias_right: [0, 0, 0, 0, 0, 0]   # the same, right foot
+
 log:
   path: ""                        # LCM event log of what the daemon publishes and receives
                                   # ("" = none; --log FILE; docs/daemon.md)

@@ -305,6 +305,7 @@ void ControlLoop::pre_check(std::uint8_t rs) {
   if (rs & (hal::kReadStale | hal::kReadNoData)) faults_ |= kFaultSensorStale;
   if (rs & hal::kReadJump) faults_ |= kFaultSensorJump;
   if (rs & hal::kReadFtOutOfRange) faults_ |= kFaultFtRange;
+  if (rs & hal::kReadDriverFault) faults_ |= kFaultDriver;   // the driver's named faults (hal.hpp)
   // A joint past its URDF limit by more than the tolerance: the soft stop did not hold it
   // (or the reading is wrong); either way control stops.
   if (frame_.q.allFinite()) {
@@ -493,6 +494,8 @@ void ControlLoop::publish_status(std::int64_t now_us) {
   s.rejected_messages = q_.rejected.load(std::memory_order_relaxed);
   s.sensor_gaps = hal_.counters().seq_gaps;
   s.saturated_mask = last_sat_;
+  s.hal_state = static_cast<std::uint8_t>(hal_.state());
+  s.driver_faults = hal_.driver_faults();
   if (!q_.status.push(s)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
   stats_.clear_interval();
 }

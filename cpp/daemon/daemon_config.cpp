@@ -48,7 +48,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   if (!r.IsMap()) c.fail("<top level>", "expected a mapping");
   check_known(c, r, "", {"robot_config", "gains", "hal", "sim", "rate_hz", "controller", "feedforward",
                          "initial_mode", "lcm", "limits", "gain_bounds", "watchdog", "realtime", "log",
-                         "walk", "cop_feedback"});
+                         "walk", "cop_feedback", "robot_hal"});
   DaemonConfig d;
   d.source = path;
   d.robot_config = resolve_path(path, text(c, child(c, r, "", "robot_config"), "robot_config"));
@@ -130,6 +130,22 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.io_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "io_cpu"), "realtime.io_cpu"));
   d.pacing = text(c, child(c, rt, "realtime", "pacing"), "realtime.pacing");
   d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
+  const YAML::Node rh = child(c, r, "", "robot_hal");
+  check_known(c, rh, "robot_hal", {"lockstep", "lockstep_timeout", "calibration"});
+  d.lockstep = boolean(c, child(c, rh, "robot_hal", "lockstep"), "robot_hal.lockstep");
+  d.lockstep_timeout = number(c, child(c, rh, "robot_hal", "lockstep_timeout"), "robot_hal.lockstep_timeout");
+  const YAML::Node cal = child(c, rh, "robot_hal", "calibration");
+  check_known(c, cal, "robot_hal.calibration", {"link_offset", "motor_offset", "ft_bias_left", "ft_bias_right"});
+  auto six = [&](const char* k, auto& out) {
+    const std::string key = std::string("robot_hal.calibration.") + k;
+    const YAML::Node n = child(c, cal, "robot_hal.calibration", k);
+    if (!n.IsSequence() || n.size() != 6) c.fail(key, "expected a list of 6 numbers");
+    for (int i = 0; i < 6; ++i) out[i] = number(c, n[i], key + "[" + std::to_string(i) + "]");
+  };
+  six("link_offset", d.calibration.link_offset);
+  six("motor_offset", d.calibration.motor_offset);
+  six("ft_bias_left", d.calibration.ft_bias_left);
+  six("ft_bias_right", d.calibration.ft_bias_right);
   const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
                               "max_switch_delay", "alpha_cop"});
@@ -210,6 +226,12 @@ void validate(const DaemonConfig& d) {
   if (d.io_cpu >= 0 && d.io_cpu == d.rt_cpu)
     throw std::runtime_error(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
   one_of("realtime.pacing", d.pacing, {"frames", "clock"}, s);
+  range("robot_hal.lockstep_timeout", d.lockstep_timeout, 0.01, 3600.0, s);
+  if (d.lockstep && d.hal != "robot")
+    throw std::runtime_error(s + ": robot_hal.lockstep (--lockstep): needs hal: robot (--hal robot), got hal '" +
+                             d.hal + "'");
+  if (const std::string why = d.calibration.check(d.max_ft_force, d.max_ft_torque); !why.empty())
+    throw std::runtime_error(s + ": robot_hal.calibration." + why);
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
   one_of("walk.switch_on", d.switch_on, {"auto", "schedule", "forces"}, s);
   one_of("cop_feedback.enabled", d.cop_feedback, {"auto", "on", "off"}, s);
@@ -258,6 +280,8 @@ void validate(const DaemonConfig& d) {
                                  "', expected a channel name of its own for each");
 }
 
+bool paced(const DaemonConfig& c) { return (c.hal == "robot" && !c.lockstep) || c.realtime; }
+
 bool switch_on_forces(const DaemonConfig& c) {
   if (c.switch_on == "auto") return c.hal == "robot" || c.plant == "contact";
   return c.switch_on == "forces";
@@ -267,6 +291,18 @@ bool cop_feedback_on(const DaemonConfig& c) {
   if (c.cop_feedback == "auto") return c.hal == "robot" || c.plant == "contact";
   return c.cop_feedback == "on";
 }
+
+namespace {
+template <class V>
+std::string six_yaml(const V& v) {
+  std::ostringstream o;
+  o.precision(17);
+  o << "[";
+  for (int i = 0; i < 6; ++i) o << (i ? ", " : "") << v[i];
+  o << "]";
+  return o.str();
+}
+}  // namespace
 
 std::string to_yaml(const DaemonConfig& d) {
   std::ostringstream o;
@@ -303,6 +339,11 @@ std::string to_yaml(const DaemonConfig& d) {
     << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu << "\n  io_cpu: " << d.io_cpu
     << "\n  pacing: " << d.pacing
     << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
+    << "robot_hal:\n  lockstep: " << (d.lockstep ? "true" : "false") << "\n  lockstep_timeout: " << d.lockstep_timeout
+    << "\n  calibration:\n    link_offset: " << six_yaml(d.calibration.link_offset)
+    << "\n    motor_offset: " << six_yaml(d.calibration.motor_offset)
+    << "\n    ft_bias_left: " << six_yaml(d.calibration.ft_bias_left)
+    << "\n    ft_bias_right: " << six_yaml(d.calibration.ft_bias_right) << "\n"
     << "walk:\n  switch_on: " << d.switch_on << "   # " << (switch_on_forces(d) ? "forces" : "schedule")
     << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window

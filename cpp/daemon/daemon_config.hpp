@@ -6,6 +6,7 @@
 #include <string>
 
 #include "coman/core/cop_feedback.hpp"
+#include "coman/hal/calibration.hpp"
 
 namespace coman::daemon {
 
@@ -53,6 +54,12 @@ struct DaemonConfig {
   int rt_priority = 80, rt_cpu = 1;
   int io_cpu = 0;                  // CPU affinity of the I/O thread (-1: none); kept off rt_cpu
   std::string pacing = "frames";   // robot HAL: frames (tick on each sensor frame) | clock
+  // The robot HAL (robot_hal:, docs/robot_contract.md).  lockstep: wait for each sensor frame
+  // and answer it once, on simulated time (an outside simulator is the robot; --lockstep);
+  // lockstep_timeout: s of wall clock without a frame after which the robot is gone.
+  bool lockstep = false;
+  double lockstep_timeout = 10.0;
+  hal::Calibration calibration;    // robot_hal.calibration: encoder offsets, FT bias
   bool require_rt = false;
   std::string log_path;
   // Size cap of the event log, bytes (a whole number): a run whose plant diverges must not
@@ -89,6 +96,9 @@ unsigned feedforward_terms(const DaemonConfig& d);
 DaemonConfig load_daemon_config(const std::string& path);
 // Re-checks every value (after overrides); throws with the key (or --flag) named.
 void validate(const DaemonConfig& c);
+// Whether the loop runs on the wall clock: the robot HAL (but not in lockstep, which runs on
+// the robot's frames and simulated time) or sim.realtime.
+bool paced(const DaemonConfig& c);
 // The effective choices of the `auto` values (hal and sim.plant decide).
 bool switch_on_forces(const DaemonConfig& c);
 bool cop_feedback_on(const DaemonConfig& c);

@@ -285,7 +285,7 @@ Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out) {
   return v;
 }
 
-Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& frame) {
+Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& frame, bool* names_in_drive_order) {
   Verdict v;
   Layout w(data, size, "joint_state_t");
   std::int8_t n = 0;
@@ -305,6 +305,11 @@ Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& fram
   frame.theta = vec6(m.theta.data());
   frame.theta_dot = vec6(m.theta_dot.data());
   frame.tau = vec6(m.tau.data());
+  if (names_in_drive_order) {
+    *names_in_drive_order = true;
+    for (int i = 0; i < kNumDrives; ++i)
+      if (m.joint_name[static_cast<std::size_t>(i)] != kDriveNames[i]) *names_in_drive_order = false;
+  }
   return v;
 }
 

@@ -63,8 +63,11 @@ Verdict check_origin(const void* data, std::size_t size, std::int64_t run_id, co
 // gains messages.
 Verdict with_origin(const Verdict& decoded, const void* data, std::size_t size, const Origin& o);
 // joint_state_t (robot HAL) -> frame.utime, seq, q, qdot, theta, theta_dot, tau; the
-// other fields of `frame` are left alone, and all of it when rejected.
-Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& frame);
+// other fields of `frame` are left alone, and all of it when rejected.  names_in_drive_order
+// (when given): whether joint_name[] is LA LK LH RH RK RA (the robot bridge refuses the
+// sample otherwise; a well-formed message either way).
+Verdict decode_joint_state(const void* data, std::size_t size, SensorFrame& frame,
+                           bool* names_in_drive_order = nullptr);
 // force_torque_t (robot HAL) -> frame.ft_left, ft_right and its seq.
 Verdict decode_force_torque(const void* data, std::size_t size, SensorFrame& frame, std::int64_t& seq);
 

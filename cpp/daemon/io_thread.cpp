@@ -50,7 +50,16 @@ static_assert(controller_status_t::FAULT_SENSOR_NONFINITE == static_cast<int>(kF
               controller_status_t::FAULT_JOINT_BEYOND_LIMIT == static_cast<int>(kFaultJointBeyondLimit) &&
               controller_status_t::FAULT_SENSOR_JUMP == static_cast<int>(kFaultSensorJump) &&
               controller_status_t::FAULT_FT_RANGE == static_cast<int>(kFaultFtRange) &&
-              controller_status_t::FAULT_PLANT == static_cast<int>(kFaultPlant));
+              controller_status_t::FAULT_PLANT == static_cast<int>(kFaultPlant) &&
+              controller_status_t::FAULT_DRIVER == static_cast<int>(kFaultDriver));
+static_assert(controller_status_t::HAL_ACTIVE == static_cast<int>(hal::HalState::Active) &&
+              controller_status_t::HAL_ERROR == static_cast<int>(hal::HalState::Error) &&
+              controller_status_t::DRIVER_JOINT_NAMES == static_cast<int>(hal::kDriverJointNames) &&
+              controller_status_t::DRIVER_SEQ_BACKWARDS == static_cast<int>(hal::kDriverSeqBackwards) &&
+              controller_status_t::DRIVER_ROBOT_SILENT == static_cast<int>(hal::kDriverRobotSilent) &&
+              controller_status_t::DRIVER_LIFECYCLE == static_cast<int>(hal::kDriverLifecycle) &&
+              controller_status_t::DRIVER_ERROR == static_cast<int>(hal::kDriverError) && hal::kDriverFaultBits == 5,
+              "controller_status_t DRIVER_* must equal hal::DriverFault");
 static_assert(controller_status_t::REJECT_TRUNCATED == static_cast<int>(Reject::kTruncated) &&
               controller_status_t::REJECT_BAD_LENGTH == static_cast<int>(Reject::kBadLength) &&
               controller_status_t::REJECT_INBOX_FULL == static_cast<int>(Reject::kInboxFull) &&
@@ -71,8 +80,8 @@ constexpr int kMaxInboundPerDrain = 256;
 }  // namespace
 
 IoThread::IoThread(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models, Queues& q,
-                   hal::SensorMailbox* rs, hal::CommandQueue* rc)
-    : cfg_(cfg), models_(std::move(models)), q_(q), robot_sensors_(rs), robot_commands_(rc) {
+                   LcmRobotBridge* robot)
+    : cfg_(cfg), models_(std::move(models)), q_(q), robot_(robot) {
   // Joint limits in drive order: the LSS model's order is the drive order.
   setpoint_limits_.lower = models_->lss.rigid.lower;
   setpoint_limits_.upper = models_->lss.rigid.upper;
@@ -104,9 +113,9 @@ void IoThread::start() {
     log_ = std::make_unique<EventLogWriter>(cfg_.log_path, static_cast<std::int64_t>(cfg_.log_max_bytes),
                                             kLogRingBytes);
     log_->open();
-    // Paced as main.cpp decides (robot HAL or --realtime on): never wait for the disk.
-    // Unpaced, simulated time waits for the I/O thread anyway: wait for the writer too.
-    log_waits_ = !(cfg_.hal == "robot" || cfg_.realtime);
+    // Paced as main.cpp decides (robot HAL, not in lockstep, or --realtime on): never wait for
+    // the disk.  Unpaced, simulated time waits for the I/O thread anyway: wait for the writer too.
+    log_waits_ = !paced(cfg_);
   }
   // Only the inbound channels: the log is written from the daemon's own records, and the
   // daemon's ~4 kHz of outbound traffic would only be decoded for nothing (docs/daemon.md).
@@ -162,15 +171,11 @@ void IoThread::on_message(const lcm::ReceiveBuffer* rb, const std::string& ch) {
       return;
     }
     if (!q_.inbox.push(in)) publish_ack(in.utime, in.seq, false, "daemon inbox full, try again");
-  } else if (robot_sensors_ && ch == c.robot_sensors) {
-    const Verdict v = decode_joint_state(data, size, robot_frame_);
+  } else if (robot_ && robot_->handles(ch)) {
+    // The robot protocol is the bridge's (decoding, seq, names, calibration); non-finite
+    // values are caught by the Hal wrapper's frame checks.
+    const Verdict v = robot_->on_message(ch, data, size);
     if (!v.ok()) return reject(v.reason);
-    robot_have_state_ = true;
-    robot_sensors_->write(robot_frame_);   // non-finite values are caught by the Hal wrapper
-  } else if (robot_sensors_ && ch == c.robot_ft) {
-    const Verdict v = decode_force_torque(data, size, robot_frame_, robot_ft_seq_);
-    if (!v.ok()) return reject(v.reason);
-    if (robot_have_state_) robot_sensors_->write(robot_frame_);
   }
 }
 
@@ -281,6 +286,8 @@ int IoThread::drain() {
     for (int i = 0; i < kRejectReasons; ++i) m.rejected_by[i] = q_.rejected_by[i].load(std::memory_order_relaxed);
     m.sensor_gaps = s.sensor_gaps;
     m.saturated_mask = static_cast<int8_t>(s.saturated_mask);
+    m.hal_state = static_cast<int8_t>(s.hal_state);
+    m.driver_faults = static_cast<std::int32_t>(s.driver_faults);
     // The record's completeness, as of this message (the loop does not see the log).
     m.dropped_records = q_.dropped_records.load(std::memory_order_relaxed);
     const LogCounts lc = log_counts();
@@ -297,9 +304,9 @@ int IoThread::drain() {
     publish_ack(a.utime, a.request_seq, a.accepted, a.reason);
     ++n;
   }
-  if (robot_commands_) {
+  if (robot_) {
     hal::RobotCommand rc;
-    while (robot_commands_->pop(rc)) {
+    while (robot_->pop_command(rc)) {
       voltage_command_t m;
       m.utime = std::chrono::duration_cast<std::chrono::microseconds>(
                     std::chrono::steady_clock::now().time_since_epoch()).count();

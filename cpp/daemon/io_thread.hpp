@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "coman/core/coman_models.hpp"
-#include "coman/hal/robot_backend.hpp"
 #include "daemon_config.hpp"
+#include "lcm_robot_bridge.hpp"
 #include "inbound.hpp"
 #include "event_log.hpp"
 #include "messages.hpp"
@@ -29,9 +29,10 @@ namespace coman::daemon {
 
 class IoThread {
  public:
-  // robot_sensors / robot_commands: non-null with the robot HAL.
+  // robot: the robot HAL's bridge (non-null with the robot HAL): the I/O thread hands it the
+  // robot channels' datagrams and publishes the commands it gives back.
   IoThread(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models, Queues& q,
-           hal::SensorMailbox* robot_sensors, hal::CommandQueue* robot_commands);
+           LcmRobotBridge* robot);
   ~IoThread();
   // Throws std::runtime_error when LCM or the log cannot be opened.
   void start();
@@ -68,8 +69,7 @@ class IoThread {
   std::shared_ptr<const ComanModels> models_;
   SetpointLimits setpoint_limits_;   // the URDF joint limits, drive order
   Queues& q_;
-  hal::SensorMailbox* robot_sensors_;
-  hal::CommandQueue* robot_commands_;
+  LcmRobotBridge* robot_;
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<EventLogWriter> log_;
   // Unpaced runs (simulated time) wait for the log writer rather than drop events.
@@ -80,9 +80,6 @@ class IoThread {
   Origin origin_;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> published_{0};
-  SensorFrame robot_frame_;
-  bool robot_have_state_ = false;
-  std::int64_t robot_ft_seq_ = -1;
 };
 
 }  // namespace coman::daemon

@@ -6,7 +6,7 @@
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
 //                [--sensor-noise SEED] [--log FILE] [--log-max-bytes N] [--lcm-url URL]
-//                [--run-id N] [--auth-key-file F] [--require-rt] [--print-config]
+//                [--run-id N] [--auth-key-file F] [--lockstep] [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
@@ -32,13 +32,13 @@
 #include "coman/core/coman_models.hpp"
 #include "coman/core/errors.hpp"
 #include "coman/core/sensor_frame.hpp"
-#include "coman/hal/robot_backend.hpp"
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
 #include "gain_bounds.hpp"
 #include "hal_limits.hpp"
 #include "io_thread.hpp"
+#include "lcm_robot_bridge.hpp"
 #include "rt_runner.hpp"
 #include "trajectory_file.hpp"
 
@@ -81,6 +81,8 @@ const char* kHelp =
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
     "  --run-id N           this run's id, which commands must carry (default: random, printed)\n"
     "  --auth-key-file F    HMAC-SHA256 key: commands must be signed with it (lcm.auth_key_file)\n"
+    "  --lockstep           robot HAL: wait for each sensor frame and answer it once, on simulated\n"
+    "                       time (robot_hal.lockstep; an outside simulator is the robot)\n"
     "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
     "  --print-config       print the effective configuration and exit\n";
 
@@ -237,6 +239,8 @@ int main(int argc, char** argv) {
       cfg.run_id = static_cast<std::int64_t>(id);
     } else if (a == "--auth-key-file") {
       cfg.auth_key_file = val();
+    } else if (a == "--lockstep") {
+      cfg.lockstep = true;
     } else if (a == "--require-rt") {
       cfg.require_rt = true;
     } else if (a == "--print-config") {
@@ -273,15 +277,13 @@ int main(int argc, char** argv) {
   check_setpoint(setpoint, *models);
 
   // The HAL.
-  hal::SensorMailbox robot_sensors;
-  hal::CommandQueue robot_commands;
   std::unique_ptr<hal::Backend> backend;
-  hal::RobotBackend* robot_backend = nullptr;   // the robot HAL: wakes the I/O thread per command
+  LcmRobotBridge* robot_bridge = nullptr;   // the robot HAL: its datagrams and commands go through the I/O thread
   const bool robot = cfg.hal == "robot";
   try {
     if (robot) {
-      auto rb = std::make_unique<hal::RobotBackend>(robot_sensors, robot_commands);
-      robot_backend = rb.get();
+      auto rb = std::make_unique<LcmRobotBridge>(cfg);
+      robot_bridge = rb.get();
       backend = std::move(rb);
     } else {
       sim::PlantOptions po;
@@ -311,10 +313,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
     return 2;
   }
-  hal::Hal hal(std::move(backend), hal_limits(cfg));
+  // The HAL's lifecycle (hal.hpp): configured here, activated once the I/O thread runs,
+  // deactivated after the loop has ramped to 0 V.
+  hal::Hal hal(std::move(backend), hal_limits(cfg), hal::Hal::Start::Manual);
+  if (!hal.configure()) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': configure failed: %s\n", hal.name(), hal.error_text());
+    return 2;
+  }
 
   // Real time: memory locking now, scheduling on the loop thread.
-  const bool paced = robot || cfg.realtime;
+  const bool paced = daemon::paced(cfg);
   std::string why;
   const bool locked = lock_memory(why);
 
@@ -324,8 +332,8 @@ int main(int argc, char** argv) {
   if (!trajectory.empty()) loop.set_trajectory(&trajectory);
   if (cfg.initial_mode == "walk" && trajectory.empty())
     usage_error("--mode walk needs --trajectory FILE");
-  IoThread io(cfg, models, *queues, robot ? &robot_sensors : nullptr, robot ? &robot_commands : nullptr);
-  if (robot_backend) robot_backend->set_command_callback(&IoThread::wake_cb, &io);
+  IoThread io(cfg, models, *queues, robot_bridge);
+  if (robot_bridge) robot_bridge->set_command_callback(&IoThread::wake_cb, &io);
   // Commands only from where they belong: this run's id, and the key's HMAC when configured.
   Origin origin;
   origin.run_id = cfg.run_id;
@@ -360,6 +368,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
     return 2;
   }
+  if (!hal.activate()) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': activate failed: %s\n", hal.name(), hal.error_text());
+    io.stop_and_flush();
+    return 1;
+  }
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
@@ -384,9 +397,12 @@ int main(int argc, char** argv) {
     }
     loop.set_mode_local(parse_mode(cfg.initial_mode), 0);
     if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
-    rr = run_loop(loop, *queues, cfg, paced, g_stop, robot && cfg.pacing == "frames" ? &hal : nullptr);
+    const Pacing pacing = !robot ? Pacing::Own : cfg.lockstep ? Pacing::Lockstep
+                                             : cfg.pacing == "frames" ? Pacing::Frames : Pacing::Own;
+    rr = run_loop(loop, *queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);
   });
   rt.join();
+  hal.deactivate();
   io.stop_and_flush();
   if (rt_status == 3) return 3;
   if (loop.fatal_error()) {
@@ -422,6 +438,17 @@ int main(int argc, char** argv) {
                static_cast<long long>(io.published()), log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
+  // The driver's own account (hal.hpp DriverFault, DriverCounters).
+  const hal::DriverCounters dc = hal.driver_counters();
+  if (hal.driver_faults() != 0 || dc.unmatched || dc.duplicates || dc.refused || dc.resent)
+    std::fprintf(stderr,
+                 "coman_daemon: HAL %s: state %s, driver faults: %s; %lld samples, %lld half samples "
+                 "unmatched, %lld duplicates, %lld refused, %lld commands resent\n",
+                 hal.name(), hal::hal_state_name(hal.state()),
+                 hal.driver_faults() ? hal::driver_fault_names(hal.driver_faults()).c_str() : "none",
+                 static_cast<long long>(dc.samples), static_cast<long long>(dc.unmatched),
+                 static_cast<long long>(dc.duplicates), static_cast<long long>(dc.refused),
+                 static_cast<long long>(dc.resent));
   // Which checks the rejected messages failed (cpp/daemon/inbound_reject.hpp).
   std::string by_reason;
   for (int i = 1; i < kRejectReasons; ++i)

@@ -36,6 +36,7 @@ enum Fault : std::int32_t {
   kFaultSensorJump = 1024,       // a velocity jump beyond limits.max_link_acceleration
   kFaultFtRange = 2048,          // a foot force/torque beyond limits.max_ft_force/torque
   kFaultPlant = 4096,            // the backend cannot go on (simulated plant diverged)
+  kFaultDriver = 8192,           // the HAL's driver reports a named fault (hal.hpp DriverFault) or is in Error
 };
 
 struct InboundMsg {
@@ -82,6 +83,8 @@ struct StatusRecord {
   std::int32_t fault_flags = 0;
   std::int64_t rejected_messages = 0, sensor_gaps = 0;
   std::uint8_t saturated_mask = 0;
+  std::uint8_t hal_state = 0;        // hal::HalState
+  std::uint32_t driver_faults = 0;   // hal::DriverFault bits
 };
 
 struct AckRecord {

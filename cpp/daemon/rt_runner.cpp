@@ -1,6 +1,7 @@
 #include "rt_runner.hpp"
 
 #include <cerrno>
+#include <algorithm>
 #include <cstring>
 #include <ctime>
 #include <pthread.h>
@@ -54,8 +55,29 @@ RtSetup setup_thread(int priority, int cpu) {
   return r;
 }
 
+namespace {
+// Lockstep: blocks until the HAL's next frame.  False when the robot is gone: no frame for
+// cfg.lockstep_timeout, or for 0.2 s once the run is stopping (SIGTERM must end the run
+// even without a robot).
+bool wait_lockstep(hal::Hal& hal, const DaemonConfig& cfg, const std::atomic<bool>& stop) {
+  const std::int64_t t0 = mono_ns();
+  const std::int64_t give_up = t0 + static_cast<std::int64_t>(cfg.lockstep_timeout * 1e9);
+  std::int64_t stopping_since = -1;
+  for (;;) {
+    const std::int64_t now = mono_ns();
+    if (stop.load(std::memory_order_relaxed) && stopping_since < 0) stopping_since = now;
+    const std::int64_t until = stopping_since >= 0 ? stopping_since + 200000000LL : give_up;
+    if (now >= until) return false;
+    // Slices of 50 ms, so a stop request is seen while waiting.
+    if (hal.wait_for_frame(std::min<std::int64_t>(until, now + 50000000LL))) return true;
+  }
+}
+}  // namespace
+
 RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool paced,
-                   const std::atomic<bool>& stop, hal::Hal* frames) {
+                   const std::atomic<bool>& stop, hal::Hal* frames, Pacing pacing) {
+  if (!frames) pacing = Pacing::Own;
+  bool robot_gone = false;   // lockstep: the robot stopped answering
   const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / cfg.rate_hz + 0.5);
   const std::int64_t max_ticks =
       cfg.duration > 0 ? static_cast<std::int64_t>(cfg.duration * cfg.rate_hz + 0.5) : -1;
@@ -80,13 +102,17 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
              q.acks.size() > q.acks.capacity() / 2)
         std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
+    if (pacing == Pacing::Lockstep && !robot_gone && !wait_lockstep(*frames, cfg, stop)) {
+      robot_gone = true;
+      frames->robot_silent();
+    }
     const std::int64_t t0 = mono_ns();
     const std::int64_t now_us = paced ? t0 / 1000 : tick * period_ns / 1000;
     loop.tick(now_us);
     ++tick;
     const std::int64_t t1 = mono_ns();
     std::int64_t missed = 0;
-    if (frames) {
+    if (pacing == Pacing::Frames) {
       if (!frames->wait_for_frame(t0 + frame_wait_ns)) {
         missed = 1;   // the robot's frame was late by more than half a period
         rr.misses += 1;

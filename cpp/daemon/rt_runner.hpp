@@ -31,11 +31,20 @@ struct RunResult {
   std::int64_t misses = 0;
 };
 
+// How ticks are started.
+enum class Pacing {
+  Own,        // the loop's clock (paced) or as fast as the I/O thread keeps up (unpaced)
+  Frames,     // robot-paced: each tick starts when the HAL's next frame arrives, or 1.5
+              // periods after the last tick started (a missed deadline)
+  Lockstep,   // each tick waits for the HAL's next frame however long it takes (no deadline,
+              // simulated time): one tick, one command, per frame.  After
+              // robot_hal.lockstep_timeout of wall clock without one (0.2 s once stopping) the
+              // robot is gone: DRIVER_ROBOT_SILENT, and the ticks run on without waiting
+};
+
 // stop: set by the signal handler; the loop then ramps the voltages to zero and returns.
-// frames: non-null for a robot-paced loop (realtime.pacing: frames with the robot HAL):
-// each tick starts when the HAL's next frame arrives (or 1.5 periods after the last tick
-// started: a missed deadline), instead of on the loop's own clock.
+// frames: the HAL whose frames pace the loop (Frames, Lockstep); null for Own.
 RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool paced,
-                   const std::atomic<bool>& stop, hal::Hal* frames = nullptr);
+                   const std::atomic<bool>& stop, hal::Hal* frames = nullptr, Pacing pacing = Pacing::Frames);
 
 }  // namespace coman::daemon

@@ -29,7 +29,8 @@ constexpr Reaction reaction_to(Fault f) {
     case kFaultJointBeyondLimit:
     case kFaultSensorJump:
     case kFaultFtRange:
-    case kFaultPlant: return Reaction::Safe;
+    case kFaultPlant:
+    case kFaultDriver: return Reaction::Safe;
     // The soft stop is itself the reaction to a joint near its limit; the watchdog moves
     // the mode itself (hold, then damp) and the switching condition is a warning.
     case kFaultJointLimit:
@@ -42,7 +43,8 @@ constexpr Reaction reaction_to(Fault f) {
 inline constexpr Fault kAllFaults[] = {
     kFaultSensorNonFinite, kFaultSensorStale, kFaultJointLimit, kFaultWatchdog, kFaultEstop,
     kFaultHalWrite,        kFaultController,  kFaultFall,       kFaultSwitchCondition,
-    kFaultJointBeyondLimit, kFaultSensorJump, kFaultFtRange,    kFaultPlant};
+    kFaultJointBeyondLimit, kFaultSensorJump, kFaultFtRange,    kFaultPlant,
+    kFaultDriver};
 
 // Bits whose reaction is at least `r` (a bit with no name counts as Safe).
 constexpr std::int32_t faults_demanding(Reaction r) {

@@ -19,11 +19,11 @@ namespace coman::test {
 using namespace coman::daemon;
 
 // A backend the test steers: frames from a simulated plant, with faults injected on demand.
-class ScriptedBackend final : public hal::Backend {
+class ScriptedBackend final : public hal::Backend, public hal::SimulatorExtension {
  public:
   explicit ScriptedBackend(std::unique_ptr<sim::Plant> p) : plant_(std::move(p)) {}
   const char* name() const override { return "scripted"; }
-  bool read(SensorFrame& out) override {
+  hal::ReturnType read(std::int64_t, double, SensorFrame& out) override {
     out = plant_->sensors();
     if (freeze_seq_) out.seq = frozen_seq_;
     else frozen_seq_ = out.seq;
@@ -32,19 +32,22 @@ class ScriptedBackend final : public hal::Backend {
     if (q_override_drive >= 0) out.q[q_override_drive] = q_override;
     if (qdot_override_drive >= 0) out.qdot[qdot_override_drive] = qdot_override;
     if (ft_override != 0.0) out.ft_left[2] = ft_override;
-    return true;
+    out.driver_faults = driver_faults;
+    return hal::ReturnType::Ok;
   }
-  bool write(const Vec6& v) override {
+  hal::ReturnType write(std::int64_t, double, const Vec6& v) override {
     last_written = v;
     plant_->step(v);
-    return !write_fails;
+    return write_fails ? hal::ReturnType::Error : hal::ReturnType::Ok;
   }
+  hal::SimulatorExtension* simulator() override { return this; }
   bool lockstep() const override { return true; }
   const char* fatal_error() const override { return fatal; }
   const char* fallen() const override { return fall; }
   bool freeze_seq_ = false, nan_ = false, write_fails = false;
   int q_override_drive = -1, qdot_override_drive = -1;
   double q_override = 0.0, qdot_override = 0.0, ft_override = 0.0;
+  std::uint32_t driver_faults = 0;   // a driver's named faults, carried in the frame
   const char* fatal = nullptr;
   const char* fall = nullptr;   // a simulated robot's fall, as SimBackend reports it
   std::int64_t frozen_seq_ = 0;

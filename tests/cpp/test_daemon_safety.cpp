@@ -96,6 +96,7 @@ bool inject(Rig& r, Fault f) {
     case kFaultHalWrite: r.backend->write_fails = true; return true;
     case kFaultPlant: r.backend->fatal = "test: plant diverged"; return true;
     case kFaultFall: r.backend->fall = "test: fell"; return true;
+    case kFaultDriver: r.backend->driver_faults = hal::kDriverJointNames; return true;
     default: return false;
   }
 }
@@ -129,7 +130,7 @@ TEST(SafetyPolicy, TheLoopFollowsTheTableForEveryModeAndInjectableFault) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 7 * 9);
+  EXPECT_EQ(checked, 7 * 10);
 }
 
 // Issue 10, item 2: a joint reading past the soft-stop margin made safe mode, e-stop and

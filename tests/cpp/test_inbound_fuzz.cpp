@@ -14,6 +14,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <vector>
 
+#include "coman/force_torque_t.hpp"
 #include "coman/joint_state_t.hpp"
 #include "coman/operator_command_t.hpp"
 #include "daemon_config.hpp"
@@ -72,9 +73,16 @@ Bytes killer_joint_state() {
 struct IoRig {
   DaemonConfig cfg = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
   std::unique_ptr<Queues> q = std::make_unique<Queues>();
-  hal::SensorMailbox sensors;
-  hal::CommandQueue commands;
-  IoThread io{cfg, coman::test::stock_models(), *q, &sensors, &commands};   // not started: no bus
+  LcmRobotBridge robot{cfg};   // the robot HAL's bridge, active
+  IoThread io{cfg, coman::test::stock_models(), *q, &robot};   // not started: no bus
+  hal::FrameChecker checker{hal::HalLimits{}};
+  IoRig() { robot.on_activate(); }
+
+  // The next frame the bridge delivered to the loop side (what the Hal would read).
+  bool pop(SensorFrame& f) {
+    robot.check_skipped(checker);
+    return robot.read(0, 0.0, f) == hal::ReturnType::Ok;
+  }
 
   void feed(const std::string& channel, Bytes b) {
     lcm::ReceiveBuffer rb{};
@@ -112,7 +120,7 @@ TEST(InboundRegression, JointNameLengthZeroIsRejectedNotThrown) {
   EXPECT_EQ(r.q->rejected.load(), 1);
   EXPECT_EQ(r.q->rejected_by[static_cast<int>(Reject::kBadLength)].load(), 1);
   SensorFrame none;
-  EXPECT_FALSE(r.sensors.pop(none));   // nothing reached the HAL
+  EXPECT_FALSE(r.pop(none));   // nothing reached the HAL
 }
 
 // ---- the fuzzer ------------------------------------------------------------------------
@@ -238,9 +246,12 @@ TEST(InboundFuzz, NonFiniteSensorFramePassesToTheHal) {
   m.q[2] = std::nan("");
   m.seq = 9;
   r.feed(r.cfg.channels.robot_sensors, fuzz::encode(m));
+  force_torque_t ft{};   // the sample's other half (the bridge pairs them by seq)
+  ft.seq = 9;
+  r.feed(r.cfg.channels.robot_ft, fuzz::encode(ft));
   EXPECT_EQ(r.q->rejected.load(), 0);
   SensorFrame f;
-  ASSERT_TRUE(r.sensors.pop(f));
+  ASSERT_TRUE(r.pop(f));
   EXPECT_EQ(f.seq, 9);
   EXPECT_TRUE(std::isnan(f.q[2]));
   EXPECT_FALSE(f.all_finite());

@@ -55,8 +55,67 @@ std::uint8_t FrameChecker::check(const SensorFrame& f) {
   return st;
 }
 
-Hal::Hal(std::unique_ptr<Backend> backend, const HalLimits& limits)
-    : backend_(std::move(backend)), limits_(limits), checker_(limits_) {}
+const char* hal_state_name(HalState s) {
+  switch (s) {
+    case HalState::Unconfigured: return "unconfigured";
+    case HalState::Inactive: return "inactive";
+    case HalState::Active: return "active";
+    case HalState::Error: return "error";
+  }
+  return "unknown";
+}
+
+const char* driver_fault_name(int bit) {
+  static const char* const names[kDriverFaultBits] = {"joint_names", "seq_backwards", "robot_silent", "lifecycle",
+                                                      "driver_error"};
+  return bit >= 0 && bit < kDriverFaultBits ? names[bit] : "unnamed";
+}
+
+std::string driver_fault_names(std::uint32_t faults) {
+  std::string s;
+  for (int i = 0; i < 32; ++i)
+    if (faults & (1u << i)) s += (s.empty() ? "" : ",") + std::string(driver_fault_name(i));
+  return s;
+}
+
+Hal::Hal(std::unique_ptr<Backend> backend, const HalLimits& limits, Start start)
+    : backend_(std::move(backend)), limits_(limits), checker_(limits_) {
+  if (start == Start::Auto) {
+    configure();
+    activate();
+  }
+}
+
+void Hal::enter_error(std::uint32_t fault) {
+  driver_faults_ |= fault;
+  if (state_ == HalState::Error) return;
+  state_ = HalState::Error;
+  backend_->on_error();
+}
+
+bool Hal::transition(CallbackReturn r, HalState to) {
+  if (r == CallbackReturn::Success) {
+    state_ = to;
+    return true;
+  }
+  enter_error(kDriverLifecycle);
+  return false;
+}
+
+bool Hal::configure() {
+  if (state_ != HalState::Unconfigured) return false;
+  return transition(backend_->on_configure(), HalState::Inactive);
+}
+
+bool Hal::activate() {
+  if (state_ != HalState::Inactive) return false;
+  return transition(backend_->on_activate(), HalState::Active);
+}
+
+bool Hal::deactivate() {
+  if (state_ != HalState::Active) return false;
+  return transition(backend_->on_deactivate(), HalState::Inactive);
+}
 
 void Hal::sync_counts() {
   const FrameChecker::Counts& c = checker_.counts();
@@ -69,16 +128,29 @@ void Hal::sync_counts() {
 
 std::uint8_t Hal::read(SensorFrame& out, std::int64_t now_us) {
   ++counters_.reads;
+  if (state_ != HalState::Active && state_ != HalState::Error) {
+    driver_faults_ |= kDriverLifecycle;   // read before activate or after deactivate
+    ++counters_.no_data;
+    return kReadNoData | kReadDriverFault;
+  }
+  const double period = last_read_us_ < 0 ? limits_.min_frame_interval : 1e-6 * static_cast<double>(now_us - last_read_us_);
+  last_read_us_ = now_us;
   // Frames older than the newest, each through the same checks (a robot driver may have
   // delivered several since the last tick).
   std::uint8_t skipped = backend_->check_skipped(checker_);
-  if (!backend_->read(out)) {
+  const ReturnType r = backend_->read(now_us, period, out);
+  if (r == ReturnType::Error) enter_error(kDriverError);
+  driver_faults_ |= backend_->faults();
+  if (r != ReturnType::Ok) {
     ++counters_.no_data;
     sync_counts();
-    return kReadNoData | skipped;
+    return kReadNoData | skipped | (driver_faults_ ? kReadDriverFault : 0);
   }
   if (out.utime == 0) out.utime = now_us;
-  std::uint8_t st = kReadOk;
+  driver_faults_ |= out.driver_faults | backend_->faults();
+  if (driver_faults_ && state_ == HalState::Active) enter_error(0);   // a faulty driver is in Error
+  out.driver_faults = driver_faults_;
+  std::uint8_t st = driver_faults_ ? kReadDriverFault : kReadOk;
   if (out.seq != last_seq_) {
     if (last_seq_ >= 0 && out.seq > last_seq_ + 1) {
       st |= kReadSeqGap;
@@ -110,7 +182,17 @@ bool Hal::write(const Vec6& volts) {
   }
   if (refused) ++counters_.write_refused;
   if (clamped) ++counters_.write_clamped;
-  if (!backend_->write(v)) {
+  if (state_ != HalState::Active && state_ != HalState::Error) {
+    driver_faults_ |= kDriverLifecycle;
+    ++counters_.write_failed;
+    return false;
+  }
+  // The time of the command: the read that started this tick (a write follows its read).
+  const std::int64_t now_us = last_read_us_ < 0 ? 0 : last_read_us_;
+  const double period = last_write_us_ < 0 ? limits_.min_frame_interval : 1e-6 * static_cast<double>(now_us - last_write_us_);
+  last_write_us_ = now_us;
+  const ReturnType r = backend_->write(now_us, period, v);
+  if (r != ReturnType::Ok) {   // this command did not go out: FAULT_HAL_WRITE in the loop
     ++counters_.write_failed;
     return false;
   }

@@ -52,7 +52,8 @@ FAULT_NAMES = {getattr(controller_status_t, n): n for n in dir(controller_status
 STOPPING = (controller_status_t.FAULT_SENSOR_NONFINITE | FAULT_STALE | controller_status_t.FAULT_ESTOP
             | controller_status_t.FAULT_HAL_WRITE | controller_status_t.FAULT_CONTROLLER
             | controller_status_t.FAULT_JOINT_BEYOND_LIMIT | controller_status_t.FAULT_SENSOR_JUMP
-            | controller_status_t.FAULT_FT_RANGE | controller_status_t.FAULT_PLANT)
+            | controller_status_t.FAULT_FT_RANGE | controller_status_t.FAULT_PLANT
+            | controller_status_t.FAULT_DRIVER)
 
 
 def fault_names(bits: int) -> list:

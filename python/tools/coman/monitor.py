@@ -102,6 +102,8 @@ class Monitor:
             "faults": lcm_io.flag_names(s.fault_flags, st, "FAULT_"),
             "saturated": lcm_io.mask_names(s.saturated_mask),
             "log": lcm_io.name_of(st, "LOG_", s.log_state),
+            "hal": lcm_io.name_of(st, "HAL_", s.hal_state),
+            "driver": lcm_io.flag_names(s.driver_faults, st, "DRIVER_"),
         }
 
     def plain_line(self, s) -> str:
@@ -119,7 +121,8 @@ class Monitor:
                 f"faults={'|'.join(n['faults']) or '-'} rejected={s.rejected_messages} "
                 f"gaps={s.sensor_gaps} malformed={malformed} records_dropped={s.dropped_records} "
                 f"log={n['log']} log_events={s.log_events} log_bytes={s.log_bytes} "
-                f"log_dropped={s.log_events_dropped} log_unwritten={s.log_events_unwritten}"
+                f"log_dropped={s.log_events_dropped} log_unwritten={s.log_events_unwritten} "
+                f"hal={n['hal']} driver={'|'.join(n['driver']) or '-'}"
                 + (f" state_seq={self.state.seq}" if self.state is not None else ""))
 
     def screen(self, url: str = "", color: bool = True) -> list:

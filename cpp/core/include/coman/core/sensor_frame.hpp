@@ -23,6 +23,9 @@ struct SensorFrame {
   // Sagittal model: fx, fz and ty carry the physics; fy, tx, tz are zero.
   Wrench ft_left = Wrench::Zero();
   Wrench ft_right = Wrench::Zero();
+  // The driver's latched faults (coman/hal/hal.hpp DriverFault bits; 0: none), carried with
+  // the sample as libfranka's RobotState carries its errors.  Not a sensor value.
+  std::uint32_t driver_faults = 0;
 
   bool all_finite() const {
     return q.allFinite() && qdot.allFinite() && theta.allFinite() && theta_dot.allFinite() &&

@@ -1,7 +1,8 @@
-// The robot-driver boundary.  The robot's I/O process publishes sensor frames and takes
-// voltage commands over LCM; the daemon's I/O thread decodes the frames into `sensors`
-// and publishes what arrives in `commands`.  This backend only touches the two lock-free
-// structures, so the real-time loop does no I/O of its own.  Staleness and sequence gaps
+// The loop side of a driver that runs on another thread: the driver thread (the daemon's
+// LCM robot bridge, cpp/daemon/lcm_robot_bridge.hpp, or an EtherCAT / UDP driver) writes
+// complete, calibrated frames into `sensors` and sends what arrives in `commands`.  This
+// backend only touches the two lock-free structures, so the real-time loop does no I/O of
+// its own.  Staleness and sequence gaps
 // are detected by the Hal wrapper (hal.hpp) from the frames' seq.  Every frame that
 // arrives is checked (check_skipped), not only the newest: a single bad frame followed by
 // a good one within one tick still trips the fault.
@@ -61,7 +62,7 @@ class SensorMailbox {
 };
 using CommandQueue = SpscQueue<RobotCommand, 64>;
 
-class RobotBackend final : public Backend {
+class RobotBackend : public Backend {
  public:
   RobotBackend(SensorMailbox& sensors, CommandQueue& commands)
       : sensors_(sensors), commands_(commands) {}
@@ -78,24 +79,24 @@ class RobotBackend final : public Backend {
     return st;
   }
   // The newest frame (check_skipped, which the Hal calls first, took it off the queue).
-  bool read(SensorFrame& out) override {
+  ReturnType read(std::int64_t, double, SensorFrame& out) override {
     if (have_pending_) {
       last_ = pending_;
       have_pending_ = false;
       have_last_ = true;
     }
-    if (!have_last_) return false;
+    if (!have_last_) return ReturnType::NoData;
     out = last_;
-    return true;
+    return ReturnType::Ok;
   }
-  bool write(const Vec6& volts) override {
+  ReturnType write(std::int64_t, double, const Vec6& volts) override {
     RobotCommand c;
     c.seq = ++seq_;
     c.sensor_seq = last_.seq;
     c.volts = volts;
     const bool ok = commands_.push(c);   // full queue: the I/O thread is not keeping up
     if (on_command_) on_command_(on_command_arg_);   // wake the I/O thread to send it now
-    return ok;
+    return ok ? ReturnType::Ok : ReturnType::Error;
   }
   bool wait_for_frame(std::int64_t deadline_ns) override { return sensors_.wait(seen_, deadline_ns); }
   // Called after every command is queued (the I/O thread's wake-up); set before the loop runs.

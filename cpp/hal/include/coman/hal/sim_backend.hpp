@@ -1,5 +1,6 @@
 // The simulated robot as a HAL backend: the plant of cpp/sim in-process, in lockstep
-// (every write advances the plant one I/O period).
+// (every write advances the plant one I/O period).  Header of the coman_hal_sim target: a
+// robot build links coman_hal only and never the simulator.
 #pragma once
 
 #include <memory>
@@ -9,27 +10,29 @@
 
 namespace coman::hal {
 
-class SimBackend final : public Backend {
+class SimBackend final : public Backend, public SimulatorExtension {
  public:
   explicit SimBackend(std::unique_ptr<sim::Plant> plant) : plant_(std::move(plant)) {}
   const char* name() const override { return "sim"; }
-  bool read(SensorFrame& out) override {
+  ReturnType read(std::int64_t, double, SensorFrame& out) override {
     out = plant_->sensors();
-    return true;
+    return ReturnType::Ok;
   }
-  bool write(const Vec6& volts) override {
+  ReturnType write(std::int64_t, double, const Vec6& volts) override {
     plant_->step(volts);
-    return true;
+    return ReturnType::Ok;
   }
   bool lockstep() const override { return true; }
-  void on_phase(Phase p) override { plant_->set_phase(p); }
-  bool phase_switch_remaps_state() const override { return plant_->kind() == sim::PlantKind::Reduced; }
   // A plant whose state went non-finite cannot be stepped on: the run must end.
   const char* fatal_error() const override {
     return plant_->truth().fall_reason == sim::FallReason::NonFinite
                ? "the simulated plant's state went non-finite (its integrator diverged)"
                : nullptr;
   }
+  SimulatorExtension* simulator() override { return this; }
+  // SimulatorExtension.
+  void on_phase(Phase p) override { plant_->set_phase(p); }
+  bool phase_switch_remaps_state() const override { return plant_->kind() == sim::PlantKind::Reduced; }
   // The plant's fall (a diverged state is fatal_error's, not a fall).
   const char* fallen() const override {
     const sim::PlantTruth& t = plant_->truth();
