@@ -70,3 +70,38 @@ def test_lockstep_walk_against_sim_robot_is_the_in_process_walk_bit_for_bit(tmp_
     assert last.fault_flags & ~controller_status_t.FAULT_SWITCH_CONDITION == 0, last.fault_flags
     assert last.driver_faults == 0 and last.hal_state == controller_status_t.HAL_ACTIVE
     assert logs.read(robot_log) is not None
+
+
+def test_calibrate_recovers_the_offsets_of_an_uncalibrated_robot(repo):
+    """`coman calibrate` over memq://: the daemon's published readings of a robot held in its
+    home posture with encoder offsets and FT bias, the calibration now in use added back."""
+    import numpy as np
+    from coman import calibrate, lcm_io
+    from coman.msgs import force_torque_t
+    cfg = lcm_io.load_config(repo / "config" / "daemon.yaml")
+    lc = lcm.LCM("memq://")
+    rng = np.random.default_rng(3)
+    home = np.array([0.0, 0.1, -0.1, -0.1, 0.1, 0.0])
+    link, motor = np.array([0.02, -0.01, 0.03, 0.0, -0.04, 0.05]), np.array([0.1, -0.2, 0.0, 0.3, 0.0, -0.1])
+    bias = np.array([1.5, 0.0, -3.0, 0.0, 0.2, 0.0])
+
+    def the_daemon_publishes():
+        for k in range(200):
+            js = lcm_io.joint_state(home + link + rng.normal(0, 1e-4, 6), np.zeros(6),
+                                    home + motor + rng.normal(0, 1e-4, 6), np.zeros(6))
+            lc.publish(cfg.channel("state"), js.encode())
+            ft = force_torque_t()
+            ft.left = list(bias + rng.normal(0, 0.05, 6))
+            ft.right = list(2 * bias)
+            lc.publish(cfg.channel("ft"), ft.encode())
+    s = calibrate.collect(lc, cfg, 0.3, subscribed=the_daemon_publishes)
+    current = {k: np.full(6, 0.01) for k in ("link_offset", "motor_offset", "ft_bias_left", "ft_bias_right")}
+    v = calibrate.values(s, current, home)
+    assert len(s["q"]) == 200
+    assert np.allclose(v["link_offset"], link + 0.01, atol=3e-5)
+    assert np.allclose(v["motor_offset"], motor + 0.01, atol=3e-5)
+    assert np.allclose(v["ft_bias_left"], bias + 0.01, atol=0.02)
+    assert np.allclose(v["ft_bias_right"], 2 * bias + 0.01, atol=1e-12)
+    assert "link_offset: [" in calibrate.yaml_block(v, s)
+    with pytest.raises(ValueError, match="expected at least 10"):
+        calibrate.collect(lcm.LCM("memq://"), cfg, 0.05)

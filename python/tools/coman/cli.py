@@ -19,12 +19,12 @@ from .errors import input_errors
 
 def _subcommands():
     # name -> module with add_arguments(parser) and run(args) -> int
-    from . import (analyze, bandwidth, check, experiment, gains_push, model_summary, monitor,
+    from . import (analyze, bandwidth, calibrate, check, experiment, gains_push, model_summary, monitor,
                    report, sim_robot, spy, trajectory, tune)
     return {"model": model_summary, "tune": tune, "check": check, "bandwidth": bandwidth,
             "trajectory": trajectory, "experiment": experiment, "analyze": analyze,
             "report": report, "spy": spy, "gains": gains_push, "monitor": monitor,
-            "sim-robot": sim_robot}
+            "sim-robot": sim_robot, "calibrate": calibrate}
 
 
 class OneLineParser(argparse.ArgumentParser):
