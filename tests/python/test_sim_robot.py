@@ -33,17 +33,19 @@ def bits(values):
     return struct.pack(f">{len(values)}d", *values)
 
 
-@pytest.mark.parametrize("preset", ["short", "paper"])
-def test_lockstep_walk_against_sim_robot_is_the_in_process_walk_bit_for_bit(tmp_path, preset):
+def lockstep_walk_is_the_in_process_walk(tmp_path, preset, engine):
+    """Walks `preset` twice, in-process (--hal sim --plant ENGINE) and in lockstep against
+    `coman sim-robot --engine ENGINE` over UDP multicast in a private network namespace, and
+    checks that every command and state record is the same, bit for bit."""
     traj = tmp_path / f"{preset}.csv"
     cli("trajectory", "--preset", preset, "--output", traj)
     ref_log, robot_log = tmp_path / "sim.lcmlog", tmp_path / "robot.lcmlog"
-    ref = subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--hal", "sim", "--plant", "contact",
+    ref = subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--hal", "sim", "--plant", engine,
                           "--mode", "walk", "--trajectory", traj, "--log", ref_log],
                          capture_output=True, text=True, timeout=300)
     assert ref.returncode == 0, ref.stderr
     p = subprocess.run(["unshare", "-n", sys.executable, str(HERE / "sim_robot_scenario.py"), str(traj),
-                        str(robot_log), "contact"], capture_output=True, text=True, timeout=900)
+                        str(robot_log), engine], capture_output=True, text=True, timeout=900)
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout.strip().splitlines()[-1])
     assert r["rc"] == 0, r["stderr"]
@@ -56,7 +58,7 @@ def test_lockstep_walk_against_sim_robot_is_the_in_process_walk_bit_for_bit(tmp_
     assert len(want) > 1000 and [m.seq for m in got] == [m.seq for m in want]
     differing = [m.seq for m, n in zip(want, got) if bits(m.volts) != bits(n.volts)]
     assert not differing, f"{len(differing)} of {len(want)} commands differ, the first at tick {differing[0]}"
-    print(f"{preset}: {len(want)} commands, all bit-identical to the in-process run")
+    print(f"{preset} on {engine}: {len(want)} commands, all bit-identical to the in-process run")
     assert max(max(abs(v) for v in m.volts) for m in want) > 1.0   # it did walk: not all near 0 V
     # One tick per sensor frame: tick k answers frame k, none skipped, none twice.
     answered = [m.sensor_seq for m in got]
@@ -64,12 +66,42 @@ def test_lockstep_walk_against_sim_robot_is_the_in_process_walk_bit_for_bit(tmp_
     assert answered == [m.sensor_seq for m in want]
     states_w = channel_records(ref_log, "COMAN_STATE", joint_state_t)
     states_g = channel_records(robot_log, "COMAN_STATE", joint_state_t)
+    assert len(states_w) == len(states_g)
     assert all(bits(a.q) == bits(b.q) and bits(a.theta) == bits(b.theta) for a, b in zip(states_w, states_g))
-    # The walk went through to the end on both, no fault that stops the robot.
+    # The walk went through to the end, no fault that stops the robot.
     last = channel_records(robot_log, "COMAN_STATUS", controller_status_t)[-1]
     assert last.fault_flags & ~controller_status_t.FAULT_SWITCH_CONDITION == 0, last.fault_flags
     assert last.driver_faults == 0 and last.hal_state == controller_status_t.HAL_ACTIVE
     assert logs.read(robot_log) is not None
+
+
+@pytest.mark.parametrize("preset", ["short", "paper"])
+def test_lockstep_walk_against_sim_robot_is_the_in_process_walk_bit_for_bit(tmp_path, preset):
+    lockstep_walk_is_the_in_process_walk(tmp_path, preset, "contact")
+
+
+def mujoco_plant_built() -> str:
+    """"" when coman.sim.make_plant("mujoco") builds a plant, else its error."""
+    from coman import sim
+    try:
+        sim.make_plant("mujoco")
+        return ""
+    except (ValueError, RuntimeError, TypeError) as e:
+        return str(e)
+
+
+def test_the_mujoco_engine_walks_in_lockstep_where_the_mujoco_plant_is_built(tmp_path):
+    """--engine mujoco is a name lookup in coman.sim: with the MuJoCo plant built, the short
+    walk in lockstep against it is the in-process --plant mujoco walk, bit for bit; without
+    it, sim-robot refuses with one line naming the engine (exit 2)."""
+    why = mujoco_plant_built()
+    if not why:
+        lockstep_walk_is_the_in_process_walk(tmp_path, "short", "mujoco")
+        return
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "sim-robot", "--engine", "mujoco",
+                        "--lcm-url", "memq://"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and "--engine mujoco" in r.stderr and "'mujoco'" in r.stderr, r.stderr
 
 
 def test_calibrate_recovers_the_offsets_of_an_uncalibrated_robot(repo):

@@ -15,7 +15,10 @@ Engines are `coman.sim.make_plant` names (reduced, contact, and mujoco where tha
 built).  The reduced plant switches its model with the controller's phase, which it takes
 from the daemon's own records (COMAN_VOLTAGE gives the tick of each answered frame,
 COMAN_WALK the phase of that tick); run the daemon with --switch-on schedule and
---cop-feedback off for it, as `--plant reduced` would choose.  Exit status: 0 after the
+--cop-feedback off for it, as `--plant reduced` would choose, and for walking with the
+frame checker's jump checks off (limits.max_link_acceleration and max_velocity_mismatch 0):
+the model switch remaps the reported state, which a robot backend cannot know
+(docs/robot_contract.md).  Exit status: 0 after the
 daemon went quiet or --duration, 2 for bad input (an engine this build lacks included)."""
 from __future__ import annotations
 
