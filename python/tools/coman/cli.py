@@ -19,11 +19,12 @@ from .errors import input_errors
 
 def _subcommands():
     # name -> module with add_arguments(parser) and run(args) -> int
-    from . import (analyze, bandwidth, campaign, check, experiment, gains_push, model_summary, monitor,
-                   replay, report, spy, trajectory, tune)
+    from . import (analyze, bandwidth, calibrate, campaign, check, experiment, gains_push, model_summary,
+                   monitor, replay, report, sim_robot, spy, trajectory, tune)
     return {"model": model_summary, "tune": tune, "check": check, "bandwidth": bandwidth,
             "trajectory": trajectory, "experiment": experiment, "campaign": campaign, "analyze": analyze,
-            "report": report, "replay": replay, "spy": spy, "gains": gains_push, "monitor": monitor}
+            "report": report, "replay": replay, "spy": spy, "gains": gains_push, "monitor": monitor,
+            "sim-robot": sim_robot, "calibrate": calibrate}
 
 
 class OneLineParser(argparse.ArgumentParser):
