@@ -5,8 +5,9 @@
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
-//                [--sensor-noise SEED] [--initial-offset A,A,A,A,A,A] [--walk-start S] [--log FILE] [--log-max-bytes N] [--lcm-url URL]
-//                [--run-id N] [--auth-key-file F] [--require-rt] [--print-config]
+//                [--imperfections none|paper-like|FILE] [--imperfections-seed N]
+//                [--sensor-noise SEED] [--initial-offset A,A,A,A,A,A] [--walk-start S] [--log FILE] [--log-max-bytes N]
+//                [--lcm-url URL] [--run-id N] [--auth-key-file F] [--lockstep] [--require-rt] [--print-config]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
@@ -32,13 +33,15 @@
 #include "coman/core/coman_models.hpp"
 #include "coman/core/errors.hpp"
 #include "coman/core/sensor_frame.hpp"
-#include "coman/hal/robot_backend.hpp"
 #include "coman/hal/sim_backend.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
+#include "imperfections_config.hpp"
 #include "gain_bounds.hpp"
 #include "hal_limits.hpp"
+#include "install_layout.hpp"
 #include "io_thread.hpp"
+#include "lcm_robot_bridge.hpp"
 #include "rt_runner.hpp"
 #include "trajectory_file.hpp"
 
@@ -57,7 +60,7 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 
 const char* kHelp =
     "usage: coman_daemon [options]\n"
-    "  --config FILE        daemon configuration (default: the repo's config/daemon.yaml)\n"
+    "  --config FILE        daemon configuration (default: the installed data/config/daemon.yaml)\n"
     "  --hal sim|robot|idle backend (overrides hal)\n"
     "  --plant reduced|contact   simulated plant (overrides sim.plant)\n"
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
@@ -82,10 +85,15 @@ const char* kHelp =
     "  --walk-start S       --mode walk: enter the trajectory S s in (0..1 s; a trial's start\n"
     "                       against the gait phase), the plant starting in that posture\n"
     "  --plant-model-error M,C   sim HAL: the plant's link masses x (1 + M) and CoMs moved C m\n"
+    "  --imperfections SPEC  sim HAL: none, paper-like or a YAML file with an imperfections: block\n"
+    "                        (overrides sim.imperfections; docs/sim.md)\n"
+    "  --imperfections-seed N  sim HAL: the seed of the imperfections' draws (integer >= 0)\n"
     "                       along each link's x axis, the controller keeping the nominal model\n"
     "  --lcm-url URL        LCM provider (e.g. memq:// for a self-contained run)\n"
     "  --run-id N           this run's id, which commands must carry (default: random, printed)\n"
     "  --auth-key-file F    HMAC-SHA256 key: commands must be signed with it (lcm.auth_key_file)\n"
+    "  --lockstep           robot HAL: wait for each sensor frame and answer it once, on simulated\n"
+    "                       time (robot_hal.lockstep; an outside simulator is the robot)\n"
     "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
     "  --print-config       print the effective configuration and exit\n";
 
@@ -103,20 +111,6 @@ void check_setpoint(const Vec6& q, const ComanModels& m) {
   }
 }
 
-// The simulated robot built from a model that is not the controller's (robustness runs):
-// every link with mass m_i carries (1 + mass_error) m_i, its CoM moved com_error along the
-// link's x axis (forward at the zero posture).
-std::shared_ptr<const ComanModels> perturbed_models(const ComanModels& m, double mass_error, double com_error) {
-  RobotDescription robot = m.robot;
-  for (LinkInfo& l : robot.links) {
-    if (!l.has_inertial || l.mass <= 0.0) continue;
-    l.mass *= 1.0 + mass_error;
-    l.inertia *= 1.0 + mass_error;
-    l.com.x() += com_error;
-  }
-  return build_coman_models(m.config, robot);
-}
-
 Mode parse_mode(const std::string& s) {
   if (s == "idle") return Mode::Idle;
   if (s == "hold") return Mode::Hold;
@@ -128,7 +122,7 @@ Mode parse_mode(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path = COMAN_SOURCE_DIR "/config/daemon.yaml";
+  std::string config_path = default_daemon_config_path();
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) config_path = argv[i + 1];
   DaemonConfig cfg;
@@ -145,6 +139,8 @@ int main(int argc, char** argv) {
   double mass_error = 0.0, com_error = 0.0;   // sim HAL only: plant model != controller model
   Vec6 initial_offset = Vec6::Zero();         // sim HAL only: the trial's initial posture error
   double walk_start = 0.0;                    // s into the trajectory where the walk begins
+  long long imperfections_seed = -1;          // sim HAL only: -1 = the file's or 1
+  bool imperfections_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -236,6 +232,14 @@ int main(int argc, char** argv) {
       if (!(std::abs(f[1]) <= 0.05)) usage_error("--plant-model-error: CoM offset must be within [-0.05, 0.05] m");
       mass_error = f[0];
       com_error = f[1];
+    } else if (a == "--imperfections") {
+      cfg.imperfections = val();
+      imperfections_given = true;
+    } else if (a == "--imperfections-seed") {
+      const double seed = number(val());
+      if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
+        usage_error("--imperfections-seed: expected an integer seed >= 0");
+      imperfections_seed = static_cast<long long>(seed);
     } else if (a == "--trajectory") {
       cfg.trajectory = val();
     } else if (a == "--switch-on") {
@@ -261,6 +265,8 @@ int main(int argc, char** argv) {
       cfg.run_id = static_cast<std::int64_t>(id);
     } else if (a == "--auth-key-file") {
       cfg.auth_key_file = val();
+    } else if (a == "--lockstep") {
+      cfg.lockstep = true;
     } else if (a == "--require-rt") {
       cfg.require_rt = true;
     } else if (a == "--print-config") {
@@ -297,15 +303,13 @@ int main(int argc, char** argv) {
   check_setpoint(setpoint, *models);
 
   // The HAL.
-  hal::SensorMailbox robot_sensors;
-  hal::CommandQueue robot_commands;
   std::unique_ptr<hal::Backend> backend;
-  hal::RobotBackend* robot_backend = nullptr;   // the robot HAL: wakes the I/O thread per command
+  LcmRobotBridge* robot_bridge = nullptr;   // the robot HAL: its datagrams and commands go through the I/O thread
   const bool robot = cfg.hal == "robot";
   try {
     if (robot) {
-      auto rb = std::make_unique<hal::RobotBackend>(robot_sensors, robot_commands);
-      robot_backend = rb.get();
+      auto rb = std::make_unique<LcmRobotBridge>(cfg);
+      robot_bridge = rb.get();
       backend = std::move(rb);
     } else {
       sim::PlantOptions po;
@@ -314,11 +318,15 @@ int main(int argc, char** argv) {
         po.sensors.noise = true;
         po.sensors.seed = static_cast<std::uint64_t>(noise_seed);
       }
+      // The plant differs from the controller's model by its imperfections (docs/sim.md);
+      // --plant-model-error adds its systematic mass and CoM errors to them.
+      po.imperfections = load_imperfections(cfg.imperfections, imperfections_seed);
+      if (mass_error != 0.0 || com_error != 0.0) {
+        po.imperfections.mass_bias = mass_error;
+        po.imperfections.com_bias = com_error;
+      }
       auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
-                                   mass_error != 0.0 || com_error != 0.0
-                                       ? perturbed_models(*models, mass_error, com_error)
-                                       : models,
-                                   po);
+                                   models, po);
       sim::InitialState s0;
       parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
       // Walking from the command line: the simulated robot starts at rest in the
@@ -330,17 +338,23 @@ int main(int argc, char** argv) {
       backend = std::make_unique<hal::SimBackend>(std::move(plant));
     }
     if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0 ||
-                  initial_offset != Vec6::Zero()))
-      usage_error("--push, --sensor-noise, --initial-offset and --plant-model-error need the sim HAL");
+                  initial_offset != Vec6::Zero() || imperfections_given || imperfections_seed >= 0))
+      usage_error("--push, --sensor-noise, --initial-offset, --plant-model-error and --imperfections need the sim HAL");
     if (cfg.hal == "idle") backend = std::make_unique<hal::IdleBackend>(std::move(backend));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
     return 2;
   }
-  hal::Hal hal(std::move(backend), hal_limits(cfg));
+  // The HAL's lifecycle (hal.hpp): configured here, activated once the I/O thread runs,
+  // deactivated after the loop has ramped to 0 V.
+  hal::Hal hal(std::move(backend), hal_limits(cfg), hal::Hal::Start::Manual);
+  if (!hal.configure()) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': configure failed: %s\n", hal.name(), hal.error_text());
+    return 2;
+  }
 
   // Real time: memory locking now, scheduling on the loop thread.
-  const bool paced = robot || cfg.realtime;
+  const bool paced = daemon::paced(cfg);
   std::string why;
   const bool locked = lock_memory(why);
 
@@ -350,8 +364,8 @@ int main(int argc, char** argv) {
   if (!trajectory.empty()) loop.set_trajectory(&trajectory);
   if (cfg.initial_mode == "walk" && trajectory.empty())
     usage_error("--mode walk needs --trajectory FILE");
-  IoThread io(cfg, models, *queues, robot ? &robot_sensors : nullptr, robot ? &robot_commands : nullptr);
-  if (robot_backend) robot_backend->set_command_callback(&IoThread::wake_cb, &io);
+  IoThread io(cfg, models, *queues, robot_bridge);
+  if (robot_bridge) robot_bridge->set_command_callback(&IoThread::wake_cb, &io);
   // Commands only from where they belong: this run's id, and the key's HMAC when configured.
   Origin origin;
   origin.run_id = cfg.run_id;
@@ -386,6 +400,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
     return 2;
   }
+  if (!hal.activate()) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': activate failed: %s\n", hal.name(), hal.error_text());
+    io.stop_and_flush();
+    return 1;
+  }
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
@@ -413,9 +432,12 @@ int main(int argc, char** argv) {
     loop.set_mode_local(parse_mode(cfg.initial_mode),
                         cfg.initial_mode == "walk" ? -std::llround(1e6 * walk_start) : 0);
     if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
-    rr = run_loop(loop, *queues, cfg, paced, g_stop, robot && cfg.pacing == "frames" ? &hal : nullptr);
+    const Pacing pacing = !robot ? Pacing::Own : cfg.lockstep ? Pacing::Lockstep
+                                             : cfg.pacing == "frames" ? Pacing::Frames : Pacing::Own;
+    rr = run_loop(loop, *queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);
   });
   rt.join();
+  hal.deactivate();
   io.stop_and_flush();
   if (rt_status == 3) return 3;
   if (loop.fatal_error()) {
@@ -451,6 +473,17 @@ int main(int argc, char** argv) {
                static_cast<long long>(io.published()), log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
+  // The driver's own account (hal.hpp DriverFault, DriverCounters).
+  const hal::DriverCounters dc = hal.driver_counters();
+  if (hal.driver_faults() != 0 || dc.unmatched || dc.duplicates || dc.refused || dc.resent)
+    std::fprintf(stderr,
+                 "coman_daemon: HAL %s: state %s, driver faults: %s; %lld samples, %lld half samples "
+                 "unmatched, %lld duplicates, %lld refused, %lld commands resent\n",
+                 hal.name(), hal::hal_state_name(hal.state()),
+                 hal.driver_faults() ? hal::driver_fault_names(hal.driver_faults()).c_str() : "none",
+                 static_cast<long long>(dc.samples), static_cast<long long>(dc.unmatched),
+                 static_cast<long long>(dc.duplicates), static_cast<long long>(dc.refused),
+                 static_cast<long long>(dc.resent));
   // Which checks the rejected messages failed (cpp/daemon/inbound_reject.hpp).
   std::string by_reason;
   for (int i = 1; i < kRejectReasons; ++i)

@@ -31,7 +31,7 @@ def runs(tmp_path_factory):
         (d / "logs").mkdir(parents=True)
         # the hand-set gains these outcomes were measured with (issue 13's A falls with gravity
         # compensation alone here: docs/experiments.md)
-        study = str(coman.repo_root() / "config" / "gains-feedforward-study.yaml")
+        study = str(coman.data_path("config", "gains-feedforward-study.yaml"))
         for r in experiment.run_walk(d, 2, ["contact"], ["A"], 1, preset, feedforwards=ffs,
                                      extra=("--no-cop-feedback", "--gains", study)):
             out[(name, r["feedforward"])] = r

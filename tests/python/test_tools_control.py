@@ -74,7 +74,7 @@ def test_tune_verifies_and_writes(tmp_path):
     text = out.read_text()
     assert text.splitlines()[0] == "# Written by `coman tune`; per controller, the command that wrote its blocks:"
     assert "# controller B: `coman tune --controller B --method truncate` (LQR, weights config/lqr.yaml)" in text
-    repo_header = (coman.repo_root() / "config" / "gains.yaml").read_text()
+    repo_header = coman.data_path("config", "gains.yaml").read_text()
     for ctrl in "ABC":
         assert f"# controller {ctrl}: `coman tune --controller {ctrl}" in repo_header
     assert "/work" not in text and "/tmp" not in text

@@ -51,8 +51,8 @@ DS_WINDOW = (1.6, 3.4)  # s: the first three double supports with the feet apart
 def study_gains_path() -> Path:
     """The gains the study was measured with (the hand-set A and C of before issue 13's
     Routh tuning): its findings are about those gains, so every case runs on them."""
-    from . import repo_root
-    return repo_root() / "config" / "gains-feedforward-study.yaml"
+    from . import data_path
+    return data_path("config", "gains-feedforward-study.yaml")
 
 
 def scaled_gains(path: Path, factors: dict) -> Path:

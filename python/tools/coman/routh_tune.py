@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import yaml
 
-from . import ConfigError, DRIVES, _core, gains_io, load_models, paper, repo_root, strict_json
+from . import ConfigError, DRIVES, _core, gains_io, load_models, paper, data_path, strict_json
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .routh_tuning import joint_plants, routh_first_column, stiffness_bound_km1, tune_phase
 
@@ -20,7 +20,7 @@ CAP_STEPS = 40
 
 
 def default_targets_path():
-    return repo_root() / "config" / "routh.yaml"
+    return data_path("config", "routh.yaml")
 
 
 def load_targets(path, phase: str, ctrl: str, model) -> tuple[np.ndarray, np.ndarray]:
