@@ -40,7 +40,7 @@ limits:
   voltage: 24.0                   # V, saturation per drive
   slew_v_per_tick: 1.0            # V, largest change of a drive's voltage per tick
   soft_stop_margin: 0.05          # rad, inside the URDF limits where the soft stop acts
-  soft_stop_gain: 100.0           # V/rad, pushing back beyond the margin
+  soft_stop_gain: 200.0           # V/rad, pushing back beyond the margin (out-pulls the stiffest position gain in use)
   max_link_velocity: 60.0         # rad/s, a faster reading is implausible (a sensor fault); a
                                   # freed swing ankle whips to ~15 rad/s in the reduced plant
   # Faults that stop the robot (-> safe, latched until reset; docs/daemon.md):

@@ -39,7 +39,7 @@ struct DaemonConfig {
   std::string auth_key_file;       // lcm.auth_key_file: HMAC-SHA256 key for commands ("" = none)
   double status_rate_hz = 50.0;
   Channels channels;
-  double voltage = 24.0, slew_v_per_tick = 1.0, soft_stop_margin = 0.05, soft_stop_gain = 100.0,
+  double voltage = 24.0, slew_v_per_tick = 1.0, soft_stop_margin = 0.05, soft_stop_gain = 200.0,
          max_link_velocity = 10.0;
   // Faults that stop the robot (safety_policy.hpp): a joint this far past its URDF limit, a
   // velocity jump implying more than this acceleration, foot wrenches beyond the sensor range.
