@@ -29,6 +29,7 @@ find_package(urdfdom REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
 add_subdirectory(msgs)
+include(cmake/Mujoco.cmake)   # before cpp/sim: the MuJoCo plant
 add_subdirectory(cpp/core)
 add_subdirectory(cpp/sim)
 find_package(Threads REQUIRED)

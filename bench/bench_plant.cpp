@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "coman/sim/contact_plant.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "coman/sim/reduced_plant.hpp"
 #include "coman/sim/simulate.hpp"
 
@@ -32,7 +33,7 @@ struct Rig {
   Vec6 V = Vec6::Zero();
   PlantState start;
 
-  Rig(PlantKind kind, Phase phase, Integrator integ = Integrator::Default) {
+  Rig(const char* kind, Phase phase, Integrator integ = Integrator::Default) {
     PlantOptions o;
     o.integrator = integ;
     plant = make_plant(kind, models(), o);
@@ -75,26 +76,30 @@ void run_ticks(benchmark::State& state, Rig& rig, int ticks) {
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
-void BM_Plant(benchmark::State& state, PlantKind kind, Phase phase, Integrator integ, int ticks) {
+void BM_Plant(benchmark::State& state, const char* kind, Phase phase, Integrator integ, int ticks) {
   Rig rig(kind, phase, integ);
   run_ticks(state, rig, ticks);
-  state.SetLabel(std::string(plant_kind_name(kind)) + " " + phase_name(phase) + ", " +
+  state.SetLabel(std::string(kind) + " " + phase_name(phase) + ", " +
                  integrator_name(rig.plant->integrator()) + ", h = " +
                  std::to_string(rig.plant->internal_step() * 1e3) + " ms");
 }
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Plant, step/reduced/DS, PlantKind::Reduced, Phase::DS, Integrator::Default, 1);
-BENCHMARK_CAPTURE(BM_Plant, step/reduced/LSS, PlantKind::Reduced, Phase::LSS, Integrator::Default, 1);
-BENCHMARK_CAPTURE(BM_Plant, step/reduced_rk4/DS, PlantKind::Reduced, Phase::DS, Integrator::RK4, 1);
-BENCHMARK_CAPTURE(BM_Plant, step/reduced_rk4/LSS, PlantKind::Reduced, Phase::LSS, Integrator::RK4, 1);
-BENCHMARK_CAPTURE(BM_Plant, step/contact/DS, PlantKind::Contact, Phase::DS, Integrator::Default, 1);
-BENCHMARK_CAPTURE(BM_Plant, second/reduced/DS, PlantKind::Reduced, Phase::DS, Integrator::Default, 1000)
+BENCHMARK_CAPTURE(BM_Plant, step/reduced/DS, "reduced", Phase::DS, Integrator::Default, 1);
+BENCHMARK_CAPTURE(BM_Plant, step/reduced/LSS, "reduced", Phase::LSS, Integrator::Default, 1);
+BENCHMARK_CAPTURE(BM_Plant, step/reduced_rk4/DS, "reduced", Phase::DS, Integrator::RK4, 1);
+BENCHMARK_CAPTURE(BM_Plant, step/reduced_rk4/LSS, "reduced", Phase::LSS, Integrator::RK4, 1);
+BENCHMARK_CAPTURE(BM_Plant, step/contact/DS, "contact", Phase::DS, Integrator::Default, 1);
+BENCHMARK_CAPTURE(BM_Plant, step/mujoco/DS, "mujoco", Phase::DS, Integrator::Default, 1);
+BENCHMARK_CAPTURE(BM_Plant, second/reduced/DS, "reduced", Phase::DS, Integrator::Default, 1000)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Plant, second/reduced/LSS, PlantKind::Reduced, Phase::LSS, Integrator::Default, 1000)
+BENCHMARK_CAPTURE(BM_Plant, second/reduced/LSS, "reduced", Phase::LSS, Integrator::Default, 1000)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Plant, second/contact/DS, PlantKind::Contact, Phase::DS, Integrator::Default, 1000)
+BENCHMARK_CAPTURE(BM_Plant, second/contact/DS, "contact", Phase::DS, Integrator::Default, 1000)
+    ->Unit(benchmark::kMillisecond);
+
+BENCHMARK_CAPTURE(BM_Plant, second/mujoco/DS, "mujoco", Phase::DS, Integrator::Default, 1000)
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "coman/hal/sim_backend.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
 #include "trajectory_file.hpp"
@@ -49,12 +50,12 @@ struct WalkRig {
   std::unique_ptr<ControlLoop> loop;
   int ticks = 0;
 
-  WalkRig(sim::PlantKind kind, const std::string& controller, const Trajectory& traj,
+  WalkRig(const char* kind, const std::string& controller, const Trajectory& traj,
           double internal_step, const char* cop_feedback) {
     cfg = load_daemon_config(source("config/daemon.yaml"));
     cfg.controller = controller;
     // As coman_daemon --plant: the `auto` choices (FT switching, CoP layer) follow the plant.
-    cfg.plant = kind == sim::PlantKind::Contact ? "contact" : "reduced";
+    cfg.plant = kind;
     cfg.cop_feedback = cop_feedback;
     gains = load_gains(source("config/gains.yaml"));
     sim::PlantOptions po;
@@ -91,7 +92,7 @@ struct WalkRig {
   }
 };
 
-void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controller,
+void BM_Walk(benchmark::State& state, const char* kind, const char* controller,
              double internal_step, const char* cop_feedback = "auto") {
   const Trajectory* traj = trajectory();
   if (!traj) {
@@ -125,7 +126,7 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
   state.counters["realtime"] = benchmark::Counter(sim_s, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["s_per_tick"] = benchmark::Counter(
       ticks, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.SetLabel(std::string(sim::plant_kind_name(kind)) + ", controller " + controller + ", " +
+  state.SetLabel(std::string(kind) + ", controller " + controller + ", " +
                  std::to_string(sim_s) + " s walk" +
                  (internal_step > 0.0 ? ", internal step " + std::to_string(internal_step * 1e3) + " ms" : "") +
                  ", CoP feedback " + (rig_cop_on ? "on" : "off"));
@@ -133,12 +134,16 @@ void BM_Walk(benchmark::State& state, sim::PlantKind kind, const char* controlle
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Walk, contact/A, sim::PlantKind::Contact, "A", 0.0)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Walk, contact/B, sim::PlantKind::Contact, "B", 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, contact/A, "contact", "A", 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, contact/B, "contact", "B", 0.0)->Unit(benchmark::kMillisecond);
 // The CoP / ZMP feedback layer off (the paper's pure joint tracking), same run: its cost.
-BENCHMARK_CAPTURE(BM_Walk, contact_no_cop/A, sim::PlantKind::Contact, "A", 0.0, "off")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Walk, reduced/A, sim::PlantKind::Reduced, "A", 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, contact_no_cop/A, "contact", "A", 0.0, "off")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, reduced/A, "reduced", "A", 0.0)->Unit(benchmark::kMillisecond);
 // The contact plant at the finer 0.1 ms step: what the 0.2 ms default buys (same run).
-BENCHMARK_CAPTURE(BM_Walk, contact_h0.1ms/A, sim::PlantKind::Contact, "A", 1e-4)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, contact_h0.1ms/A, "contact", "A", 1e-4)->Unit(benchmark::kMillisecond);
+
+// The MuJoCo plant (bench/run_plant runs these on the `short` walk, beside contact/A).
+BENCHMARK_CAPTURE(BM_Walk, mujoco/A, "mujoco", "A", 0.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Walk, mujoco/B, "mujoco", "B", 0.0)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -1,6 +1,6 @@
 // coman_daemon: the real-time control loop of the COMAN sagittal controllers.
 //
-//   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
+//   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact|mujoco]
 //                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--gains FILE] [--feedforward F]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
@@ -34,6 +34,7 @@
 #include "coman/core/errors.hpp"
 #include "coman/core/sensor_frame.hpp"
 #include "coman/hal/sim_backend.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
 #include "imperfections_config.hpp"
@@ -62,7 +63,7 @@ const char* kHelp =
     "usage: coman_daemon [options]\n"
     "  --config FILE        daemon configuration (default: the installed data/config/daemon.yaml)\n"
     "  --hal sim|robot|idle backend (overrides hal)\n"
-    "  --plant reduced|contact   simulated plant (overrides sim.plant)\n"
+    "  --plant NAME         simulated plant (overrides sim.plant; the plants are listed below)\n"
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
     "  --rate HZ            control rate, 100..5000\n"
     "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
@@ -149,6 +150,8 @@ int main(int argc, char** argv) {
     };
     if (a == "--help" || a == "-h") {
       std::fputs(kHelp, stdout);
+      std::fputs("plants (--plant, sim.plant):\n", stdout);
+      for (const sim::PlantInfo& p : sim::plant_registry()) std::printf("  %-9s %s\n", p.name, p.description);
       return 0;
     } else if (a == "--config") {
       ++i;
@@ -301,8 +304,7 @@ int main(int argc, char** argv) {
         po.imperfections.mass_bias = mass_error;
         po.imperfections.com_bias = com_error;
       }
-      auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
-                                   models, po);
+      auto plant = sim::make_plant(cfg.plant, models, po);
       sim::InitialState s0;
       parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
       // Walking from the command line: the simulated robot starts at rest in the

@@ -16,7 +16,10 @@ coman_test(test_cop_feedback test_cop_feedback.cpp)
 coman_test(test_feedforward_terms test_feedforward_terms.cpp)
 
 # coman_sim: the simulated plants.
-foreach(_t test_sim_reduced test_sim_contact test_sim_common test_sim_no_alloc test_sim_imperfections)
+# (test_sim_common and test_sim_no_alloc run every plant of the registry, MuJoCo's too: a
+# build without MuJoCo fails them rather than skipping.)
+foreach(_t test_sim_reduced test_sim_contact test_sim_common test_sim_no_alloc test_sim_imperfections
+        test_sim_mujoco)
   coman_test(${_t} ${_t}.cpp)
   target_link_libraries(${_t} PRIVATE coman_sim)
 endforeach()

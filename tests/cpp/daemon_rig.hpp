@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "coman/hal/sim_backend.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "control_loop.hpp"
 #include "daemon_config.hpp"
 #include "hal_limits.hpp"
@@ -73,7 +74,7 @@ struct Rig {
     cfg.controller = controller;
     if (tweak) tweak(cfg);
     sim::PlantOptions po;
-    auto plant = sim::make_plant(sim::PlantKind::Reduced, models, po);
+    auto plant = sim::make_plant("reduced", models, po);
     plant->reset(sim::InitialState{});
     auto b = std::make_unique<ScriptedBackend>(std::move(plant));
     backend = b.get();

@@ -7,6 +7,7 @@
 
 #include "coman/sim/contact_plant.hpp"
 #include "coman/sim/ft.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "coman/sim/reduced_plant.hpp"
 #include "coman/sim/simulate.hpp"
 #include "test_support.hpp"

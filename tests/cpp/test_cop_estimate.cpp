@@ -5,7 +5,7 @@
 
 #include "coman/core/cop.hpp"
 #include "coman/core/feedforward.hpp"
-#include "coman/sim/plant.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "test_support.hpp"
 
 using namespace coman;
@@ -14,7 +14,7 @@ namespace {
 
 TEST(CopEstimate, MatchesTheContactPlantsTrueCop) {
   auto models = coman::test::stock_models();
-  auto plant = sim::make_plant(sim::PlantKind::Contact, models);
+  auto plant = sim::make_plant("contact", models);
   plant->reset(sim::InitialState{});
   sim::Push p;
   p.magnitude = 20.0;
@@ -45,7 +45,7 @@ TEST(CopEstimate, MatchesTheContactPlantsTrueCop) {
 
 TEST(CopEstimate, ReducedPlantSingleSupportIsExact) {
   auto models = coman::test::stock_models();
-  auto plant = sim::make_plant(sim::PlantKind::Reduced, models);
+  auto plant = sim::make_plant("reduced", models);
   sim::InitialState s;
   s.phase = Phase::LSS;
   s.q << -0.05, 0.3, -0.2, -0.3, 0.4, -0.1;

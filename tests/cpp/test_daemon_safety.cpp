@@ -244,7 +244,7 @@ TEST(SafetyPolicy, ASimulatedFallIsLatchedOnTheNextTick) {
   DaemonConfig cfg = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
   auto models = coman::test::stock_models();
   sim::PlantOptions po;
-  auto plant = sim::make_plant(sim::PlantKind::Contact, models, po);
+  auto plant = sim::make_plant("contact", models, po);
   sim::InitialState s0;
   s0.q << -0.3, 0.3, -0.3, -0.3, 0.3, -0.3;   // Fig. 2's step posture: tips forward unpowered
   plant->reset(s0);

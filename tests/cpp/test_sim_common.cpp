@@ -12,7 +12,7 @@ using coman::test::stock_models;
 
 namespace {
 
-const PlantKind kKinds[] = {PlantKind::Reduced, PlantKind::Contact};
+const char* const kKinds[] = {"reduced", "contact", "mujoco"};
 
 std::string message_of(const PlantOptions& o) {
   try {
@@ -64,7 +64,7 @@ TEST(PlantOptions, DefaultsAreValidAndErrorsNameTheField) {
 }
 
 TEST(Plant, InputsAreValidated) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto p = make_plant(k, stock_models());
     EXPECT_THROW(p->step(Vec6::Constant(std::nan(""))), OptionsError);
     Push bad;
@@ -80,7 +80,7 @@ TEST(Plant, InputsAreValidated) {
     InitialState s;
     s.q[0] = std::nan("");
     EXPECT_THROW(p->reset(s), OptionsError);
-    const auto other = make_plant(k == PlantKind::Reduced ? PlantKind::Contact : PlantKind::Reduced,
+    const auto other = make_plant(k == "contact" ? "reduced" : "contact",
                                   stock_models());
     EXPECT_THROW(p->restore(other->save()), OptionsError);
   }
@@ -89,7 +89,7 @@ TEST(Plant, InputsAreValidated) {
 }
 
 TEST(Plant, VoltagesSaturateAtTheConfigLimit) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto p = make_plant(k, stock_models());
     p->step(Vec6::Constant(100.0));
     EXPECT_EQ(p->truth().volts, Vec6::Constant(24.0));
@@ -139,15 +139,15 @@ bool logs_bit_equal(const SimulationLog& a, const SimulationLog& b) {
 
 // Same inputs, same plant configuration: bit-identical outputs (two plant objects).
 TEST(Plant, SameInputsGiveBitIdenticalOutputs) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     PlantOptions o;
     o.sensors.noise = true;
     o.sensors.quantise = true;
     auto a = make_plant(k, stock_models(), o);
     auto b = make_plant(k, stock_models(), o);
-    const SimulationLog la = busy_run(*a, 0.6, k == PlantKind::Reduced);
-    const SimulationLog lb = busy_run(*b, 0.6, k == PlantKind::Reduced);
-    EXPECT_TRUE(logs_bit_equal(la, lb)) << plant_kind_name(k);
+    const SimulationLog la = busy_run(*a, 0.6, k == "reduced");
+    const SimulationLog lb = busy_run(*b, 0.6, k == "reduced");
+    EXPECT_TRUE(logs_bit_equal(la, lb)) << k;
     EXPECT_GT((la.q.row(la.rows - 1) - la.q.row(0)).norm(), 0.05);   // it moved
   }
 }
@@ -155,18 +155,18 @@ TEST(Plant, SameInputsGiveBitIdenticalOutputs) {
 // save() in the middle of a run, restore() later (after the plant went elsewhere): the rest
 // of the trajectory is reproduced bit for bit, noise and delay line included.
 TEST(Plant, SaveRestoreReproducesATrajectoryBitwise) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     PlantOptions o;
     o.sensors.noise = true;
     o.sensors.delay_one_tick = true;
     auto p = make_plant(k, stock_models(), o);
     busy_run(*p, 0.15, false);
     const PlantState saved = p->save();
-    const SimulationLog first = busy_run(*p, 0.3, k == PlantKind::Reduced);
+    const SimulationLog first = busy_run(*p, 0.3, k == "reduced");
     busy_run(*p, 0.2, false);   // wander off
     p->restore(saved);
-    const SimulationLog second = busy_run(*p, 0.3, k == PlantKind::Reduced);
-    EXPECT_TRUE(logs_bit_equal(first, second)) << plant_kind_name(k);
+    const SimulationLog second = busy_run(*p, 0.3, k == "reduced");
+    EXPECT_TRUE(logs_bit_equal(first, second)) << k;
   }
 }
 
@@ -224,7 +224,7 @@ TEST(SensorModel, NoiseQuantisationDelay) {
 
   PlantOptions delayed;
   delayed.sensors.delay_one_tick = true;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto d = make_plant(k, models, delayed);
     auto u = make_plant(k, models, clean);
     SensorFrame prev = u->sensors();
@@ -235,7 +235,7 @@ TEST(SensorModel, NoiseQuantisationDelay) {
       SensorFrame expect = prev;
       expect.utime = u->sensors().utime;
       expect.seq = u->sensors().seq;
-      ASSERT_TRUE(coman::test::bit_equal(d->sensors(), expect)) << plant_kind_name(k) << " tick " << i;
+      ASSERT_TRUE(coman::test::bit_equal(d->sensors(), expect)) << k << " tick " << i;
       prev = u->sensors();
     }
   }

@@ -423,11 +423,8 @@ TEST(ContactPlant, DefaultIntegratorAccuracy) {
   // the 30 states (q, v, theta, theta_dot); the constant voltages drop out of the Jacobian.
   auto models = stock_models();
   ContactPlant p(models);
+  for (int i = 0; i < ContactPlant::kPoints; ++i) p.set_anchor(i, p.contact_points()[i].pos[0]);
   PlantState s0 = p.save();
-  for (int i = 0; i < ContactPlant::kPoints; ++i) {
-    s0.anchored[i] = true;
-    s0.anchor[i] = p.contact_points()[i].pos[0];
-  }
   using Vec30 = Eigen::Matrix<double, 30, 1>;
   Vec30 x0;
   x0 << s0.q.head<9>(), s0.v.head<9>(), s0.theta, s0.theta_dot;

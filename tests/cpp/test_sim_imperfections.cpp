@@ -13,7 +13,7 @@ using coman::test::stock_models;
 
 namespace {
 
-const PlantKind kKinds[] = {PlantKind::Reduced, PlantKind::Contact};
+const char* const kKinds[] = {"reduced", "contact"};
 
 std::string message_of(const Imperfections& i) {
   try {
@@ -62,7 +62,7 @@ Vec6 holding_volts(const Plant& p) {
 
 // Below the stiction band the motor does not move at all; above it, it does.
 TEST(Imperfections, StictionBelowTheBandTheMotorDoesNotMove) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     for (double extra : {0.75, 1.25}) {
       for (bool friction : {true, false}) {
         PlantOptions o;
@@ -140,7 +140,7 @@ TEST(Imperfections, BacklashIsADeadZoneInTheSpring) {
   // On a plant: the torque sensor reads zero while the motor is inside the gap.
   PlantOptions o;
   o.imperfections = i;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto p = make_plant(k, stock_models(), o);
     InitialState s;
     s.motors_at_equilibrium = false;
@@ -203,7 +203,7 @@ TEST(Imperfections, ModelErrorsAreSeededAndKeepTheLegsMirrored) {
 
 // The reported frame of tick k is the frame tick k - d would have reported without delay.
 TEST(Imperfections, SensorDelayIsWholeIoPeriods) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     for (double delay : {1e-3, 2e-3}) {
       PlantOptions o;
       PlantOptions od;
@@ -240,7 +240,7 @@ TEST(Imperfections, FtBiasDriftAndNoise) {
   const SensorImperfections si = realise_sensors(o.imperfections, 1e-3, 0.0, 0.0);
   PlantOptions on = o;
   on.imperfections.ft_noise_force = 0.5;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto ideal = make_plant(k, stock_models()), biased = make_plant(k, stock_models(), o),
          noisy = make_plant(k, stock_models(), on);
     BaselineMotorPd pol(stock_models());
@@ -271,7 +271,7 @@ TEST(Imperfections, FtBiasDriftAndNoise) {
 TEST(Imperfections, EncoderQuantisationOfLinkAndMotor) {
   PlantOptions o;
   o.imperfections.encoder_quantisation = true;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto p = make_plant(k, stock_models(), o);
     InitialState s;
     s.q << -0.1, 0.2, -0.1, -0.1, 0.2, -0.1;
@@ -288,7 +288,7 @@ TEST(Imperfections, EncoderQuantisationOfLinkAndMotor) {
 // Every imperfection at once, standing under the baseline PD: stable, bit-reproducible,
 // and different from the ideal robot.
 TEST(Imperfections, PaperLikeStaysStableAndReproducible) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     PlantOptions o;
     o.imperfections = paper_like(11);
     Vec6 last[2];
@@ -306,7 +306,7 @@ TEST(Imperfections, PaperLikeStaysStableAndReproducible) {
       EXPECT_TRUE(p->sensors().all_finite());
       last[r] = p->sensors().q;
     }
-    EXPECT_EQ(last[0], last[1]) << plant_kind_name(k);
+    EXPECT_EQ(last[0], last[1]) << k;
   }
 }
 

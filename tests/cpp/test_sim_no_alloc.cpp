@@ -26,8 +26,9 @@ TEST(SimNoAllocation, CounterSeesAnAllocation) {
 
 TEST(SimNoAllocation, StepAndTheCallsAroundIt) {
   auto models = coman::test::stock_models();
-  for (PlantKind k : {PlantKind::Reduced, PlantKind::Contact}) {
+  for (const std::string k : {"reduced", "contact", "mujoco"}) {
     for (Integrator integ : {Integrator::Default, Integrator::RK4}) {
+      if (k == "mujoco" && integ == Integrator::RK4) continue;   // MuJoCo's own integrator only
       PlantOptions o;
       o.integrator = integ;
       o.sensors.noise = true;
@@ -48,16 +49,19 @@ TEST(SimNoAllocation, StepAndTheCallsAroundIt) {
       for (int i = 0; i < 100; ++i) {
         pd.compute(p->sensors(), p->time(), V);
         p->step(V);
-        sink += p->sensors().ft_left[2] + p->truth().cop_x + p->energy();
+        // (cop_x is NaN while no foot is loaded: the MuJoCo robot's heels bounce off for a
+        // few ms after this violent step from straight legs.)
+        const double cop = p->truth().cop_x;
+        sink += p->sensors().ft_left[2] + (std::isfinite(cop) ? cop : 0.0) + p->energy();
         if (i == 30) saved = p->save();
-        if (k == PlantKind::Reduced && i == 40) p->set_phase(Phase::LSS);
-        if (k == PlantKind::Reduced && i == 60) p->set_phase(Phase::DS);
+        if (k == "reduced" && i == 40) p->set_phase(Phase::LSS);
+        if (k == "reduced" && i == 60) p->set_phase(Phase::DS);
         if (i == 70) p->perturb_velocity(Vec6::Constant(0.01));
       }
       p->restore(saved);
       p->step(V);
       const long n = c.stop();
-      EXPECT_EQ(n, 0) << plant_kind_name(k) << " " << integrator_name(integ);
+      EXPECT_EQ(n, 0) << k << " " << integrator_name(integ);
       EXPECT_TRUE(std::isfinite(sink));
     }
   }

@@ -15,17 +15,12 @@ inline double clamp(double x, double lo, double hi) { return std::min(std::max(x
 }  // namespace
 
 ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
-    : Plant(std::move(models), o, PlantKind::Contact, 2e-4, Integrator::SemiImplicitEuler),
+    : Plant(std::move(models), o, "contact", 2e-4, Integrator::SemiImplicitEuler),
       fbm_(build_floating_base_model(*models_)) {
   if (integrator_ == Integrator::Verlet)
     throw OptionsError("PlantOptions.integrator = velocity-verlet: the contact plant integrates with "
                        "semi-implicit Euler (implicit contact damping) or rk4");
-  const SeaParams& sea = models_->config.sea;
-  P_ = sea.P;
-  J_ = sea.J;
-  D_ = sea.D;
-  N_ = sea.N;
-  KVT_ = sea.KVT;
+  drive_ = SeaDrive::from(models_->config.sea);
   const ContactOptions& c = opt_.contact;
   for (int f = 0; f < 2; ++f) {
     local_[2 * f] = fbm_.sole[f] + Vec2(c.heel_x, 0.0);
@@ -55,11 +50,11 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double
     bool sliding = false;
     if (c.ground && depth > 0.0) {
       const double fn = std::max(0.0, c.stiffness * depth * (1.0 - c.damping * rv[1]));
-      if (commit && !st_.anchored[i]) {
-        st_.anchored[i] = true;
-        st_.anchor[i] = r[0];
+      if (commit && !anchored_[i]) {
+        anchored_[i] = true;
+        anchor_[i] = r[0];
       }
-      const double u = st_.anchored[i] ? r[0] - st_.anchor[i] : 0.0;
+      const double u = anchored_[i] ? r[0] - anchor_[i] : 0.0;
       const double cap = c.friction * fn;
       const double trial = -c.tangential_stiffness * u - c.tangential_damping * rv[0];
       F = Vec2(clamp(trial, -cap, cap), fn);
@@ -82,10 +77,10 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double
         if (ct > 0.0) add_row_damping(*B, cols, jx, n, ct);
       }
       if (commit && c.tangential_stiffness * std::abs(u) > cap)   // slip: drag the anchor
-        st_.anchor[i] = r[0] - std::copysign(cap / c.tangential_stiffness, u);
+        anchor_[i] = r[0] - std::copysign(cap / c.tangential_stiffness, u);
       if (gen) fb_add_point_force(fbm_, fbd_, body, r, F, *gen);
     } else if (commit) {
-      st_.anchored[i] = false;
+      anchored_[i] = false;
     }
     if (record) {
       ContactPoint& p = cp_[i];
@@ -105,13 +100,16 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
   fb_kinematics(fbm_, fbd_, q, v);
   Mat9 M = fb_mass_matrix(fbm_, fbd_);
   Vec9 gen = -fb_bias(fbm_, fbd_);
-  const Vec6 qj = q.segment<6>(3), vj = v.segment<6>(3);
-  const Vec6 spring = P_.cwiseProduct(backlash_theta(drives_, th, qj) - qj);   // SEA torque on each joint
-  gen.segment<6>(3) += spring - N_.cwiseProduct(vj);
+  // The series-elastic drives (sea_drive.hpp): the link torque on each joint now, the
+  // motor accelerations (with the imperfections' torque-constant drop and motor friction;
+  // identities when off).
+  Vec6 link_torque;
+  sea_drive(drive_, drives_, q.segment<6>(3), v.segment<6>(3), th, thd, V, h_, link_torque, thdd);
+  gen.segment<6>(3) += link_torque;
   if (implicit_h > 0.0) {
     // Implicit damping: M + h B, B = -d(force)/d(velocity) of link friction and contacts
     // (accumulated straight into M, scaled by h).
-    M.diagonal().segment<6>(3) += implicit_h * N_;
+    M.diagonal().segment<6>(3) += implicit_h * drive_.N;
     contacts(commit, &gen, &M, false, implicit_h);
   } else {
     contacts(commit, &gen, nullptr, false);
@@ -127,10 +125,6 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
   }
   fb_factor(fbm_, M, fbd_);   // tree-sparse L^T D L (M + h B keeps M's pattern)
   vdot = fb_solve(fbm_, fbd_, gen);
-  // Motor equation (2): J thdd + D thd + P (theta - q) = K_VT V.
-  // (with the imperfections' torque-constant drop and motor friction; identity when off).
-  thdd = motor_friction(drives_, (KVT_.cwiseProduct(effective_volts(drives_, V)) - D_.cwiseProduct(thd) - spring).cwiseQuotient(J_),
-                        thd, J_, h_);
 }
 
 void ContactPlant::accelerations(const Vec6& V, Vec9& vdot, Vec6& thdd) {
@@ -170,7 +164,7 @@ void ContactPlant::advance(const Vec6& V) {
       th += h * thd;
     }
     if (opt_.contact.lock_joints) {   // exact: no drift of the held coordinates
-      q.segment<6>(3) = st_.locked_q.segment<6>(3);
+      q.segment<6>(3) = locked_q_.segment<6>(3);
       v.segment<6>(3).setZero();
     }
   }
@@ -180,8 +174,22 @@ void ContactPlant::advance(const Vec6& V) {
   st_.theta_dot = thd;
 }
 
+void ContactPlant::save_own(OwnStateWriter& w) const {
+  for (int i = 0; i < kPoints; ++i) w.put(anchor_[i]);
+  for (int i = 0; i < kPoints; ++i) w.put(anchored_[i]);
+  w.put(locked_q_);
+}
+
+void ContactPlant::restore_own(OwnStateReader& r) {
+  for (int i = 0; i < kPoints; ++i) r.get(anchor_[i]);
+  for (int i = 0; i < kPoints; ++i) r.get(anchored_[i]);
+  r.get(locked_q_);
+}
+
 void ContactPlant::reset(const InitialState& s) {
   begin_reset(s);
+  anchor_.fill(0.0);
+  anchored_.fill(false);
   const ContactOptions& c = opt_.contact;
   const int foot = s.phase == Phase::RSS ? 1 : 0;
   if (s.motors_at_equilibrium) {
@@ -232,7 +240,7 @@ void ContactPlant::reset(const InitialState& s) {
   v.head<3>() += s.base_velocity;
   st_.q = q;
   st_.v = v;
-  st_.locked_q = q;
+  locked_q_ = q;
   finish_tick(true);
 }
 
@@ -244,8 +252,8 @@ void ContactPlant::set_state(const Vec9& q, const Vec9& v, const Vec6& theta,
   st_.v = v;
   st_.theta = theta;
   st_.theta_dot = theta_dot;
-  st_.locked_q = q;
-  st_.anchored.fill(false);
+  locked_q_ = q;
+  anchored_.fill(false);
   st_.fallen = false;
   st_.fall_reason = FallReason::None;
   st_.fall_time = std::numeric_limits<double>::quiet_NaN();
@@ -264,16 +272,16 @@ double ContactPlant::energy() {
   fb_kinematics(fbm_, fbd_, st_.q, st_.v);
   const Vec6 defl = backlash_theta(drives_, st_.theta, st_.q.segment<6>(3)) - st_.q.segment<6>(3);
   double e = fb_kinetic_energy(fbm_, fbd_) + fb_potential_energy(fbm_, fbd_) +
-             0.5 * st_.theta_dot.dot(J_.cwiseProduct(st_.theta_dot)) +
-             0.5 * defl.dot(P_.cwiseProduct(defl));
+             0.5 * st_.theta_dot.dot(drive_.J.cwiseProduct(st_.theta_dot)) +
+             0.5 * defl.dot(drive_.P.cwiseProduct(defl));
   const ContactOptions& c = opt_.contact;
   if (c.ground)
     for (int i = 0; i < kPoints; ++i) {
       const Vec2 r = fb_point(fbd_, fbm_.foot[i / 2], local_[i]);
       if (-r[1] > 0.0) {
         e += 0.5 * c.stiffness * r[1] * r[1];
-        if (st_.anchored[i]) {
-          const double u = r[0] - st_.anchor[i];
+        if (anchored_[i]) {
+          const double u = r[0] - anchor_[i];
           e += 0.5 * c.tangential_stiffness * u * u;
         }
       }
@@ -297,7 +305,7 @@ void ContactPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   f.qdot = st_.v.segment<6>(3);
   f.theta = st_.theta;
   f.theta_dot = st_.theta_dot;
-  f.tau = P_.cwiseProduct(backlash_theta(drives_, st_.theta, f.q) - f.q);
+  f.tau = sea_joint_torque_sensor(drive_, drives_, f.q, st_.theta);
   for (int side = 0; side < 2; ++side) {
     FootTruth& ft = side == 0 ? tr.left : tr.right;
     const int body = fbm_.foot[side];

@@ -6,14 +6,18 @@
 #include <cmath>
 #include <sstream>
 
+#include <cstring>
+
 #include "coman/core/planar_dynamics.hpp"
-#include "coman/sim/contact_plant.hpp"
-#include "coman/sim/reduced_plant.hpp"
 
 namespace coman::sim {
 
-const char* plant_kind_name(PlantKind k) {
-  return k == PlantKind::Reduced ? "reduced" : "contact";
+void OwnStateWriter::overflow() {
+  throw OptionsError("save: the plant's own state exceeds PlantOwnState::kCapacity = " +
+                     std::to_string(PlantOwnState::kCapacity) + " values");
+}
+void OwnStateReader::underflow() {
+  throw OptionsError("restore: the saved state holds fewer values than this plant needs (another model?)");
 }
 
 const char* integrator_name(Integrator i) {
@@ -216,9 +220,9 @@ bool stable_step(const StiffRates& r, double h) {
   return r.damping * h <= kMaxDampingStep && r.omega * h <= kMaxOmegaStep;
 }
 
-Plant::Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, PlantKind kind,
+Plant::Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, const char* name,
              double default_step, Integrator default_integrator)
-    : models_(plant_models(std::move(models), o)), opt_(o) {
+    : models_(plant_models(std::move(models), o)), opt_(o), name_(name) {
   if (!models_) throw OptionsError("plant: models must not be null");
   validate(opt_);
   // Default: the largest step not above the plant's default that divides the period, and
@@ -238,7 +242,7 @@ Plant::Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, P
   while (!opt_.internal_step && !stable_step(rates, opt_.io_period / substeps_) && substeps_ < 1000) ++substeps_;
   h_ = opt_.io_period / substeps_;   // exact division of the period
   integrator_ = opt_.integrator == Integrator::Default ? default_integrator : opt_.integrator;
-  st_.kind = kind;
+  st_.plant = name_;
   drives_ = realise_drives(opt_.imperfections, models_->config.sea);
   sensor_imp_ = realise_sensors(opt_.imperfections, opt_.io_period, opt_.sensors.quantisation.q,
                                 opt_.sensors.quantisation.theta);
@@ -271,11 +275,27 @@ void Plant::add_push(const Push& p) {
 
 void Plant::clear_pushes() { st_.num_pushes = 0; }
 
+PlantState Plant::save() const {
+  PlantState s = st_;
+  OwnStateWriter w(s.own);
+  save_own(w);
+  return s;
+}
+
 void Plant::restore(const PlantState& s) {
-  if (s.kind != st_.kind)
-    throw OptionsError(std::string("restore: state of a ") + plant_kind_name(s.kind) +
-                       " plant given to a " + plant_kind_name(st_.kind) + " plant");
+  if (std::strcmp(s.plant, name_) != 0)
+    throw OptionsError(std::string("restore: state of a ") + s.plant + " plant given to a " + name_ +
+                       " plant");
+  // A state of another layout is refused before anything changes.
+  PlantOwnState mine;
+  OwnStateWriter w(mine);
+  save_own(w);
+  if (s.own.size != mine.size)
+    throw OptionsError("restore: the saved state has " + std::to_string(s.own.size) + " own values, this " +
+                       name_ + " plant " + std::to_string(mine.size) + " (another model?)");
   st_ = s;
+  OwnStateReader r(st_.own);
+  restore_own(r);
   on_restore();
   // Derived quantities are deterministic functions of the state: recompute them, but keep
   // the saved measured/reported frames (they carry the delay line).
@@ -292,9 +312,8 @@ void Plant::begin_reset(const InitialState& s) {
   if (!s.q.allFinite() || !s.qdot.allFinite() || !s.theta.allFinite() ||
       !s.theta_dot.allFinite() || !s.base_velocity.allFinite())
     throw OptionsError("reset: initial state must be finite");
-  const PlantKind k = st_.kind;
   st_ = PlantState{};
-  st_.kind = k;
+  st_.plant = name_;
   st_.t0 = s.time;
   st_.phase = s.phase;
 }
@@ -353,12 +372,6 @@ void Plant::check_fall() {
   truth_.fallen = st_.fallen;
   truth_.fall_reason = st_.fall_reason;
   truth_.fall_time = st_.fall_time;
-}
-
-std::unique_ptr<Plant> make_plant(PlantKind kind, std::shared_ptr<const ComanModels> models,
-                                  const PlantOptions& options) {
-  if (kind == PlantKind::Reduced) return std::make_unique<ReducedPlant>(std::move(models), options);
-  return std::make_unique<ContactPlant>(std::move(models), options);
 }
 
 Vec6 static_motor_positions_of_drives(const FlexibleJointModel& fm, const Vec6& q) {

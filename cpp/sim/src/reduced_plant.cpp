@@ -62,7 +62,7 @@ Vec2 com_acceleration_after_kinematics(const PlanarModel& m, PlanarData& d, cons
 }
 
 ReducedPlant::ReducedPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
-    : Plant(std::move(models), o, PlantKind::Reduced, 1e-3, Integrator::Verlet),
+    : Plant(std::move(models), o, "reduced", 1e-3, Integrator::Verlet),
       data_{{PlanarData(models_->ds.rigid), PlanarData(models_->lss.rigid),
              PlanarData(models_->rss.rigid)}} {
   const RobotConfig& rc = models_->config.robot;
@@ -84,7 +84,7 @@ void ReducedPlant::link_acc(double t, const VecN& q, const VecN& v, const Vec6& 
   const FlexibleJointModel& fm = model();
   PlanarData& d = data();
   // Springs act on S q + offset - theta (offset: frozen leg offsets in DS, zero in SS).
-  flexible_link_accelerations(fm, d, q, v, spring_theta(fm, q, th, st_.ds_offset, drives_), qdd);
+  flexible_link_accelerations(fm, d, q, v, spring_theta(fm, q, th, ds_offset_, drives_), qdd);
   // Pushes: J^T F on the kinematics of q and the factor of M that the call above left in d.
   bool any = false;
   VecN gen = VecN::Zero(fm.nq());
@@ -102,21 +102,19 @@ void ReducedPlant::link_acc(double t, const VecN& q, const VecN& v, const Vec6& 
 void ReducedPlant::refresh_cache() {
   const int n = model().nq();
   link_acc(time(), st_.q.head(n), st_.v.head(n), st_.theta, st_.theta_dot, qdd_);
-  st_.qdd.setZero();
-  st_.qdd.head(n) = qdd_;
 }
 
 void ReducedPlant::accelerations(const Vec6& V, VecN& qdd, Vec6& thdd) {
   const int n = model().nq();
   const VecN q = st_.q.head(n), v = st_.v.head(n);
   link_acc(time(), q, v, st_.theta, st_.theta_dot, qdd);
-  thdd = motor_acc(model(), q, st_.theta, st_.theta_dot, V, st_.ds_offset, drives_, h_);
+  thdd = motor_acc(model(), q, st_.theta, st_.theta_dot, V, ds_offset_, drives_, h_);
 }
 
 double ReducedPlant::energy() {
   const int n = model().nq();
   const VecN q = st_.q.head(n);
-  return flexible_energy(model(), data(), q, st_.v.head(n), spring_theta(model(), q, st_.theta, st_.ds_offset, drives_),
+  return flexible_energy(model(), data(), q, st_.v.head(n), spring_theta(model(), q, st_.theta, ds_offset_, drives_),
                          st_.theta_dot);
 }
 
@@ -132,19 +130,19 @@ void ReducedPlant::advance(const Vec6& V) {
     if (integrator_ == Integrator::RK4) {
       // Classical RK4; k1's link part is the cached acceleration of the current state.
       const VecN a1 = qdd_;
-      const Vec6 b1 = motor_acc(fm, q, th, thd, V, st_.ds_offset, drives_, h_);
+      const Vec6 b1 = motor_acc(fm, q, th, thd, V, ds_offset_, drives_, h_);
       VecN q2 = q + 0.5 * h * v, v2 = v + 0.5 * h * a1, a2;
       Vec6 th2 = th + 0.5 * h * thd, thd2 = thd + 0.5 * h * b1;
       link_acc(t + 0.5 * h, q2, v2, th2, thd2, a2);
-      const Vec6 b2 = motor_acc(fm, q2, th2, thd2, V, st_.ds_offset, drives_, h_);
+      const Vec6 b2 = motor_acc(fm, q2, th2, thd2, V, ds_offset_, drives_, h_);
       VecN q3 = q + 0.5 * h * v2, v3 = v + 0.5 * h * a2, a3;
       Vec6 th3 = th + 0.5 * h * thd2, thd3 = thd + 0.5 * h * b2;
       link_acc(t + 0.5 * h, q3, v3, th3, thd3, a3);
-      const Vec6 b3 = motor_acc(fm, q3, th3, thd3, V, st_.ds_offset, drives_, h_);
+      const Vec6 b3 = motor_acc(fm, q3, th3, thd3, V, ds_offset_, drives_, h_);
       VecN q4 = q + h * v3, v4 = v + h * a3, a4;
       Vec6 th4 = th + h * thd3, thd4 = thd + h * b3;
       link_acc(t + h, q4, v4, th4, thd4, a4);
-      const Vec6 b4 = motor_acc(fm, q4, th4, thd4, V, st_.ds_offset, drives_, h_);
+      const Vec6 b4 = motor_acc(fm, q4, th4, thd4, V, ds_offset_, drives_, h_);
       q += (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4);
       v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
       th += (h / 6.0) * (thd + 2.0 * thd2 + 2.0 * thd3 + thd4);
@@ -153,7 +151,7 @@ void ReducedPlant::advance(const Vec6& V) {
       // Velocity Verlet (kick-drift-kick); the accelerations at the new positions take the
       // velocities predicted by a full kick with the old ones (O(h^2) off, so the scheme
       // stays second order with one evaluation per step).
-      const Vec6 b0 = motor_acc(fm, q, th, thd, V, st_.ds_offset, drives_, h_);
+      const Vec6 b0 = motor_acc(fm, q, th, thd, V, ds_offset_, drives_, h_);
       const VecN vh = v + 0.5 * h * qdd_;
       const Vec6 thdh = thd + 0.5 * h * b0;
       q += h * vh;
@@ -162,11 +160,11 @@ void ReducedPlant::advance(const Vec6& V) {
       const Vec6 thdp = thdh + 0.5 * h * b0;
       link_acc(t + h, q, vp, th, thdp, qdd_);
       v = vh + 0.5 * h * qdd_;
-      thd = thdh + 0.5 * h * motor_acc(fm, q, th, thdp, V, st_.ds_offset, drives_, h_);
+      thd = thdh + 0.5 * h * motor_acc(fm, q, th, thdp, V, ds_offset_, drives_, h_);
       continue;
     } else {
       // Semi-implicit (symplectic) Euler: velocities first, positions with the new velocities.
-      const Vec6 b = motor_acc(fm, q, th, thd, V, st_.ds_offset, drives_, h_);
+      const Vec6 b = motor_acc(fm, q, th, thd, V, ds_offset_, drives_, h_);
       v += h * qdd_;
       thd += h * b;
       q += h * v;
@@ -178,7 +176,6 @@ void ReducedPlant::advance(const Vec6& V) {
   st_.v.head(n) = v;
   st_.theta = th;
   st_.theta_dot = thd;
-  st_.qdd.head(n) = qdd_;
 }
 
 void ReducedPlant::reset(const InitialState& s) {
@@ -189,7 +186,7 @@ void ReducedPlant::reset(const InitialState& s) {
   // SS: the permutation).  S^+ = (St_pinv)^T.
   st_.q.setZero();
   st_.v.setZero();
-  st_.ds_offset.setZero();
+  ds_offset_.setZero();
   st_.q.head(n) = fm.St_pinv.transpose() * s.q;
   st_.v.head(n) = fm.St_pinv.transpose() * s.qdot;
   if (s.motors_at_equilibrium) {
@@ -212,7 +209,7 @@ void ReducedPlant::set_phase(Phase p) {
                        "the ground); switch through DS");
   const FlexibleJointModel& from = model_of(old);
   const FlexibleJointModel& to = model_of(p);
-  const Vec6 qd = from.S * st_.q.head(from.nq()) + st_.ds_offset;
+  const Vec6 qd = from.S * st_.q.head(from.nq()) + ds_offset_;
   const Vec6 vd = from.S * st_.v.head(from.nq());
   VecState q = VecState::Zero(), v = VecState::Zero();
   if (p == Phase::DS) {
@@ -225,12 +222,12 @@ void ReducedPlant::set_phase(Phase p) {
       q[j] = qd[idx[j]];
       v[j] = vd[idx[j]];
     }
-    st_.ds_offset = qd - to.S * q.head(to.nq());
+    ds_offset_ = qd - to.S * q.head(to.nq());
   } else {
     // DS -> SS: S_m q0 + offsets is the drive-order vector; the SS model order is S^T of it.
     q.head(to.nq()) = to.S.transpose() * qd;
     v.head(to.nq()) = to.S.transpose() * vd;
-    st_.ds_offset.setZero();
+    ds_offset_.setZero();
   }
   st_.phase = p;
   st_.q = q;
@@ -239,9 +236,20 @@ void ReducedPlant::set_phase(Phase p) {
   finish_tick(false);
 }
 
+void ReducedPlant::save_own(OwnStateWriter& w) const {
+  w.put(ds_offset_);
+  for (int i = 0; i < kMaxStateDof; ++i) w.put(i < qdd_.size() ? qdd_[i] : 0.0);
+}
+
+void ReducedPlant::restore_own(OwnStateReader& r) {
+  r.get(ds_offset_);
+  VecState qdd;
+  r.get(qdd);
+  qdd_ = qdd.head(model().nq());
+}
+
 void ReducedPlant::on_restore() {
   const int n = model().nq();
-  qdd_ = st_.qdd.head(n);
   forward_kinematics(model().rigid, data(), st_.q.head(n));   // synthesise reads the positions
 }
 
@@ -281,7 +289,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   const double M = m.total_mass;
   const Vec2 F(M * a_com[0] - f_push[0], M * (a_com[1] + g) - f_push[1]);
   // Support-ankle equation: joint 0 torque on the foot (actuators minus link friction).
-  const Vec6 u = fm.P.cwiseProduct(spring_theta(fm, q, st_.theta, st_.ds_offset, drives_) - drive_side(fm, q));
+  const Vec6 u = fm.P.cwiseProduct(spring_theta(fm, q, st_.theta, ds_offset_, drives_) - drive_side(fm, q));
   const double tau_ankle = fm.S.col(0).dot(u) - fm.N[0] * v[0];
   const Vec2 A = d.joint_pos[0];
   const double tau_A = -tau_ankle - m.base_mass * g * (m.base_com_world[0] - A[0]);
@@ -329,7 +337,7 @@ void ReducedPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   tr.left = right_support ? sw : sup;
   tr.right = right_support ? sup : sw;
 
-  f.q = drive_side(fm, q) + st_.ds_offset;
+  f.q = drive_side(fm, q) + ds_offset_;
   f.qdot = drive_side(fm, v);
   f.theta = st_.theta;
   f.theta_dot = st_.theta_dot;

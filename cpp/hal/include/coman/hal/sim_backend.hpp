@@ -32,7 +32,7 @@ class SimBackend final : public Backend, public SimulatorExtension {
   SimulatorExtension* simulator() override { return this; }
   // SimulatorExtension.
   void on_phase(Phase p) override { plant_->set_phase(p); }
-  bool phase_switch_remaps_state() const override { return plant_->kind() == sim::PlantKind::Reduced; }
+  bool phase_switch_remaps_state() const override { return plant_->phase_switch_remaps_state(); }
   // The plant's fall (a diverged state is fatal_error's, not a fall).
   const char* fallen() const override {
     const sim::PlantTruth& t = plant_->truth();

@@ -22,6 +22,7 @@
 
 #include "coman/sim/floating_base.hpp"
 #include "coman/sim/plant.hpp"
+#include "coman/sim/sea_drive.hpp"
 
 namespace coman::sim {
 
@@ -41,7 +42,6 @@ class ContactPlant final : public Plant {
 
   explicit ContactPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o = {});
 
-  PlantKind kind() const override { return PlantKind::Contact; }
   // Places the foot named by s.phase (DS, LSS: left; RSS: right) flat on the ground with
   // its sole point at x = 0, sunk by the static penetration; that foot starts at rest.
   void reset(const InitialState& s) override;
@@ -52,6 +52,11 @@ class ContactPlant final : public Plant {
   // friction anchors and the fall flag, keeps the time.
   void set_state(const Vec9& q, const Vec9& v, const Vec6& theta, const Vec6& theta_dot);
   Vec9 q() const { return st_.q; }
+  // Sets point i's friction anchor at world x (for checks: a linearisation about stance).
+  void set_anchor(int i, double x) {
+    anchor_.at(static_cast<std::size_t>(i)) = x;
+    anchored_.at(static_cast<std::size_t>(i)) = true;
+  }
   Vec9 v() const { return st_.v; }
 
   const FloatingBaseModel& floating_model() const { return fbm_; }
@@ -68,6 +73,8 @@ class ContactPlant final : public Plant {
  protected:
   void advance(const Vec6& V) override;
   void synthesise(SensorFrame& ideal, PlantTruth& truth) override;
+  void save_own(OwnStateWriter& w) const override;
+  void restore_own(OwnStateReader& r) override;
 
  private:
   // Contact forces at the kinematics in fbd_; commit: advance the friction anchors.
@@ -81,7 +88,12 @@ class ContactPlant final : public Plant {
 
   FloatingBaseModel fbm_;
   FloatingBaseData fbd_;
-  Vec6 P_, J_, D_, N_, KVT_;   // per drive (N: the physical joint's link friction)
+  SeaDrive drive_;             // per drive (N: the physical joint's link friction)
+  // Own state (saved by save_own): friction anchor x per point (LH LT RH RT) and whether it
+  // is set; the held coordinates of lock_joints.
+  std::array<double, kPoints> anchor_{};
+  std::array<bool, kPoints> anchored_{};
+  Vec9 locked_q_ = Vec9::Zero();
   std::array<Vec2, kPoints> local_{};
   std::array<ContactPoint, kPoints> cp_{};
 };

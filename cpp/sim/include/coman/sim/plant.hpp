@@ -1,9 +1,11 @@
-// The simulated SEA robot: one abstract plant interface, two fidelity levels.
+// The simulated SEA robot: one abstract plant interface; the plants themselves are listed
+// by name in the registry (plant_registry.hpp), e.g.
 //
 //   ReducedPlant  (reduced_plant.hpp): the paper's own simulation (sec. 5.2), the DS, LSS
 //                 and RSS flexible-joint models of coman_core (eqs. 1-4) switched by phase.
 //   ContactPlant  (contact_plant.hpp): a planar floating-base robot on flat ground with
 //                 compliant heel/toe contacts and Coulomb friction (docs/sim.md).
+//   MujocoPlant   (mujoco_plant.hpp): the same drives on MuJoCo's rigid bodies and contacts.
 //
 // Every plant takes six motor voltages (drive order LA LK LH RH RK RA) per I/O period
 // (default 1 ms), advances by a whole number of fixed internal steps and reports a
@@ -36,9 +38,6 @@ class OptionsError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
-
-enum class PlantKind { Reduced = 0, Contact = 1 };
-const char* plant_kind_name(PlantKind k);
 
 // Fixed-step integrators (docs/sim.md).  Default: the plant's own -- reduced: velocity
 // Verlet (second order, symplectic, one dynamics evaluation per step); contact:
@@ -101,6 +100,17 @@ struct ContactOptions {
   bool lock_joints = false;       // joints (and motors) held rigid at their reset values
 };
 
+// The MuJoCo plant (mujoco_plant.hpp, docs/sim.md).
+struct MujocoOptions {
+  // MJCF file; empty: the model generated from the config's URDF, <urdf stem>_mujoco.xml
+  // beside it (models/coman_sagittal_mujoco.xml, python -m coman.mujoco_model).
+  std::string model;
+  // A user's MJCF: "drive=joint" pairs, comma separated, naming the model's hinge for each
+  // drive (l_ankle_pitch l_knee_pitch l_hip_pitch r_hip_pitch r_knee_pitch r_ankle_pitch);
+  // empty: the drives' own URDF names.
+  std::string joint_map;
+};
+
 struct PlantOptions {
   double io_period = 1e-3;        // s, one step()
   // s, must divide io_period; 0 = the largest step up to the plant's default (reduced
@@ -111,6 +121,7 @@ struct PlantOptions {
   SensorOptions sensors;
   FallBounds fall;
   ContactOptions contact;         // contact plant only
+  MujocoOptions mujoco;           // MuJoCo plant only
   // The robot differing from the controller's model (imperfections.hpp, docs/sim.md):
   // all off by default; paper_like(seed) for the robustness campaigns.
   Imperfections imperfections;
@@ -191,24 +202,68 @@ struct PlantTruth {
   double fall_time = std::numeric_limits<double>::quiet_NaN();
 };
 
+// What only one plant has in its state (friction anchors, an integrator's carried
+// accelerations, a physics engine's own state): raw doubles the plant writes in save() and
+// reads back in restore() in its own order (OwnStateWriter / OwnStateReader), so that
+// PlantState stays one plain copyable struct whatever the plant and save() allocates nothing.
+struct PlantOwnState {
+  static constexpr int kCapacity = 320;
+  std::array<double, kCapacity> v{};
+  int size = 0;
+};
+
+class OwnStateWriter {
+ public:
+  explicit OwnStateWriter(PlantOwnState& s) : s_(s) { s_.size = 0; }
+  void put(double x) {
+    if (s_.size >= PlantOwnState::kCapacity) overflow();
+    s_.v[static_cast<std::size_t>(s_.size++)] = x;
+  }
+  void put(bool b) { put(b ? 1.0 : 0.0); }
+  template <class Derived>
+  void put(const Eigen::MatrixBase<Derived>& m) {
+    for (Eigen::Index i = 0; i < m.size(); ++i) put(static_cast<double>(m.derived().data()[i]));
+  }
+  void put(const double* x, int n) { for (int i = 0; i < n; ++i) put(x[i]); }
+
+ private:
+  [[noreturn]] static void overflow();
+  PlantOwnState& s_;
+};
+
+class OwnStateReader {
+ public:
+  explicit OwnStateReader(const PlantOwnState& s) : s_(s) {}
+  double get() {
+    if (i_ >= s_.size) underflow();
+    return s_.v[static_cast<std::size_t>(i_++)];
+  }
+  void get(bool& b) { b = get() != 0.0; }
+  void get(double& x) { x = get(); }
+  template <class Derived>
+  void get(Eigen::MatrixBase<Derived>& m) {
+    for (Eigen::Index i = 0; i < m.size(); ++i) m.derived().data()[i] = get();
+  }
+  void get(double* x, int n) { for (int i = 0; i < n; ++i) x[i] = get(); }
+  // Every value read back (a state of another layout is refused).
+  bool done() const { return i_ == s_.size; }
+
+ private:
+  [[noreturn]] static void underflow();
+  const PlantOwnState& s_;
+  int i_ = 0;
+};
+
 // The full state, copyable; save() then restore() reproduces a trajectory bit for bit.
 struct PlantState {
-  PlantKind kind = PlantKind::Reduced;
+  const char* plant = "";           // the registry name of the plant that saved it
   double t0 = 0.0;                  // time at reset
   std::int64_t tick = 0;            // I/O periods since reset
   Phase phase = Phase::DS;
-  VecState q = VecState::Zero();    // reduced: model coordinates; contact: x z pitch + drive order
+  // reduced: model coordinates; contact, mujoco: x z pitch of the upper body + drive order
+  VecState q = VecState::Zero();
   VecState v = VecState::Zero();
   Vec6 theta = Vec6::Zero(), theta_dot = Vec6::Zero();
-  std::array<double, 4> anchor{};   // contact plant: friction anchor x per point (LH LT RH RT)
-  std::array<bool, 4> anchored{};
-  VecState locked_q = VecState::Zero();   // contact plant, lock_joints
-  // Reduced plant, double support: drive-order offsets of each leg from the lumped DS
-  // coordinates, frozen at the SS -> DS switch (feet apart between steps; docs/sim.md).
-  Vec6 ds_offset = Vec6::Zero();
-  VecState qdd = VecState::Zero();        // reduced plant: the integrator's carried link
-                                          // accelerations (velocity Verlet: at the predicted
-                                          // velocities), so a restore continues bit for bit
   std::array<Push, kMaxPushes> pushes{};
   int num_pushes = 0;
   Vec6 volts = Vec6::Zero();
@@ -219,6 +274,7 @@ struct PlantState {
   bool fallen = false;
   FallReason fall_reason = FallReason::None;
   double fall_time = std::numeric_limits<double>::quiet_NaN();
+  PlantOwnState own;                // the plant's own part (filled by save())
 };
 
 // --- The interface ----------------------------------------------------------------------
@@ -228,8 +284,11 @@ class Plant {
   Plant(const Plant&) = delete;
   Plant& operator=(const Plant&) = delete;
 
-  virtual PlantKind kind() const = 0;
-  const char* kind_name() const { return plant_kind_name(kind()); }
+  // The plant's registry name ("reduced", "contact", "mujoco"; plant_registry.hpp).
+  const char* name() const { return name_; }
+  // true: set_phase() remaps the state between phase models (the reduced plant), so the
+  // caller must switch phases on the trajectory's schedule; false: the contacts decide.
+  virtual bool phase_switch_remaps_state() const { return false; }
 
   // Sets the state (time, links, motors); clears pushes and the fall flag.
   virtual void reset(const InitialState& s) = 0;
@@ -253,7 +312,7 @@ class Plant {
 
   const SensorFrame& sensors() const { return st_.reported; }
   const PlantTruth& truth() const { return truth_; }
-  PlantState save() const { return st_; }
+  PlantState save() const;
   void restore(const PlantState& s);
 
   const PlantOptions& options() const { return opt_; }
@@ -268,11 +327,16 @@ class Plant {
   Phase phase() const { return truth_.phase; }   // reduced: the model; contact: the contacts'
 
  protected:
-  Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, PlantKind kind,
+  // name: the plant's registry name (a string literal).
+  Plant(std::shared_ptr<const ComanModels> models, const PlantOptions& o, const char* name,
         double default_step, Integrator default_integrator);
 
   // Advance st_ by one I/O period with voltages V (already saturated).
   virtual void advance(const Vec6& V) = 0;
+  // The plant's own part of the state (PlantOwnState): written by save(), read back by
+  // restore() before on_restore(); reset() clears it.
+  virtual void save_own(OwnStateWriter&) const {}
+  virtual void restore_own(OwnStateReader&) {}
   // Called by restore() after st_ is replaced, before synthesise().
   virtual void on_restore() {}
   // Recompute the derived quantities of the current state: truth_ and the ideal
@@ -306,11 +370,8 @@ class Plant {
 
  private:
   void check_fall();
+  const char* name_;
 };
-
-// Factory: the plant named by kind, from models (see load_coman_models).
-std::unique_ptr<Plant> make_plant(PlantKind kind, std::shared_ptr<const ComanModels> models,
-                                  const PlantOptions& options = {});
 
 // Static motor positions that hold link posture q_model of model fm against gravity:
 // theta = S q - P^-1 (S^T)^+ tau_g(q)  (the DS load split equally between the two drives).

@@ -27,7 +27,7 @@ class ReducedPlant final : public Plant {
   // Default: one internal step of 1 ms per I/O period, velocity Verlet (docs/sim.md).
   explicit ReducedPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o = {});
 
-  PlantKind kind() const override { return PlantKind::Reduced; }
+  bool phase_switch_remaps_state() const override { return true; }
   void reset(const InitialState& s) override;
   void set_phase(Phase p) override;
   void perturb_velocity(const Vec6& dqdot, const Vec3& dbase = Vec3::Zero()) override;
@@ -48,6 +48,8 @@ class ReducedPlant final : public Plant {
  protected:
   void advance(const Vec6& V) override;
   void synthesise(SensorFrame& ideal, PlantTruth& truth) override;
+  void save_own(OwnStateWriter& w) const override;
+  void restore_own(OwnStateReader& r) override;
   void on_restore() override;
 
  private:
@@ -60,7 +62,12 @@ class ReducedPlant final : public Plant {
   std::array<PlanarData, 3> data_;
   // Frames per phase model: upper body, support sole, support FT sensor, swing sole.
   std::array<int, 3> ub_frame_{}, sole_frame_{}, ft_frame_{}, swing_sole_frame_{};
-  VecN qdd_;            // link accelerations carried by the integrator (copied to st_.qdd)
+  // Own state (saved by save_own): the link accelerations carried by the integrator
+  // (velocity Verlet: at the predicted velocities), so a restore continues bit for bit; in
+  // double support the drive-order offsets of each leg from the lumped DS coordinates,
+  // frozen at the SS -> DS switch (feet apart between steps; docs/sim.md).
+  VecN qdd_;
+  Vec6 ds_offset_ = Vec6::Zero();
 };
 
 // Link acceleration of a planar model's CoM for (v, qdd), m a_com = sum_b m_b a_b, on the
