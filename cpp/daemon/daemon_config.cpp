@@ -11,6 +11,7 @@
 #include "coman/core/feedforward.hpp"
 #include "coman/core/input_file.hpp"
 #include "coman/core/yaml_fields.hpp"
+#include "coman/sim/plant_registry.hpp"
 
 namespace coman::daemon {
 
@@ -198,7 +199,9 @@ unsigned feedforward_terms(const DaemonConfig& d) {
 void validate(const DaemonConfig& d) {
   const std::string& s = d.source;
   one_of("hal", d.hal, {"sim", "robot", "idle"}, s);
-  one_of("sim.plant", d.plant, {"reduced", "contact"}, s);
+  if (!sim::find_plant(d.plant))
+    throw std::runtime_error(s + ": sim.plant (--plant): expected one of " + sim::plant_names() + ", got '" +
+                             d.plant + "'");
   one_of("sim.initial_phase", d.initial_phase, {"DS", "LSS", "RSS"}, s);
   one_of("controller", d.controller, {"A", "B", "C"}, s);
   feedforward_terms(d);   // throws naming the key
@@ -287,13 +290,19 @@ void validate(const DaemonConfig& d) {
 
 bool paced(const DaemonConfig& c) { return (c.hal == "robot" && !c.lockstep) || c.realtime; }
 
+// The simulated plant's feet are free bodies (contact, mujoco: the registry says).
+bool plant_has_free_feet(const DaemonConfig& c) {
+  const sim::PlantInfo* p = sim::find_plant(c.plant);
+  return c.hal != "robot" && p && p->free_feet;
+}
+
 bool switch_on_forces(const DaemonConfig& c) {
-  if (c.switch_on == "auto") return c.hal == "robot" || c.plant == "contact";
+  if (c.switch_on == "auto") return c.hal == "robot" || plant_has_free_feet(c);
   return c.switch_on == "forces";
 }
 
 bool cop_feedback_on(const DaemonConfig& c) {
-  if (c.cop_feedback == "auto") return c.hal == "robot" || c.plant == "contact";
+  if (c.cop_feedback == "auto") return c.hal == "robot" || plant_has_free_feet(c);
   return c.cop_feedback == "on";
 }
 

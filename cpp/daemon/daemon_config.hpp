@@ -23,7 +23,7 @@ struct DaemonConfig {
   std::string robot_config;        // resolved paths
   std::string gains;
   std::string hal = "sim";         // sim | robot | idle
-  std::string plant = "reduced";   // reduced | contact
+  std::string plant = "reduced";   // a name of the plant registry (sim/plant_registry.hpp)
   bool realtime = false;
   std::string initial_phase = "DS";
   // The simulated robot's imperfections: none, paper-like or a YAML file with an
@@ -69,7 +69,7 @@ struct DaemonConfig {
   // fill the disk.  2 GiB holds over half an hour of a paced 1 kHz run.
   double log_max_bytes = 2147483648.0;
   // Walking: phase switching (FSM of Fig. 6) and the switching condition (eqs. 24-27).
-  // auto: forces where there are contacts to sense (contact plant, robot), schedule on the
+  // auto: forces where there are contacts to sense (free-footed plants: contact, mujoco; the robot), schedule on the
   // reduced plant (its feet are bolted down).
   std::string switch_on = "auto";       // auto | schedule | forces
   double unload_fraction = 0.2;         // DS -> SS when the lifting foot carries less
@@ -78,7 +78,7 @@ struct DaemonConfig {
   double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
   double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
   // CoP / ZMP feedback above the joint controllers (cop_feedback.hpp, docs/daemon.md).
-  // auto: on with free feet (contact plant, robot), off on the reduced plant (the paper's
+  // auto: on with free feet (contact and mujoco plants, robot), off on the reduced plant (the paper's
   // simulation, feet bolted down); off: the paper's pure joint tracking (--no-cop-feedback).
   std::string cop_feedback = "auto";   // auto | on | off
   bool cop_ds_legs = true;             // DS with the feet apart: each leg through its own drives

@@ -13,7 +13,9 @@
 #include "coman/core/gains.hpp"
 #include "coman/sim/contact_plant.hpp"
 #include "coman/sim/ft.hpp"
+#include "coman/sim/mujoco_plant.hpp"
 #include "coman/sim/plant.hpp"
+#include "coman/sim/plant_registry.hpp"
 #include "coman/sim/reduced_plant.hpp"
 #include "coman/sim/controller_policy.hpp"
 #include "coman/sim/simulate.hpp"
@@ -32,12 +34,6 @@ Phase phase_of(const std::string& s) {
   Phase p;
   if (parse_phase(s, p)) return p;
   throw OptionsError("phase: expected 'DS', 'LSS' or 'RSS', got '" + s + "'");
-}
-
-PlantKind kind_of(const std::string& s) {
-  if (s == "reduced") return PlantKind::Reduced;
-  if (s == "contact") return PlantKind::Contact;
-  throw OptionsError("plant kind: expected 'reduced' or 'contact', got '" + s + "'");
 }
 
 Integrator integrator_of(const std::string& s) {
@@ -68,6 +64,7 @@ struct Field {
   double* d = nullptr;
   bool* b = nullptr;
   std::uint64_t* u = nullptr;
+  std::string* s = nullptr;
 };
 
 [[noreturn]] void unknown(const std::string& where, const std::string& key,
@@ -90,6 +87,10 @@ void set_fields(const py::dict& d, const std::string& where, const std::vector<F
         if (f.d) *f.d = item.second.cast<double>();
         if (f.b) *f.b = item.second.cast<bool>();
         if (f.u) *f.u = item.second.cast<std::uint64_t>();
+        if (f.s) {
+          if (!py::isinstance<py::str>(item.second)) throw py::cast_error();
+          *f.s = item.second.cast<std::string>();
+        }
       } catch (const py::cast_error&) {
         throw OptionsError("plant option '" + where + k + "': wrong type (" +
                            std::string(py::str(py::type::of(item.second))) + ")");
@@ -105,6 +106,7 @@ py::dict as_dict(const std::vector<Field>& fields) {
     if (f.d) d[f.name] = *f.d;
     if (f.b) d[f.name] = *f.b;
     if (f.u) d[f.name] = *f.u;
+    if (f.s) d[f.name] = *f.s;
   }
   return d;
 }
@@ -135,6 +137,9 @@ std::vector<Field> contact_fields(ContactOptions& c) {
           {"tangential_damping", &c.tangential_damping},
           {"ground", nullptr, &c.ground},
           {"lock_joints", nullptr, &c.lock_joints}};
+}
+std::vector<Field> mujoco_fields(MujocoOptions& m) {
+  return {{"model", nullptr, nullptr, nullptr, &m.model}, {"joint_map", nullptr, nullptr, nullptr, &m.joint_map}};
 }
 std::vector<Field> top_fields(PlantOptions& o) {
   return {{"io_period", &o.io_period},
@@ -205,6 +210,8 @@ PlantOptions options_from(const py::dict& d) {
       set_fields(need_dict(item.second, k), "contact.", contact_fields(o.contact));
     } else if (k == "imperfections") {
       o.imperfections = imperfections_from(item.second);
+    } else if (k == "mujoco") {
+      set_fields(need_dict(item.second, k), "mujoco.", mujoco_fields(o.mujoco));
     } else {
       top[item.first] = item.second;
     }
@@ -213,7 +220,7 @@ PlantOptions options_from(const py::dict& d) {
     bool found = false;
     for (const Field& f : fields) found = found || item.first.cast<std::string>() == f.name;
     if (!found)
-      unknown("", py::str(item.first), fields, "integrator sensors fall contact imperfections");
+      unknown("", py::str(item.first), fields, "integrator sensors fall contact imperfections mujoco");
   }
   set_fields(top, "", fields);
   validate(o);
@@ -232,6 +239,7 @@ py::dict options_dict(PlantOptions o) {
   py::dict imp;
   for (const auto& f : imperfection_fields()) imp[py::str(f)] = get_imperfection(o.imperfections, f);
   d["imperfections"] = imp;
+  d["mujoco"] = as_dict(mujoco_fields(o.mujoco));
   return d;
 }
 
@@ -366,8 +374,9 @@ InitialState initial_state(const std::string& phase, const py::object& q, const 
 
 void bind_sim(pybind11::module_& parent) {
   py::module_ m = parent.def_submodule(
-      "sim", "Simulated SEA plants (coman_sim): 'reduced' (the paper's switched DS/LSS/RSS "
-             "models) and 'contact' (floating base on compliant heel/toe contacts)");
+      "sim", "Simulated SEA plants (coman_sim), by the names of the plant registry: 'reduced' (the "
+             "paper's switched DS/LSS/RSS models), 'contact' (floating base on compliant heel/toe "
+             "contacts), 'mujoco' (the same drives on MuJoCo); see plants()");
   py::register_exception<OptionsError>(m, "OptionsError", PyExc_ValueError);
 
   m.def("default_options", []() { return options_dict(PlantOptions{}); },
@@ -376,7 +385,7 @@ void bind_sim(pybind11::module_& parent) {
         py::arg("options"), "validate an options dict; returns it completed with defaults");
 
   py::class_<PlantState>(m, "PlantState", "The full state of a plant (save/restore); copyable.")
-      .def_property_readonly("kind", [](const PlantState& s) { return plant_kind_name(s.kind); })
+      .def_property_readonly("kind", [](const PlantState& s) { return std::string(s.plant); })
       .def_property_readonly("tick", [](const PlantState& s) { return s.tick; })
       .def_property_readonly("fallen", [](const PlantState& s) { return s.fallen; })
       .def("copy", [](const PlantState& s) { return PlantState(s); })
@@ -384,7 +393,7 @@ void bind_sim(pybind11::module_& parent) {
       .def("__deepcopy__", [](const PlantState& s, py::dict) { return PlantState(s); });
 
   py::class_<Plant>(m, "Plant", "A simulated SEA robot: six motor voltages in, a sensor frame out.")
-      .def_property_readonly("kind", &Plant::kind_name)
+      .def_property_readonly("kind", &Plant::name, "the plant's registry name")
       .def_property_readonly("time", &Plant::time)
       .def_property_readonly("io_period", &Plant::io_period)
       .def_property_readonly("internal_step", &Plant::internal_step)
@@ -542,6 +551,15 @@ void bind_sim(pybind11::module_& parent) {
              return out;
            });
 
+#ifdef COMAN_WITH_MUJOCO
+  py::class_<MujocoPlant, Plant>(m, "MujocoPlant")
+      .def_property_readonly("q", [](const MujocoPlant& p) { return Vec(p.q()); },
+                             "[x, z, pitch] of the upper body, then the joints in drive order")
+      .def_property_readonly("v", [](const MujocoPlant& p) { return Vec(p.v()); })
+      .def_property_readonly("model_path", &MujocoPlant::model_path, "the MJCF it loaded")
+      .def_property_readonly("active_contacts", &MujocoPlant::active_contacts);
+#endif
+
   py::class_<VoltagePolicy>(m, "VoltagePolicy", "a C++ voltage policy (controllers plug in here)")
       .def("compute", [](VoltagePolicy& p, const Plant& plant) {
              Vec6 v;
@@ -629,11 +647,28 @@ void bind_sim(pybind11::module_& parent) {
 
   m.def("make_plant", [](const std::string& kind, const std::string& config,
                          const std::string& variant, const py::dict& options) {
-          return make_plant(kind_of(kind), models_from(config, variant), options_from(options));
+          if (!find_plant(kind))   // before the models are loaded: the name is the error
+            throw OptionsError("plant '" + kind + "' is unknown; expected one of: " + plant_names());
+          return make_plant(kind, models_from(config, variant), options_from(options));
         },
         py::arg("kind"), py::arg("config"), py::arg("damping_variant") = "",
         py::arg("options") = py::dict(),
         "a plant from a config file (config/coman.yaml) and an options dict");
+
+  m.def("plants", []() {
+          py::list out;
+          for (const PlantInfo& p : plant_registry()) {
+            py::dict d;
+            d["name"] = p.name;
+            d["description"] = p.description;
+            d["free_feet"] = p.free_feet;
+            out.append(d);
+          }
+          return out;
+        },
+        "the plant registry: name, description, free_feet (contact-like: the daemon's auto "
+        "choices treat it like the robot) of each plant");
+  m.def("mujoco_version", &mujoco_version, "MuJoCo's version in this build ('' without MuJoCo)");
 
   m.def("cop_from_ft", [](const VecRef& ft, const VecRef& sensor, double pitch, double ground_z,
                           double min_fz) {

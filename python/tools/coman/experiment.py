@@ -66,11 +66,13 @@ def feedforward_list(s: str) -> str:
 
 
 def add_arguments(p):
+    from . import sim   # the plant registry's names
     p.add_argument("which", choices=["step", "push", "walk", "all", "feedforward"])
     p.add_argument("--out", type=output_dir,
                    help="output folder, created if missing (default out/experiment-<time>)")
-    p.add_argument("--plants", type=comma_choices(("reduced", "contact"), "plant"), default=None,
-                   help="step, walk: comma list of reduced, contact (default both)")
+    p.add_argument("--plants", type=comma_choices(tuple(sim.plant_names()), "plant"), default=None,
+                   help=f"step, walk: comma list of the plants {', '.join(sim.plant_names())} "
+                        "(default reduced,contact)")
     p.add_argument("--feedforward", type=feedforward_list, default="exact",
                    help="walk: comma list of feed-forward variants, each run with every one "
                         "(exact, gravity, none or terms joined by '+'; default exact)")
@@ -200,10 +202,12 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: st
 def run(args) -> int:
     out = Path(args.out or f"out/experiment-{time.strftime('%Y%m%d-%H%M%S')}").resolve()
     (out / "logs").mkdir(parents=True, exist_ok=True)
+    from . import sim
     plants = (args.plants or "reduced,contact").split(",")
     for p in plants:
-        if p not in ("reduced", "contact"):
-            print(f"coman experiment: --plants: unknown plant '{p}'", file=sys.stderr)
+        if p not in sim.plant_names():
+            print(f"coman experiment: --plants: unknown plant '{p}' (expected a comma list of "
+                  f"{', '.join(sim.plant_names())})", file=sys.stderr)
             return 2
     controllers = args.controllers.split(",")
     for c in controllers:

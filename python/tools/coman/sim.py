@@ -1,11 +1,13 @@
 """The simulated SEA robot (C++ ``coman_sim``, bound as ``coman._core.sim``).
 
-Two plants behind one interface (docs/sim.md):
+The plants of the registry behind one interface (docs/sim.md; ``plants()`` lists them):
 
 - ``reduced``: the paper's own simulation (sec. 5.2), the DS, LSS and RSS flexible-joint
   models switched by ``plant.set_phase("LSS")`` etc. (velocity Verlet, 1 ms);
 - ``contact``: a planar floating-base robot on compliant heel/toe contacts with friction
-  (semi-implicit Euler with implicit contact damping, 0.2 ms).
+  (semi-implicit Euler with implicit contact damping, 0.2 ms);
+- ``mujoco``: the contact plant's drives on MuJoCo's rigid bodies and soft contacts
+  (models/coman_sagittal_mujoco.xml, 0.5 ms; ``mujoco={"model": ..., "joint_map": ...}``).
 
 Example::
 
@@ -32,6 +34,9 @@ OptionsError = _sim.OptionsError
 Plant = _sim.Plant
 PlantState = _sim.PlantState
 ReducedPlant = _sim.ReducedPlant
+MujocoPlant = getattr(_sim, "MujocoPlant", None)   # None in a build without MuJoCo
+plants = _sim.plants            # the registry: [{name, description, free_feet}]
+mujoco_version = _sim.mujoco_version
 VoltagePolicy = _sim.VoltagePolicy
 ControllerPolicy = _sim.ControllerPolicy
 controller_policy = _sim.controller_policy   # the paper's controllers A, B, C as a policy
@@ -40,11 +45,17 @@ default_options = _sim.default_options
 validate_options = _sim.validate_options
 
 __all__ = ["make_plant", "default_options", "validate_options", "cop_from_ft", "Plant",
-           "ReducedPlant", "ContactPlant", "PlantState", "VoltagePolicy", "BaselineMotorPd",
+           "ReducedPlant", "ContactPlant", "MujocoPlant", "PlantState", "plants", "plant_names", "VoltagePolicy", "BaselineMotorPd",
            "ControllerPolicy", "controller_policy",
            "OptionsError", "DRIVES"]
 
 
 def make_plant(kind: str = "contact", config=None, damping_variant: str = "", **options) -> Plant:
-    """A ``reduced`` or ``contact`` plant from a config file (default: config/coman.yaml)."""
+    """The plant of that registry name (``plant_names()``) from a config file (default:
+    config/coman.yaml); an unknown name raises OptionsError listing the names."""
     return _sim.make_plant(kind, str(config or default_config()), damping_variant, options)
+
+
+def plant_names() -> list[str]:
+    """The registry's plant names, in its order."""
+    return [p["name"] for p in plants()]
