@@ -84,6 +84,22 @@ TEST(MujocoPlant, Fig2StepAgreesWithTheContactPlant) {
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(lm.q(lm.rows - 1, i), coman::test::fig2_setpoint()[i], 2e-3);
 }
 
+TEST(MujocoPlant, DefaultStepIsCloseToAFineOne) {
+  // The default internal step (0.5 ms, two MuJoCo steps per I/O tick) against 0.1 ms on the
+  // Fig. 2 step: what the coarser step costs in accuracy, beside the contact plant's
+  // difference from MuJoCo.
+  auto models = stock_models();
+  PlantOptions fine;
+  fine.internal_step = 1e-4;
+  MujocoPlant f(models, fine), m(models);
+  const SimulationLog lf = fig2_step(f), lm = fig2_step(m);
+  const double d_rms = rms(lm.q - lf.q), d_max = (lm.q - lf.q).cwiseAbs().maxCoeff();
+  std::printf("MuJoCo plant, Fig. 2 step: 0.5 ms (default) vs 0.1 ms: RMS %.3f mrad, max %.3f mrad\n", 1e3 * d_rms,
+              1e3 * d_max);
+  EXPECT_LT(d_rms, 0.5e-3);
+  EXPECT_LT(d_max, 3e-3);
+}
+
 TEST(MujocoPlant, PushesMoveTheRobotAndABigOneTipsItOver) {
   auto models = stock_models();
   auto run = [&](Plant& p, double force) {

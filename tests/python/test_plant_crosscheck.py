@@ -121,3 +121,24 @@ def test_short_walk_side_by_side_through_the_daemon(tmp_path):
         assert fell is None, f"{p} fell at {fell:.3f} s"
         assert lg.mode[-1] == 1, p   # the walk ended, holding
     assert d <= 5e-3
+
+
+def test_a_users_mjcf_with_a_joint_map_is_the_same_robot(tmp_path, repo):
+    """The generated model with two joints renamed, loaded through mujoco.joint_map: the
+    same physics, so the same run to the bit; without the map the renamed joint is refused."""
+    xml = (repo / "models" / "coman_sagittal_mujoco.xml").read_text()
+    xml = xml.replace('name="l_knee_pitch"', 'name="LKnee"').replace('name="r_hip_pitch"', 'name="RHip"')
+    path = tmp_path / "my_robot.xml"
+    path.write_text(xml)
+    with pytest.raises(sim.OptionsError, match="no hinge joint 'l_knee_pitch' for drive l_knee_pitch"):
+        sim.make_plant("mujoco", mujoco={"model": str(path)})
+    mine = sim.make_plant("mujoco", mujoco={"model": str(path), "joint_map": "l_knee_pitch=LKnee,r_hip_pitch=RHip"})
+    stock = sim.make_plant("mujoco")
+    logs_ = []
+    for p in (mine, stock):
+        pd = sim.BaselineMotorPd(p)
+        pd.add_setpoint([-0.3, 0.3, 0.3, 0.3, 0.3, -0.3], t=0.1)
+        p.add_push(20.0, [1.0, 0.0], 0.3, 0.1)
+        logs_.append(p.simulate(pd, 0.6))
+    for k in ("q", "theta", "ft_left", "ft_right", "upper_body"):
+        assert np.array_equal(logs_[0][k], logs_[1][k]), k
