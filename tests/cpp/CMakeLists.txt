@@ -17,9 +17,12 @@ coman_test(test_feedforward_terms test_feedforward_terms.cpp)
 
 # coman_sim: the simulated plants.
 # (test_sim_common and test_sim_no_alloc run every plant of the registry, MuJoCo's too: a
-# build without MuJoCo fails them rather than skipping.)
-foreach(_t test_sim_reduced test_sim_contact test_sim_common test_sim_no_alloc test_sim_imperfections
-        test_sim_mujoco)
+# build without MuJoCo fails them rather than skipping; test_sim_mujoco needs the class.)
+set(_coman_sim_tests test_sim_reduced test_sim_contact test_sim_common test_sim_no_alloc test_sim_imperfections)
+if(COMAN_MUJOCO_FOUND)
+  list(APPEND _coman_sim_tests test_sim_mujoco)
+endif()
+foreach(_t ${_coman_sim_tests})
   coman_test(${_t} ${_t}.cpp)
   target_link_libraries(${_t} PRIVATE coman_sim)
 endforeach()
