@@ -79,12 +79,12 @@ TEST(Imperfections, StictionBelowTheBandTheMotorDoesNotMove) {
         for (int t = 0; t < 300; ++t) p->step(V);
         const double moved = (p->sensors().theta - th0).cwiseAbs().minCoeff();
         std::printf("[%s] friction %s, holding + %.2f V: smallest motor motion in 0.3 s = %.3e rad\n",
-                    p->kind_name(), friction ? "on" : "off", extra, moved);
+                    p->name(), friction ? "on" : "off", extra, moved);
         if (friction && extra < 0.8) {
-          EXPECT_EQ((p->sensors().theta - th0).cwiseAbs().maxCoeff(), 0.0) << p->kind_name();
-          EXPECT_EQ(p->sensors().theta_dot.cwiseAbs().maxCoeff(), 0.0) << p->kind_name();
+          EXPECT_EQ((p->sensors().theta - th0).cwiseAbs().maxCoeff(), 0.0) << p->name();
+          EXPECT_EQ(p->sensors().theta_dot.cwiseAbs().maxCoeff(), 0.0) << p->name();
         } else {
-          EXPECT_GT(moved, 1e-4) << p->kind_name() << " friction " << friction << " +" << extra << " V";
+          EXPECT_GT(moved, 1e-4) << p->name() << " friction " << friction << " +" << extra << " V";
         }
       }
     }
@@ -146,7 +146,7 @@ TEST(Imperfections, BacklashIsADeadZoneInTheSpring) {
     s.motors_at_equilibrium = false;
     s.theta = s.q + Vec6::Constant(0.5e-3);
     p->reset(s);
-    EXPECT_EQ(p->sensors().tau.cwiseAbs().maxCoeff(), 0.0) << p->kind_name();
+    EXPECT_EQ(p->sensors().tau.cwiseAbs().maxCoeff(), 0.0) << p->name();
   }
 }
 
@@ -220,7 +220,7 @@ TEST(Imperfections, SensorDelayIsWholeIoPeriods) {
         pol.compute(p->sensors(), p->time(), V);
         ref.push_back(p->sensors());
         if (t >= d) {
-          EXPECT_EQ(pd->sensors().q, ref[t - d].q) << p->kind_name() << " tick " << t;
+          EXPECT_EQ(pd->sensors().q, ref[t - d].q) << p->name() << " tick " << t;
           EXPECT_EQ(pd->sensors().ft_left, ref[t - d].ft_left);
           EXPECT_EQ(pd->sensors().seq, t);
         }
@@ -262,7 +262,7 @@ TEST(Imperfections, FtBiasDriftAndNoise) {
     }
     EXPECT_NE(si.bias_left[2], 0.0);
     const double sd = std::sqrt(sum2 / n - (sum / n) * (sum / n));
-    std::printf("[%s] FT f_z bias %.3f N, drift %.3f N/s; noise std %.3f N (set 0.5)\n", ideal->kind_name(),
+    std::printf("[%s] FT f_z bias %.3f N, drift %.3f N/s; noise std %.3f N (set 0.5)\n", ideal->name(),
                 si.bias_left[2], si.drift_left[2], sd);
     EXPECT_NEAR(sd, 0.5, 0.05);
   }
@@ -302,7 +302,7 @@ TEST(Imperfections, PaperLikeStaysStableAndReproducible) {
         pol.compute(p->sensors(), p->time(), V);
         p->step(V);
       }
-      EXPECT_FALSE(p->fallen()) << p->kind_name();
+      EXPECT_FALSE(p->fallen()) << p->name();
       EXPECT_TRUE(p->sensors().all_finite());
       last[r] = p->sensors().q;
     }

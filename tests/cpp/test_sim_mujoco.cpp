@@ -159,6 +159,19 @@ TEST(MujocoPlant, ModelAndJointMapErrorsNameWhatIsWrong) {
   o = PlantOptions{};
   o.integrator = Integrator::RK4;
   EXPECT_THROW(MujocoPlant(models, o), OptionsError);
+  // Link-model errors would be lost on the MJCF's links: refused (the drive's are applied).
+  o = PlantOptions{};
+  o.imperfections.mass_bias = 0.1;
+  try {
+    MujocoPlant p(models, o);
+    FAIL() << "link mass errors must be refused";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find("PlantOptions.imperfections: link mass, CoM and inertia errors"),
+              std::string::npos) << e.what();
+  }
+  o.imperfections = paper_like(3);
+  o.imperfections.mass_std = o.imperfections.com_std = o.imperfections.inertia_std = 0.0;
+  EXPECT_NO_THROW(MujocoPlant(models, o));
   // A map naming the drives' own joints is the default model.
   o = PlantOptions{};
   o.mujoco.joint_map = "l_ankle_pitch=l_ankle_pitch,r_hip_pitch=r_hip_pitch";
