@@ -11,7 +11,7 @@
 #include "coman/core/feedforward.hpp"
 #include "coman/core/input_file.hpp"
 #include "coman/core/yaml_fields.hpp"
-#include "coman/sim/plant_registry.hpp"
+#include "coman/sim/plant_names.hpp"   // header-only: the daemon library links no simulator
 
 namespace coman::daemon {
 

@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
     if (a == "--help" || a == "-h") {
       std::fputs(kHelp, stdout);
       std::fputs("plants (--plant, sim.plant):\n", stdout);
-      for (const sim::PlantInfo& p : sim::plant_registry()) std::printf("  %-9s %s\n", p.name, p.description);
+      for (const sim::PlantInfo& p : sim::kPlants) std::printf("  %-9s %s\n", p.name, p.description);
       return 0;
     } else if (a == "--config") {
       ++i;

@@ -657,7 +657,7 @@ void bind_sim(pybind11::module_& parent) {
 
   m.def("plants", []() {
           py::list out;
-          for (const PlantInfo& p : plant_registry()) {
+          for (const PlantInfo& p : kPlants) {
             py::dict d;
             d["name"] = p.name;
             d["description"] = p.description;

@@ -1,5 +1,8 @@
-// The registry of plants: adding a plant is one entry here (and its own files).
+// The registry's factories, in the order of kPlants (plant_names.hpp): adding a plant is an
+// entry there and one here (and its own files).
 #include "coman/sim/plant_registry.hpp"
+
+#include <cstring>
 
 #include "coman/sim/contact_plant.hpp"
 #include "coman/sim/mujoco_plant.hpp"
@@ -14,40 +17,33 @@ std::unique_ptr<Plant> make(std::shared_ptr<const ComanModels> models, const Pla
   return std::make_unique<P>(std::move(models), o);
 }
 
+struct Factory {
+  const char* name;
+  std::unique_ptr<Plant> (*make)(std::shared_ptr<const ComanModels>, const PlantOptions&);
+};
+
+constexpr Factory kFactories[] = {
+    {"reduced", &make<ReducedPlant>},
+    {"contact", &make<ContactPlant>},
+    {"mujoco", &make_mujoco_plant},
+};
+static_assert(std::size(kFactories) == std::size(kPlants), "a plant in plant_names.hpp without a factory here");
+
+constexpr bool same(const char* a, const char* b) { return *a == *b && (*a == '\0' || same(a + 1, b + 1)); }
+constexpr bool in_order() {
+  for (int i = 0; i < kNumPlants; ++i)
+    if (!same(kFactories[i].name, kPlants[i].name)) return false;
+  return true;
+}
+static_assert(in_order(), "kFactories must list the plants of plant_names.hpp in its order");
+
 }  // namespace
-
-const std::vector<PlantInfo>& plant_registry() {
-  static const std::vector<PlantInfo> r = {
-      {"reduced", "the paper's switched DS/LSS/RSS flexible-joint models, support foot bolted down", false,
-       &make<ReducedPlant>},
-      {"contact", "planar floating base on compliant heel/toe contacts with Coulomb friction", true,
-       &make<ContactPlant>},
-      {"mujoco", "the same SEA drives on MuJoCo's rigid bodies and soft contacts (generated MJCF)", true,
-       &make_mujoco_plant},
-  };
-  return r;
-}
-
-const PlantInfo* find_plant(const std::string& name) {
-  for (const PlantInfo& p : plant_registry())
-    if (name == p.name) return &p;
-  return nullptr;
-}
-
-std::string plant_names(const char* sep) {
-  std::string s;
-  for (const PlantInfo& p : plant_registry()) {
-    if (!s.empty()) s += sep;
-    s += p.name;
-  }
-  return s;
-}
 
 std::unique_ptr<Plant> make_plant(const std::string& name, std::shared_ptr<const ComanModels> models,
                                   const PlantOptions& options) {
-  const PlantInfo* p = find_plant(name);
-  if (!p) throw OptionsError("plant '" + name + "' is unknown; expected one of: " + plant_names());
-  return p->make(std::move(models), options);
+  for (const Factory& f : kFactories)
+    if (name == f.name) return f.make(std::move(models), options);
+  throw OptionsError("plant '" + name + "' is unknown; expected one of: " + plant_names());
 }
 
 }  // namespace coman::sim
