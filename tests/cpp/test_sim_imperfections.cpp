@@ -13,7 +13,7 @@ using coman::test::stock_models;
 
 namespace {
 
-const PlantKind kKinds[] = {PlantKind::Reduced, PlantKind::Contact};
+const char* const kKinds[] = {"reduced", "contact"};
 
 std::string message_of(const Imperfections& i) {
   try {
@@ -62,7 +62,7 @@ Vec6 holding_volts(const Plant& p) {
 
 // Below the stiction band the motor does not move at all; above it, it does.
 TEST(Imperfections, StictionBelowTheBandTheMotorDoesNotMove) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     for (double extra : {0.75, 1.25}) {
       for (bool friction : {true, false}) {
         PlantOptions o;
@@ -79,12 +79,12 @@ TEST(Imperfections, StictionBelowTheBandTheMotorDoesNotMove) {
         for (int t = 0; t < 300; ++t) p->step(V);
         const double moved = (p->sensors().theta - th0).cwiseAbs().minCoeff();
         std::printf("[%s] friction %s, holding + %.2f V: smallest motor motion in 0.3 s = %.3e rad\n",
-                    p->kind_name(), friction ? "on" : "off", extra, moved);
+                    p->name(), friction ? "on" : "off", extra, moved);
         if (friction && extra < 0.8) {
-          EXPECT_EQ((p->sensors().theta - th0).cwiseAbs().maxCoeff(), 0.0) << p->kind_name();
-          EXPECT_EQ(p->sensors().theta_dot.cwiseAbs().maxCoeff(), 0.0) << p->kind_name();
+          EXPECT_EQ((p->sensors().theta - th0).cwiseAbs().maxCoeff(), 0.0) << p->name();
+          EXPECT_EQ(p->sensors().theta_dot.cwiseAbs().maxCoeff(), 0.0) << p->name();
         } else {
-          EXPECT_GT(moved, 1e-4) << p->kind_name() << " friction " << friction << " +" << extra << " V";
+          EXPECT_GT(moved, 1e-4) << p->name() << " friction " << friction << " +" << extra << " V";
         }
       }
     }
@@ -140,13 +140,13 @@ TEST(Imperfections, BacklashIsADeadZoneInTheSpring) {
   // On a plant: the torque sensor reads zero while the motor is inside the gap.
   PlantOptions o;
   o.imperfections = i;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto p = make_plant(k, stock_models(), o);
     InitialState s;
     s.motors_at_equilibrium = false;
     s.theta = s.q + Vec6::Constant(0.5e-3);
     p->reset(s);
-    EXPECT_EQ(p->sensors().tau.cwiseAbs().maxCoeff(), 0.0) << p->kind_name();
+    EXPECT_EQ(p->sensors().tau.cwiseAbs().maxCoeff(), 0.0) << p->name();
   }
 }
 
@@ -203,7 +203,7 @@ TEST(Imperfections, ModelErrorsAreSeededAndKeepTheLegsMirrored) {
 
 // The reported frame of tick k is the frame tick k - d would have reported without delay.
 TEST(Imperfections, SensorDelayIsWholeIoPeriods) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     for (double delay : {1e-3, 2e-3}) {
       PlantOptions o;
       PlantOptions od;
@@ -220,7 +220,7 @@ TEST(Imperfections, SensorDelayIsWholeIoPeriods) {
         pol.compute(p->sensors(), p->time(), V);
         ref.push_back(p->sensors());
         if (t >= d) {
-          EXPECT_EQ(pd->sensors().q, ref[t - d].q) << p->kind_name() << " tick " << t;
+          EXPECT_EQ(pd->sensors().q, ref[t - d].q) << p->name() << " tick " << t;
           EXPECT_EQ(pd->sensors().ft_left, ref[t - d].ft_left);
           EXPECT_EQ(pd->sensors().seq, t);
         }
@@ -240,7 +240,7 @@ TEST(Imperfections, FtBiasDriftAndNoise) {
   const SensorImperfections si = realise_sensors(o.imperfections, 1e-3, 0.0, 0.0);
   PlantOptions on = o;
   on.imperfections.ft_noise_force = 0.5;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto ideal = make_plant(k, stock_models()), biased = make_plant(k, stock_models(), o),
          noisy = make_plant(k, stock_models(), on);
     BaselineMotorPd pol(stock_models());
@@ -262,7 +262,7 @@ TEST(Imperfections, FtBiasDriftAndNoise) {
     }
     EXPECT_NE(si.bias_left[2], 0.0);
     const double sd = std::sqrt(sum2 / n - (sum / n) * (sum / n));
-    std::printf("[%s] FT f_z bias %.3f N, drift %.3f N/s; noise std %.3f N (set 0.5)\n", ideal->kind_name(),
+    std::printf("[%s] FT f_z bias %.3f N, drift %.3f N/s; noise std %.3f N (set 0.5)\n", ideal->name(),
                 si.bias_left[2], si.drift_left[2], sd);
     EXPECT_NEAR(sd, 0.5, 0.05);
   }
@@ -271,7 +271,7 @@ TEST(Imperfections, FtBiasDriftAndNoise) {
 TEST(Imperfections, EncoderQuantisationOfLinkAndMotor) {
   PlantOptions o;
   o.imperfections.encoder_quantisation = true;
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     auto p = make_plant(k, stock_models(), o);
     InitialState s;
     s.q << -0.1, 0.2, -0.1, -0.1, 0.2, -0.1;
@@ -288,7 +288,7 @@ TEST(Imperfections, EncoderQuantisationOfLinkAndMotor) {
 // Every imperfection at once, standing under the baseline PD: stable, bit-reproducible,
 // and different from the ideal robot.
 TEST(Imperfections, PaperLikeStaysStableAndReproducible) {
-  for (PlantKind k : kKinds) {
+  for (const std::string k : kKinds) {
     PlantOptions o;
     o.imperfections = paper_like(11);
     Vec6 last[2];
@@ -302,11 +302,11 @@ TEST(Imperfections, PaperLikeStaysStableAndReproducible) {
         pol.compute(p->sensors(), p->time(), V);
         p->step(V);
       }
-      EXPECT_FALSE(p->fallen()) << p->kind_name();
+      EXPECT_FALSE(p->fallen()) << p->name();
       EXPECT_TRUE(p->sensors().all_finite());
       last[r] = p->sensors().q;
     }
-    EXPECT_EQ(last[0], last[1]) << plant_kind_name(k);
+    EXPECT_EQ(last[0], last[1]) << k;
   }
 }
 
