@@ -10,6 +10,7 @@ add_library(coman_core
   src/gravity_bound.cpp
   src/feedforward.cpp
   src/controller.cpp
+  src/controller_registry.cpp
   src/gains.cpp
   src/linear_model.cpp
   src/criteria.cpp

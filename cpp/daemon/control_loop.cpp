@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "coman/core/ds_legs.hpp"
+#include "coman/core/errors.hpp"
 #include "coman/core/planar_dynamics.hpp"
 
 namespace coman::daemon {
@@ -84,17 +86,25 @@ Vec6 SafetyChain::safe_output(const Vec6& theta_dot, double damping, std::uint8_
 ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
     : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues), cop_layer_(cfg, models_) {
-  const Saturation sat{Vec6::Constant(cfg.voltage)};
-  tracking_ = feedforward_terms(cfg) == kFfExact;
-  for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
-    for (ControllerType t : {ControllerType::A, ControllerType::B, ControllerType::C})
-      controllers_[static_cast<int>(p)][static_cast<int>(t)] =
-          std::make_unique<GravityCompensationController>(models_->model(p), t, gains.get(p, t),
-                                                          tracking_, sat);
-  for (auto& row : controllers_)
-    for (auto& c : row) c->set_feedforward(feedforward_terms(cfg));   // config: feedforward
-  ctrl_type_ = cfg.controller == "B" ? ControllerType::B
-               : cfg.controller == "C" ? ControllerType::C : ControllerType::A;
+  ControllerParams params;
+  params.saturation = Saturation{Vec6::Constant(cfg.voltage)};
+  params.feedforward = feedforward_terms(cfg);   // config: feedforward
+  tracking_ = params.feedforward == kFfExact;
+  slot_of_code_.fill(-1);
+  for (const ControllerInfo* ci : registered_controllers()) {
+    const ControllerGains* cg = gains.find(ci->name);
+    if (!cg) continue;
+    slot_of_code_[static_cast<std::size_t>(ci->code)] = static_cast<std::int8_t>(slot_info_.size());
+    slot_info_.push_back(ci);
+    for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS}) {
+      params.gains = cg->phase[static_cast<int>(p)];
+      controllers_[static_cast<int>(p)].push_back(make_controller(*ci, models_->model(p), params));
+    }
+  }
+  const ControllerInfo& chosen = controller_or_throw(cfg.controller, cfg.source + ": controller");
+  if (slot_of_code_[static_cast<std::size_t>(chosen.code)] < 0)
+    throw ConfigError(gains.source + ": no gains for controller " + chosen.name + " (controller: " + chosen.name + ")");
+  active_ = slot_of_code_[static_cast<std::size_t>(chosen.code)];
   phase_ = Phase::DS;
   parse_phase(cfg.initial_phase, phase_);   // validated by the config loader
   // Joint limits in drive order: the LSS model's order is the drive order.
@@ -150,22 +160,31 @@ void ControlLoop::estimate_cop() {
   margin_ = condition_.margin(eps_, v_cop_max_, cfg_.max_switch_delay);
 }
 
-void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
-                               bool scheduled) {
+double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   // The voltage jump a switch causes: both controllers on the same frame and reference (the
   // reference as the CoP layer modifies it, so that its offsets meet both controllers).
   JointReference rm = r;
   if (cop_layer_.on()) cop_layer_.apply_current(rm);
   const Vec6 before = phase_volts(rm, other_);
-  phase_ = to;
-  hal_.on_phase(to);
-  cop_layer_.set_phase(to);
+  if (to != phase_) {
+    phase_ = to;
+    hal_.on_phase(to);
+    cop_layer_.set_phase(to);
+  }
+  active_ = slot;
+  // Bumpless transfer: the new controller starts from the old one's output (a controller
+  // with state from its activate, the rest through the offset, which decays with a 50 ms
+  // time constant, docs/daemon.md).
+  active().activate(before + bump_);
   const Vec6 after = phase_volts(rm, other_);
-  last_jump_ = (after - before).cwiseAbs().maxCoeff();
-  jump_this_tick_ = last_jump_;
-  // Bumpless transfer: the new controller starts from the old one's output; the offset
-  // decays with a 50 ms time constant (docs/daemon.md).
   bump_ += before - after;
+  return (after - before).cwiseAbs().maxCoeff();
+}
+
+void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
+                               bool scheduled) {
+  last_jump_ = transfer(to, active_, r);
+  jump_this_tick_ = last_jump_;
   max_jump_ = std::max(max_jump_, last_jump_);
   ++switch_count_;
   if (!scheduled) return;
@@ -264,12 +283,20 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
         case kCmdSetSetpoint:
           balance_q_ = m.setpoint;
           break;
-        case kCmdSetController:
-          ctrl_type_ = static_cast<ControllerType>(m.controller);
+        case kCmdSetController: {
+          // A registered controller the gains set has no gains for stays refused (the
+          // status keeps showing the controller in force).
+          const int slot = m.controller >= 0 ? slot_of_code_[static_cast<std::size_t>(m.controller)] : -1;
+          if (slot < 0) break;
           tracking_ = m.tracking;
           for (auto& row : controllers_)
             for (auto& c : row) c->set_tracking(tracking_);
+          // Bumpless, on this tick's reference (mode_output); at once when not controlling.
+          const bool controlling = mode_ == Mode::Hold || mode_ == Mode::Balance || mode_ == Mode::Walk;
+          if (controlling) pending_slot_ = slot == active_ ? -1 : slot;
+          else active_ = slot;
           break;
+        }
         case kCmdEstop:
           enter(Mode::Estop, now_us, true);
           faults_ |= kFaultEstop;
@@ -290,9 +317,14 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
       AckRecord a;
       a.utime = now_us;
       a.request_seq = m.seq;
-      auto& c = *controllers_[m.gains_phase][m.gains_controller];
-      c.set_gains(m.gains);
-      a.accepted = true;
+      const int slot = m.gains_controller >= 0 ? slot_of_code_[static_cast<std::size_t>(m.gains_controller)] : -1;
+      if (slot >= 0) {
+        controllers_[m.gains_phase][slot]->set_gains(m.gains);
+        a.accepted = true;
+      } else {
+        std::snprintf(a.reason, sizeof a.reason, "controller %s has no gains in the daemon's gains file",
+                      find_controller(m.gains_controller) ? find_controller(m.gains_controller)->name.c_str() : "?");
+      }
       if (!q_.acks.push(a)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
       break;
     }
@@ -355,6 +387,10 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
     com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, r.q))[0];
   }
   used_ref_ = r;
+  if (pending_slot_ >= 0) {   // an operator's controller switch, bumpless on this reference
+    transfer(phase_, pending_slot_, r);
+    pending_slot_ = -1;
+  }
   const Vec6 ds_legs = phase_volts(r, out_) - out_.unsaturated;
   if (out_.fault != kFaultNone) faults_ |= kFaultController;
   ctrl_sat = out_.saturated;
@@ -473,7 +509,7 @@ void ControlLoop::publish_status(std::int64_t now_us) {
   s.utime = now_us;
   s.seq = ++status_seq_;
   s.phase = static_cast<std::int8_t>(phase_);
-  s.controller = static_cast<std::int8_t>(ctrl_type_);
+  s.controller = slot_info_[active_]->code;
   s.mode = static_cast<std::int8_t>(mode_);
   s.tracking = tracking_;
   s.cop_x = cop_.valid ? cop_.x : 0.0;

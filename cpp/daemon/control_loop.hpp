@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "coman/core/coman_models.hpp"
+#include "coman/core/controller_registry.hpp"
 #include "coman/core/cop.hpp"
 #include "coman/core/gains.hpp"
 #include "coman/hal/hal.hpp"
@@ -58,7 +59,10 @@ class ControlLoop {
 
   Mode mode() const { return mode_; }
   Phase phase() const { return phase_; }
-  ControllerType controller() const { return ctrl_type_; }
+  // The active controller (its registry entry; code() is the wire code of the status).
+  const ControllerInfo& controller() const { return *slot_info_[active_]; }
+  // The controllers this loop can switch to: those the gains set has gains for.
+  const std::vector<const ControllerInfo*>& controllers() const { return slot_info_; }
   std::int32_t faults() const { return faults_; }
   const Vec6& last_volts() const { return last_volts_; }
   const SensorFrame& last_frame() const { return frame_; }
@@ -90,9 +94,7 @@ class ControlLoop {
   void queue_records(std::int64_t now_us, const Vec6& cmd, std::uint8_t sat, std::uint8_t slew);
   void enter(Mode m, std::int64_t now_us, bool remote);
   Vec6 hold_posture() const;   // current link posture (legs averaged in DS)
-  GravityCompensationController& active() {
-    return *controllers_[static_cast<int>(phase_)][static_cast<int>(ctrl_type_)];
-  }
+  JointController& active() { return *controllers_[static_cast<int>(phase_)][active_]; }
   void publish_status(std::int64_t now_us);
   // The active controller's output on r (unsaturated in o), with the per-leg DS term when
   // the feet may be apart (ds_legs.hpp).
@@ -102,17 +104,26 @@ class ControlLoop {
   // scheduled: a switch of the trajectory, judged by the switching condition (eqs. 26-27);
   // false for the return to DS at the end of a walk.
   void switch_phase(Phase to, double t, double t_d, const JointReference& r, bool scheduled = true);
+  // Hands control to `to` (phase, controller slot) bumplessly on reference r: the new
+  // controller is activated with the old one's demand and the difference joins the transfer
+  // offset.  Returns the voltage jump the switch would have caused.
+  double transfer(Phase to, int slot, const JointReference& r);
 
   DaemonConfig cfg_;
   std::shared_ptr<const ComanModels> models_;
   hal::Hal& hal_;
   Queues& q_;
-  std::array<std::array<std::unique_ptr<GravityCompensationController>, 3>, 3> controllers_;
+  // [phase][slot]: a controller per phase for each controller the gains set names, built at
+  // construction through the registry; the loop holds them through the interface.
+  std::array<std::vector<std::unique_ptr<JointController>>, 3> controllers_;
+  std::vector<const ControllerInfo*> slot_info_;
+  std::array<std::int8_t, 128> slot_of_code_{};   // wire code -> slot, -1: no gains for it
+  int active_ = 0;
+  int pending_slot_ = -1;          // a controller switch waiting for this tick's reference
   SafetyChain safety_;
 
   Mode mode_ = Mode::Idle;
   Phase phase_ = Phase::DS;
-  ControllerType ctrl_type_ = ControllerType::A;
   bool tracking_ = true;
   bool remote_ = false;            // mode entered over LCM (watchdog applies)
   bool watchdog_hold_ = false;

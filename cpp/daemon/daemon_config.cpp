@@ -8,6 +8,7 @@
 #include <utility>
 #include <yaml-cpp/yaml.h>
 
+#include "coman/core/controller_registry.hpp"
 #include "coman/core/feedforward.hpp"
 #include "coman/core/input_file.hpp"
 #include "coman/core/yaml_fields.hpp"
@@ -200,7 +201,9 @@ void validate(const DaemonConfig& d) {
   one_of("hal", d.hal, {"sim", "robot", "idle"}, s);
   one_of("sim.plant", d.plant, {"reduced", "contact"}, s);
   one_of("sim.initial_phase", d.initial_phase, {"DS", "LSS", "RSS"}, s);
-  one_of("controller", d.controller, {"A", "B", "C"}, s);
+  if (!find_controller(d.controller))   // any registered controller (controller_registry.hpp)
+    throw std::runtime_error(s + ": controller (--controller): expected one of the registered controllers " +
+                             registered_controller_names() + ", got '" + d.controller + "'");
   feedforward_terms(d);   // throws naming the key
   one_of("initial_mode", d.initial_mode, {"idle", "hold", "balance", "walk"}, s);
   range("rate_hz", d.rate_hz, 100.0, 5000.0, s);

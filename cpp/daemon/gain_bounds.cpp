@@ -27,11 +27,10 @@ std::string check_gain_bounds(const PhaseGains& g, const DaemonConfig& cfg) {
 
 std::string check_gain_bounds(const GainSet& g, const DaemonConfig& cfg) {
   static const char* phases[] = {"DS", "LSS", "RSS"};
-  static const char* ctrls[] = {"A", "B", "C"};
   for (int p = 0; p < 3; ++p)
-    for (int c = 0; c < 3; ++c) {
-      const std::string why = check_gain_bounds(g.gains[p][c], cfg);
-      if (!why.empty()) return std::string(phases[p]) + "." + ctrls[c] + ": " + why;
+    for (const ControllerGains& c : g.controllers) {
+      const std::string why = check_gain_bounds(c.phase[p], cfg);
+      if (!why.empty()) return std::string(phases[p]) + "." + c.controller + ": " + why;
     }
   return "";
 }

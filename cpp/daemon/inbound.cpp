@@ -5,6 +5,7 @@
 #include <cstring>
 #include <exception>
 
+#include "coman/core/controller_registry.hpp"
 #include "coman/core/gains.hpp"
 #include "coman/force_torque_t.hpp"
 #include "coman/gains_update_t.hpp"
@@ -37,6 +38,15 @@ const char* reject_name(Reject r) {
 }
 
 namespace {
+
+// "0 (A), 1 (B) or 2 (C)": the registered controllers' wire codes (controller_registry.hpp).
+std::string controller_codes() {
+  const auto cs = registered_controllers();
+  std::string s;
+  for (std::size_t i = 0; i < cs.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == cs.size() ? " or " : ", ") + std::to_string(cs[i]->code) + " (" + cs[i]->name + ")";
+  return s;
+}
 
 Verdict refuse(Reject r, std::string why, bool decoded = false) {
   Verdict v;
@@ -197,8 +207,8 @@ Verdict decode_operator(const void* data, std::size_t size, const SetpointLimits
     return refuse(Reject::kBadCode, "operator_command_t.command: " + std::to_string(m.command) + ", must be a CMD_* code 0..5", true);
   if (m.command == kCmdSetMode && (m.mode < 0 || m.mode > static_cast<int>(Mode::Damp)))
     return refuse(Reject::kBadCode, "operator_command_t.mode: " + std::to_string(m.mode) + ", must be a MODE_* code 0..6", true);
-  if (m.command == kCmdSetController && (m.controller < 0 || m.controller > 2))
-    return refuse(Reject::kBadCode, "operator_command_t.controller: " + std::to_string(m.controller) + ", must be 0 (A), 1 (B) or 2 (C)", true);
+  if (m.command == kCmdSetController && !find_controller(m.controller))
+    return refuse(Reject::kBadCode, "operator_command_t.controller: " + std::to_string(m.controller) + ", must be " + controller_codes(), true);
   if (!is_bool(m.tracking))
     return refuse(Reject::kBadCode, "operator_command_t.tracking: boolean byte " + std::to_string(m.tracking) + ", must be 0 or 1", true);
   if (m.command == kCmdSetSetpoint) {
@@ -269,14 +279,15 @@ Verdict decode_gains(const void* data, std::size_t size, InboundMsg& out) {
   out.run_id = m.run_id;
   // The texts are the gains_ack_t reasons (what a gains file would be refused for).
   if (m.phase < 0 || m.phase > 2) return refuse(Reject::kBadCode, "phase must be 0 (DS), 1 (LSS) or 2 (RSS)", true);
-  if (m.controller < 0 || m.controller > 2) return refuse(Reject::kBadCode, "controller must be 0 (A), 1 (B) or 2 (C)", true);
+  const ControllerInfo* ci = find_controller(m.controller);
+  if (!ci) return refuse(Reject::kBadCode, "controller must be " + controller_codes(), true);
   out.gains_phase = m.phase;
   out.gains_controller = m.controller;
   out.gains.K_m1 = vec6(m.K_m1);
   out.gains.K_m2 = vec6(m.K_m2);
   out.gains.K_j1 = vec6(m.K_j1);
   out.gains.K_j2 = vec6(m.K_j2);
-  const std::string why = check_phase_gains(static_cast<ControllerType>(m.controller), out.gains);
+  const std::string why = check_phase_gains(*ci, out.gains);
   if (!why.empty()) {
     const bool finite = out.gains.K_m1.allFinite() && out.gains.K_m2.allFinite() && out.gains.K_j1.allFinite() &&
                         out.gains.K_j2.allFinite();

@@ -4,7 +4,9 @@
 #include <pybind11/stl.h>
 
 #include "coman/core/controller.hpp"
+#include "coman/core/controller_registry.hpp"
 #include "coman/core/criteria.hpp"
+#include "coman/core/errors.hpp"
 #include "coman/core/gains.hpp"
 #include "coman/core/inverse_dynamics.hpp"
 #include "coman/core/linear_model.hpp"
@@ -16,11 +18,13 @@ using namespace coman::py_bind;
 
 namespace {
 
+// The paper's law variant of a registered controller name (the closed-loop analysis is
+// of that law); the registry names the choices.
 ControllerType ctype(const std::string& s) {
-  if (s == "A") return ControllerType::A;
-  if (s == "B") return ControllerType::B;
-  if (s == "C") return ControllerType::C;
-  throw py::value_error("controller: expected 'A', 'B' or 'C', got '" + s + "'");
+  const ControllerInfo& c = controller_or_throw(s, "controller");
+  if (c.code > static_cast<int>(ControllerType::C))
+    throw py::value_error("controller: " + s + " is not one of the paper's A, B, C (the analysis is of their law)");
+  return static_cast<ControllerType>(c.code);
 }
 
 Phase phase_of(const std::string& s) {
@@ -72,16 +76,22 @@ unsigned feedforward_terms(const std::string& name) {
   return t;
 }
 
+// Any registered controller, built through the registry.
 class PyController {
  public:
   PyController(const PyModel& m, const std::string& type, const py::dict& gains, bool tracking,
                double limit, const std::string& feedforward)
-      : fm_(m.shared()),
-        ctrl_(*fm_, ctype(type), gains_from(gains), tracking, Saturation{Vec6::Constant(limit)}) {
-    if (!feedforward.empty()) ctrl_.set_feedforward(feedforward_terms(feedforward));
+      : fm_(m.shared()), info_(&controller_or_throw(type, "controller")) {
+    ControllerParams p;
+    p.gains = used_gains(*info_, gains_from(gains));
+    p.feedforward = feedforward.empty() ? (tracking ? kFfExact : kFfGravityOnly) : feedforward_terms(feedforward);
+    p.saturation = Saturation{Vec6::Constant(limit)};
+    if (!p.saturation.limit.allFinite() || !(limit > 0.0))
+      throw ConfigError("controller: voltage limit must be finite and > 0 for every drive");
     // A gain the controller needs and the dict left out would be a silent 0.
-    const std::string bad = check_phase_gains(ctrl_.type(), ctrl_.gains());
+    const std::string bad = check_phase_gains(*info_, p.gains);
     if (!bad.empty()) throw py::value_error("gains: " + bad);
+    ctrl_ = info_->make(*fm_, p);
   }
   py::dict compute(const VecRef& q, const VecRef& qdot, const VecRef& theta,
                    const VecRef& theta_dot, const VecRef& q_d, py::object qd_d, py::object qdd_d,
@@ -93,7 +103,7 @@ class PyController {
     s.theta_dot = to6(theta_dot, "theta_dot");
     const JointReference r = reference_from(q_d, qd_d, qdd_d, q3_d, q4_d);
     ControlOutput out;
-    ctrl_.compute(s, r, out);
+    ctrl_->update(s, r, out);
     py::dict d;
     d["volts"] = Vec(out.volts);
     d["unsaturated"] = Vec(out.unsaturated);
@@ -104,20 +114,27 @@ class PyController {
     d["v_ff"] = Vec(out.motor.v_ff);
     return d;
   }
-  Vec gravity_compensation(const VecRef& q_d) { return ctrl_.gravity_compensation(to6(q_d, "q_d")); }
-  std::string type() const { return controller_name(ctrl_.type()); }
-  py::dict gains() const { return gains_to(ctrl_.gains()); }
+  void activate(const VecRef& last) { ctrl_->activate(to6(last, "last_command")); }
+  Vec gravity_compensation(const VecRef& q_d) {
+    const auto* g = dynamic_cast<const GravityCompensationController*>(ctrl_.get());
+    if (!g) throw py::value_error("gravity_compensation: controller " + info_->name + " is not the paper's law");
+    return g->gravity_compensation(to6(q_d, "q_d"));
+  }
+  std::string type() const { return info_->name; }
+  py::dict gains() const { return gains_to(ctrl_->gains()); }
 
  private:
   std::shared_ptr<const FlexibleJointModel> fm_;
-  GravityCompensationController ctrl_;
+  const ControllerInfo* info_;
+  std::unique_ptr<JointController> ctrl_;
 };
 
 }  // namespace
 
 void bind_control(py::module_& m) {
   py::class_<PyController>(m, "Controller",
-                           "Controller A (PDD), B (PPDD) or C (PD) with gravity compensation")
+                           "A registered joint controller (the paper's A (PDD), B (PPDD), C (PD) with "
+                           "gravity compensation, or any other): sensor frame + reference -> volts")
       .def(py::init<const PyModel&, const std::string&, const py::dict&, bool, double, const std::string&>(),
            py::arg("model"), py::arg("type"), py::arg("gains"), py::arg("tracking") = false,
            py::arg("voltage_limit") = 24.0, py::arg("feedforward") = "",
@@ -125,6 +142,8 @@ void bind_control(py::module_& m) {
       .def("compute", &PyController::compute, py::arg("q"), py::arg("qdot"), py::arg("theta"),
            py::arg("theta_dot"), py::arg("q_d"), py::arg("qd_d") = py::none(),
            py::arg("qdd_d") = py::none(), py::arg("q3_d") = py::none(), py::arg("q4_d") = py::none())
+      .def("activate", &PyController::activate, py::arg("last_command"),
+           "bumpless start: the command the controller before it was giving")
       .def("gravity_compensation", &PyController::gravity_compensation, py::arg("q_d"),
            "u_gc of eq. (8)/(12)")
       .def_property_readonly("type", &PyController::type)
@@ -135,29 +154,50 @@ void bind_control(py::module_& m) {
     py::dict out;
     for (const char* p : {"DS", "LSS", "RSS"}) {
       py::dict per;
-      for (const char* c : {"A", "B", "C"}) per[c] = gains_to(g.get(phase_of(p), ctype(c)));
+      for (const ControllerGains& c : g.controllers)
+        per[c.controller.c_str()] = gains_to(c.phase[static_cast<int>(phase_of(p))]);
       out[p] = per;
     }
     py::dict mir;
-    for (int c = 0; c < 3; ++c) mir[controller_name(static_cast<ControllerType>(c))] = bool(g.lss_mirrored[c]);
+    for (const ControllerGains& c : g.controllers) mir[c.controller.c_str()] = bool(c.lss_mirrored);
     out["lss_mirrored"] = mir;
     return out;
   }, py::arg("path"), "parse and validate a gains file (config/gains.yaml)");
   m.def("save_gains", [](const py::dict& gains, const std::string& path, const std::string& header,
                          bool lss_mirror) {
     GainSet g;
-    for (const char* p : {"DS", "LSS", "RSS"}) {
-      if (lss_mirror && std::string(p) == "LSS") continue;
-      const py::dict per = gains[p].cast<py::dict>();
-      for (const char* c : {"A", "B", "C"}) g.get(phase_of(p), ctype(c)) = gains_from(per[c].cast<py::dict>());
-    }
-    if (lss_mirror)
-      for (int c = 0; c < 3; ++c) {
-        g.gains[1][c] = mirror_gains(g.gains[2][c]);
-        g.lss_mirrored[c] = true;
+    // The controllers of the DS block, in registry order (as load_gains reads them).
+    const py::dict ds = gains["DS"].cast<py::dict>();
+    for (auto item : ds) controller_or_throw(item.first.cast<std::string>(), "save_gains: DS");
+    for (const ControllerInfo* ci : registered_controllers()) {
+      if (!ds.contains(ci->name)) continue;
+      ControllerGains& cg = g.entry(ci->name);
+      for (const char* p : {"DS", "LSS", "RSS"}) {
+        if (lss_mirror && std::string(p) == "LSS") continue;
+        cg.phase[static_cast<int>(phase_of(p))] = gains_from(gains[p].cast<py::dict>()[ci->name.c_str()].cast<py::dict>());
       }
+      if (lss_mirror) {
+        cg.phase[static_cast<int>(Phase::LSS)] = mirror_gains(cg.phase[static_cast<int>(Phase::RSS)]);
+        cg.lss_mirrored = true;
+      }
+    }
     save_gains(g, path, header);
   }, py::arg("gains"), py::arg("path"), py::arg("header") = "", py::arg("lss_mirror") = true);
+  m.def("controllers", [] {
+    py::list out;
+    for (const ControllerInfo* c : registered_controllers()) {
+      py::dict d;
+      d["name"] = c->name;
+      d["code"] = static_cast<int>(c->code);
+      d["description"] = c->description;
+      py::list uses;
+      for (auto [bit, k] : {std::pair{kUsesKm1, "K_m1"}, {kUsesKm2, "K_m2"}, {kUsesKj1, "K_j1"}, {kUsesKj2, "K_j2"}})
+        if (c->uses & bit) uses.append(k);
+      d["gains"] = uses;
+      out.append(d);
+    }
+    return out;
+  }, "the registered controllers: name, wire code, description, the gains each uses");
   m.def("mirror_gains", [](const py::dict& g) { return gains_to(mirror_gains(gains_from(g))); });
 
   m.def("linearize", [](const PyModel& pm, const VecRef& q, bool with_gravity) {

@@ -15,6 +15,7 @@
 #include "coman/sim/ft.hpp"
 #include "coman/sim/plant.hpp"
 #include "coman/sim/reduced_plant.hpp"
+#include "coman/core/controller_registry.hpp"
 #include "coman/sim/controller_policy.hpp"
 #include "coman/sim/simulate.hpp"
 #include "py_model.hpp"
@@ -558,11 +559,8 @@ void bind_sim(pybind11::module_& parent) {
                                 const py::dict& gains, const Eigen::MatrixXd& q,
                                 py::object qd, py::object qdd, py::object q3, py::object q4,
                                 bool tracking, double voltage_limit, double io_period) {
-    ControllerType t;
-    if (type == "A") t = ControllerType::A;
-    else if (type == "B") t = ControllerType::B;
-    else if (type == "C") t = ControllerType::C;
-    else throw OptionsError("controller_policy: type must be 'A', 'B' or 'C', got '" + type + "'");
+    const ControllerInfo* ci = find_controller(type);   // any registered controller
+    if (!ci) throw OptionsError("controller_policy: type must be " + registered_controller_names() + ", got '" + type + "'");
     PhaseGains g;
     for (auto item : gains) {
       const std::string k = item.first.cast<std::string>();
@@ -575,7 +573,8 @@ void bind_sim(pybind11::module_& parent) {
       else throw OptionsError("controller_policy: unknown gain '" + k + "'");
     }
     // A gain the controller needs and the dict left out would be a silent 0.
-    const std::string bad = check_phase_gains(t, effective_gains(t, g));
+    g = used_gains(*ci, g);
+    const std::string bad = check_phase_gains(*ci, g);
     if (!bad.empty()) throw OptionsError("controller_policy: gains: " + bad);
     if (q.cols() != 6 || q.rows() < 1) throw OptionsError("controller_policy: reference q must be (n, 6)");
     auto rows = [&](py::object o, const char* name) {
@@ -596,9 +595,11 @@ void bind_sim(pybind11::module_& parent) {
     }
     auto fm = model.shared();
     // The controller keeps a reference to the model: hold both in the deleter's capture.
-    auto ctrl = std::shared_ptr<JointController>(
-        new GravityCompensationController(*fm, t, g, tracking, Saturation{Vec6::Constant(voltage_limit)}),
-        [fm](JointController* p) { delete p; });
+    if (!std::isfinite(voltage_limit) || !(voltage_limit > 0.0))
+      throw ConfigError("controller: voltage limit must be finite and > 0 for every drive");
+    ControllerParams params{g, tracking ? kFfExact : kFfGravityOnly, Saturation{Vec6::Constant(voltage_limit)}};
+    auto ctrl = std::shared_ptr<JointController>(ci->make(*fm, params).release(),
+                                                 [fm](JointController* p) { delete p; });
     return std::make_unique<ControllerPolicy>(ctrl, std::move(ref), io_period);
   }, py::arg("model"), py::arg("type"), py::arg("gains"), py::arg("q"), py::arg("qd") = py::none(),
      py::arg("qdd") = py::none(), py::arg("q3") = py::none(), py::arg("q4") = py::none(),

@@ -62,7 +62,7 @@ GravityCompensationController::GravityCompensationController(const FlexibleJoint
     throw ConfigError("controller: voltage limit must be finite and > 0 for every drive");
 }
 
-void GravityCompensationController::compute(const SensorFrame& s, const JointReference& r,
+void GravityCompensationController::update(const SensorFrame& s, const JointReference& r,
                                             ControlOutput& out) {
   out.fault = kFaultNone;
   if (!s.all_finite()) out.fault |= kFaultSensorNonFinite;

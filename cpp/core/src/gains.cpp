@@ -6,6 +6,7 @@
 #include <sstream>
 #include <yaml-cpp/yaml.h>
 
+#include "coman/core/controller_registry.hpp"
 #include "coman/core/errors.hpp"
 #include "coman/core/yaml_fields.hpp"
 
@@ -14,7 +15,6 @@ namespace coman {
 namespace {
 
 const char* kPhases[] = {"DS", "LSS", "RSS"};
-const char* kCtrl[] = {"A", "B", "C"};
 const char* kKeys[] = {"K_m1", "K_m2", "K_j1", "K_j2"};
 
 Vec6* field(PhaseGains& g, int k) {
@@ -22,10 +22,9 @@ Vec6* field(PhaseGains& g, int k) {
   return f[k];
 }
 
-bool used(int ctrl, int key) {
-  if (key <= 1) return true;                 // K_m1, K_m2: every controller
-  if (key == 2) return ctrl == 1;            // K_j1: B only
-  return ctrl <= 1;                          // K_j2: A and B
+bool used(const ControllerInfo& c, int key) {
+  const unsigned bits[] = {kUsesKm1, kUsesKm2, kUsesKj1, kUsesKj2};
+  return (c.uses & bits[key]) != 0;
 }
 
 [[noreturn]] void fail(const std::string& file, const std::string& key, const std::string& what) {
@@ -50,7 +49,7 @@ Vec6 vec6(const std::string& file, const YAML::Node& n, const std::string& key, 
   return v;
 }
 
-PhaseGains block(const std::string& file, const YAML::Node& n, const std::string& key, int ctrl) {
+PhaseGains block(const std::string& file, const YAML::Node& n, const std::string& key, const ControllerInfo& ctrl) {
   if (!n.IsMap()) fail(file, key, "expected a mapping of gains");
   for (const auto& kv : n) {
     const std::string k = kv.first.as<std::string>();
@@ -59,7 +58,7 @@ PhaseGains block(const std::string& file, const YAML::Node& n, const std::string
       if (k == kKeys[i]) idx = i;
     if (idx < 0) fail(file, key + "." + k, "unknown gain (K_m1, K_m2, K_j1, K_j2)");
     if (!used(ctrl, idx))
-      fail(file, key + "." + k, std::string("controller ") + kCtrl[ctrl] + " does not use this gain");
+      fail(file, key + "." + k, "controller " + ctrl.name + " does not use this gain");
   }
   PhaseGains g;
   for (int i = 0; i < 4; ++i) {
@@ -68,23 +67,37 @@ PhaseGains block(const std::string& file, const YAML::Node& n, const std::string
     if (!v) fail(file, key + "." + kKeys[i], "missing (required)");
     *field(g, i) = vec6(file, v, key + "." + kKeys[i], i <= 1);
   }
+  if (ctrl.check)
+    if (const std::string why = ctrl.check(g); !why.empty()) fail(file, key, why);
   return g;
 }
 
 }  // namespace
 
 std::string check_phase_gains(ControllerType c, const PhaseGains& g) {
-  const int ctrl = static_cast<int>(c);
-  if (!g.K_m1.allFinite() || !g.K_m2.allFinite() || !g.K_j1.allFinite() || !g.K_j2.allFinite())
-    return "gains must be finite";
-  for (int i = 0; i < kNumDrives; ++i) {
-    if (!(g.K_m1[i] > 0)) return "K_m1 must be > 0 (positive definite)";
-    if (!(g.K_m2[i] > 0)) return "K_m2 must be > 0 (positive definite)";
-    if (!used(ctrl, 2) && g.K_j1[i] != 0.0) return "K_j1 must be 0 for controllers A and C";
-    if (!used(ctrl, 3) && g.K_j2[i] != 0.0) return "K_j2 must be 0 for controller C";
-  }
-  return "";
+  return check_phase_gains(*find_controller(static_cast<int>(c)), g);
 }
+
+const ControllerGains* GainSet::find(const std::string& name) const {
+  for (const ControllerGains& c : controllers)
+    if (c.controller == name) return &c;
+  return nullptr;
+}
+
+const PhaseGains& GainSet::get(Phase p, const std::string& name) const {
+  const ControllerGains* c = find(name);
+  if (!c) throw ConfigError((source.empty() ? "gains" : source) + ": no gains for controller " + name);
+  return c->phase[static_cast<int>(p)];
+}
+
+ControllerGains& GainSet::entry(const std::string& name) {
+  for (ControllerGains& c : controllers)
+    if (c.controller == name) return c;
+  controllers.push_back(ControllerGains{name, {}, false});
+  return controllers.back();
+}
+
+PhaseGains& GainSet::get(Phase p, const std::string& name) { return entry(name).phase[static_cast<int>(p)]; }
 
 PhaseGains mirror_gains(const PhaseGains& g) {
   PhaseGains m;
@@ -103,29 +116,49 @@ GainSet load_gains(const std::string& path) {
     if (k != "DS" && k != "LSS" && k != "RSS")
       fail(path, k, "unknown phase (expected DS, RSS, LSS)");
   }
+  for (const char* p : kPhases)
+    if (!root[p]) fail(path, p, "missing (required)");
+  // The file's controllers: those DS lists, each a registered one.
+  const YAML::Node ds = root["DS"];
+  if (!ds.IsMap() || ds.size() == 0) fail(path, "DS", "expected a mapping of controllers (" + registered_controller_names() + ")");
+  for (const auto& kv : ds) {
+    const std::string k = kv.first.as<std::string>();
+    if (!find_controller(k))
+      fail(path, "DS." + k, "unknown controller (expected " + registered_controller_names() + ")");
+  }
   GainSet gs;
   gs.source = path;
+  for (const ControllerInfo* ci : registered_controllers())
+    if (ds[ci->name]) gs.entry(ci->name);
   for (int p : {0, 2, 1}) {   // DS, RSS, then LSS (which may mirror RSS)
     const YAML::Node ph = root[kPhases[p]];
-    if (!ph) fail(path, kPhases[p], "missing (required)");
     const bool mirror_all = ph.IsScalar() && ph.as<std::string>() == "mirror";
-    if (ph.IsScalar() && !mirror_all) fail(path, kPhases[p], "expected a mapping or 'mirror'");
+    if (!ph.IsMap() && !mirror_all) fail(path, kPhases[p], "expected a mapping or 'mirror'");
     if (mirror_all && p != 1) fail(path, kPhases[p], "only LSS can be 'mirror' (of RSS)");
-    for (int c = 0; c < 3; ++c) {
-      const std::string key = std::string(kPhases[p]) + "." + kCtrl[c];
+    if (!mirror_all)
+      for (const auto& kv : ph) {
+        const std::string k = kv.first.as<std::string>();
+        if (!gs.find(k))
+          fail(path, std::string(kPhases[p]) + "." + k,
+               find_controller(k) ? "not in DS (every phase lists the same controllers)"
+                                  : "unknown controller (expected " + registered_controller_names() + ")");
+      }
+    for (ControllerGains& cg : gs.controllers) {
+      const ControllerInfo& ci = *find_controller(cg.controller);
+      const std::string key = std::string(kPhases[p]) + "." + ci.name;
       if (mirror_all) {
-        gs.gains[p][c] = mirror_gains(gs.gains[2][c]);
-        gs.lss_mirrored[c] = true;
+        cg.phase[p] = mirror_gains(cg.phase[2]);
+        cg.lss_mirrored = true;
         continue;
       }
-      const YAML::Node b = ph[kCtrl[c]];
+      const YAML::Node b = ph[ci.name];
       if (!b) fail(path, key, "missing (required)");
       if (p == 1 && b.IsScalar() && b.as<std::string>() == "mirror") {
-        gs.gains[p][c] = mirror_gains(gs.gains[2][c]);
-        gs.lss_mirrored[c] = true;
+        cg.phase[p] = mirror_gains(cg.phase[2]);
+        cg.lss_mirrored = true;
         continue;
       }
-      gs.gains[p][c] = block(path, b, key, c);
+      cg.phase[p] = block(path, b, key, ci);
     }
   }
   return gs;
@@ -144,16 +177,17 @@ void save_gains(const GainSet& g, const std::string& path, const std::string& he
   };
   for (int p : {0, 2, 1}) {
     o << kPhases[p] << ":\n";
-    for (int c = 0; c < 3; ++c) {
-      o << "  " << kCtrl[c] << ":";
-      if (p == 1 && g.lss_mirrored[c]) {
+    for (const ControllerGains& cg : g.controllers) {
+      const ControllerInfo& ci = controller_or_throw(cg.controller, path + ": controller");
+      o << "  " << ci.name << ":";
+      if (p == 1 && cg.lss_mirrored) {
         o << " mirror\n";
         continue;
       }
       o << "\n";
-      PhaseGains pg = g.gains[p][c];
+      PhaseGains pg = cg.phase[p];
       for (int k = 0; k < 4; ++k) {
-        if (!used(c, k)) continue;
+        if (!used(ci, k)) continue;
         o << "    " << kKeys[k] << ": ";
         vec(*field(pg, k));
         o << "\n";

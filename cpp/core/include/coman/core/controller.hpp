@@ -23,6 +23,9 @@
 
 namespace coman {
 
+// The paper's law in its three variants (the gains it drops); registered as controllers
+// "A", "B", "C" with these codes (controller_registry.hpp), where any other controller
+// is registered beside them.
 enum class ControllerType { A = 0, B = 1, C = 2 };
 const char* controller_name(ControllerType t);   // "A", "B", "C"
 const char* controller_description(ControllerType t);
@@ -61,11 +64,36 @@ struct ControlOutput {
 // The gains a controller type actually uses (K_j1 = 0 for A; K_j1 = K_j2 = 0 for C).
 PhaseGains effective_gains(ControllerType type, const PhaseGains& g);
 
-// The interface the daemon and the simulator use.
+// The parameters a controller is built with (validated before, off the real-time thread:
+// the registry's check, controller_registry.hpp).
+struct ControllerParams {
+  PhaseGains gains;
+  unsigned feedforward = kFfGravityOnly;   // feedforward.hpp terms
+  Saturation saturation;
+};
+
+// The interface the daemon and the simulator use (the shape of ros2_control's controller
+// interface).  Construction, the registry's gains check and set_gains' caller run off the
+// real-time thread; activate and update run on it and never allocate.
 class JointController {
  public:
   virtual ~JointController() = default;
-  virtual void compute(const SensorFrame& s, const JointReference& r, ControlOutput& out) = 0;
+  // Bumpless start: called when this controller takes over (a phase switch or a controller
+  // switch) with the command the one before it was giving.  A controller with state starts
+  // from it; the stateless paper laws ignore it and the loop's transfer offset carries the
+  // difference (docs/daemon.md).
+  virtual void activate(const Vec6& last_command) { (void)last_command; }
+  // The motor voltages for a sensor frame and a reference.
+  virtual void update(const SensorFrame& s, const JointReference& r, ControlOutput& out) = 0;
+  // Runtime changes (the daemon's gains update and tracking switch): gains already checked.
+  virtual void set_gains(const PhaseGains& g) = 0;
+  virtual const PhaseGains& gains() const = 0;
+  virtual void set_feedforward(unsigned terms) = 0;
+  virtual unsigned feedforward() const = 0;
+  void set_tracking(bool on) { set_feedforward(on ? kFfExact : kFfGravityOnly); }
+  bool tracking() const { return feedforward() == kFfExact; }
+  // The name update had before the interface (kept for its many callers).
+  void compute(const SensorFrame& s, const JointReference& r, ControlOutput& out) { update(s, r, out); }
 };
 
 class GravityCompensationController final : public JointController {
@@ -74,20 +102,18 @@ class GravityCompensationController final : public JointController {
   GravityCompensationController(const FlexibleJointModel& model, ControllerType type,
                                 const PhaseGains& gains, bool tracking_feedforward,
                                 const Saturation& saturation);
-  void compute(const SensorFrame& s, const JointReference& r, ControlOutput& out) override;
+  void update(const SensorFrame& s, const JointReference& r, ControlOutput& out) override;
 
   // Runtime changes (the daemon's gains update and controller switch): no allocation.
-  void set_gains(const PhaseGains& g) { gains_ = effective_gains(type_, g); }
-  void set_tracking(bool on) { terms_ = on ? kFfExact : kFfGravityOnly; }
+  void set_gains(const PhaseGains& g) override { gains_ = effective_gains(type_, g); }
   // The feed-forward's terms (feedforward.hpp: kFfExact, kFfGravityOnly, kFfNone, or parts).
-  void set_feedforward(unsigned terms) { terms_ = terms; }
-  unsigned feedforward() const { return terms_; }
+  void set_feedforward(unsigned terms) override { terms_ = terms; }
+  unsigned feedforward() const override { return terms_; }
   void set_saturation(const Saturation& s) { sat_ = s; }
 
   ControllerType type() const { return type_; }
-  const PhaseGains& gains() const { return gains_; }
+  const PhaseGains& gains() const override { return gains_; }
   const FlexibleJointModel& model() const { return model_; }
-  bool tracking() const { return terms_ == kFfExact; }
   // u_gc of eq. (8)/(12) at q_d (for checks and tools).
   Vec6 gravity_compensation(const Vec6& q_d_drive) const;
 
