@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "coman/core/controller_registry.hpp"
+#include "coman/core/errors.hpp"
 #include "coman/core/feedforward.hpp"
 #include "coman/core/input_file.hpp"
 #include "coman/core/yaml_fields.hpp"
@@ -27,7 +28,7 @@ using yaml_fields::text;
 
 void range(const std::string& key, double v, double lo, double hi, const std::string& src) {
   if (!(v >= lo && v <= hi))
-    throw std::runtime_error(src + ": " + key + ": expected a value in [" + std::to_string(lo) + ", " +
+    throw ConfigError(src + ": " + key + ": expected a value in [" + std::to_string(lo) + ", " +
                              std::to_string(hi) + "], got " + std::to_string(v));
 }
 
@@ -38,7 +39,7 @@ void one_of(const std::string& key, const std::string& v, std::initializer_list<
     if (v == o) return;
     list += (list.empty() ? "" : ", ") + std::string(o);
   }
-  throw std::runtime_error(src + ": " + key + ": expected one of " + list + ", got '" + v + "'");
+  throw ConfigError(src + ": " + key + ": expected one of " + list + ", got '" + v + "'");
 }
 
 }  // namespace
@@ -192,7 +193,7 @@ unsigned feedforward_terms(const DaemonConfig& d) {
   unsigned t = kFfExact;
   std::string why;
   if (!parse_feedforward(d.feedforward, t, why))
-    throw std::runtime_error(d.source + ": feedforward (--feedforward): " + why);
+    throw ConfigError(d.source + ": feedforward (--feedforward): " + why);
   return t;
 }
 
@@ -202,13 +203,13 @@ void validate(const DaemonConfig& d) {
   one_of("sim.plant", d.plant, {"reduced", "contact"}, s);
   one_of("sim.initial_phase", d.initial_phase, {"DS", "LSS", "RSS"}, s);
   if (!find_controller(d.controller))   // any registered controller (controller_registry.hpp)
-    throw std::runtime_error(s + ": controller (--controller): expected one of the registered controllers " +
+    throw ConfigError(s + ": controller (--controller): expected one of the registered controllers " +
                              registered_controller_names() + ", got '" + d.controller + "'");
   feedforward_terms(d);   // throws naming the key
   one_of("initial_mode", d.initial_mode, {"idle", "hold", "balance", "walk"}, s);
   range("rate_hz", d.rate_hz, 100.0, 5000.0, s);
   range("lcm.status_rate_hz", d.status_rate_hz, 1.0, 500.0, s);
-  if (d.status_rate_hz > d.rate_hz) throw std::runtime_error(s + ": lcm.status_rate_hz: must not exceed rate_hz");
+  if (d.status_rate_hz > d.rate_hz) throw ConfigError(s + ": lcm.status_rate_hz: must not exceed rate_hz");
   range("limits.voltage", d.voltage, 0.1, 48.0, s);
   range("limits.slew_v_per_tick", d.slew_v_per_tick, 1e-3, 48.0, s);
   range("limits.soft_stop_margin", d.soft_stop_margin, 0.0, 0.5, s);
@@ -223,7 +224,7 @@ void validate(const DaemonConfig& d) {
                                {"gain_bounds.K_m2", d.bound_K_m2}, {"gain_bounds.K_j1", d.bound_K_j1},
                                {"gain_bounds.K_j2", d.bound_K_j2}})
     if (!(std::isfinite(b.lo) && std::isfinite(b.hi) && b.lo < b.hi))
-      throw std::runtime_error(s + ": " + key + ": expected finite [min, max] with min < max");
+      throw ConfigError(s + ": " + key + ": expected finite [min, max] with min < max");
   range("watchdog.command_timeout", d.command_timeout, 1e-3, 3600.0, s);
   range("watchdog.damp_after", d.damp_after, 0.0, 3600.0, s);
   range("watchdog.sensor_timeout", d.sensor_timeout, 1e-4, 10.0, s);
@@ -232,7 +233,7 @@ void validate(const DaemonConfig& d) {
   range("realtime.cpu", d.rt_cpu, -1, 1023, s);
   range("realtime.io_cpu", d.io_cpu, -1, 1023, s);
   if (d.io_cpu >= 0 && d.io_cpu == d.rt_cpu)
-    throw std::runtime_error(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
+    throw ConfigError(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
   one_of("realtime.pacing", d.pacing, {"frames", "clock"}, s);
   range("robot_hal.lockstep_timeout", d.lockstep_timeout, 0.01, 3600.0, s);
   if (d.lockstep && d.hal != "robot")
@@ -257,20 +258,20 @@ void validate(const DaemonConfig& d) {
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
   range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
   if (d.load_fraction <= d.unload_fraction)
-    throw std::runtime_error(s + ": walk.load_fraction: must exceed walk.unload_fraction (hysteresis)");
+    throw ConfigError(s + ": walk.load_fraction: must exceed walk.unload_fraction (hysteresis)");
   range("walk.early_window", d.early_window, 0.0, 1.0, s);
   range("walk.max_switch_delay", d.max_switch_delay, 0.0, 1.0, s);
   if (!(d.alpha_cop > 0.0 && d.alpha_cop < 1.0))
-    throw std::runtime_error(s + ": walk.alpha_cop: expected 0 < alpha_CoP < 1 (eq. 27)");
+    throw ConfigError(s + ": walk.alpha_cop: expected 0 < alpha_CoP < 1 (eq. 27)");
   // Below 64 KiB a log holds a few ticks only: a mistake rather than a cap.
   if (!(d.log_max_bytes >= 65536.0 && d.log_max_bytes <= 9.0e15 && d.log_max_bytes == std::floor(d.log_max_bytes))) {
     std::ostringstream got;
     got.precision(17);
     got << d.log_max_bytes;
-    throw std::runtime_error(s + ": log.max_bytes (--log-max-bytes): expected a whole number of bytes from 65536 "
+    throw ConfigError(s + ": log.max_bytes (--log-max-bytes): expected a whole number of bytes from 65536 "
                              "(64 KiB) to 9e15, got " + got.str());
   }
-  if (d.lcm_url.empty()) throw std::runtime_error(s + ": lcm.url: expected a non-empty LCM URL");
+  if (d.lcm_url.empty()) throw ConfigError(s + ": lcm.url: expected a non-empty LCM URL");
   // Every channel its own name: a name given twice would carry two message types (or the
   // daemon's own output back into one of its inputs).
   const Channels& ch = d.channels;
@@ -283,7 +284,7 @@ void validate(const DaemonConfig& d) {
   for (std::size_t i = 0; i < std::size(names); ++i)
     for (std::size_t j = i + 1; j < std::size(names); ++j)
       if (*names[i].second == *names[j].second)
-        throw std::runtime_error(s + ": lcm.channels." + names[i].first + " and lcm.channels." +
+        throw ConfigError(s + ": lcm.channels." + names[i].first + " and lcm.channels." +
                                  names[j].first + ": both '" + *names[i].second +
                                  "', expected a channel name of its own for each");
 }

@@ -95,7 +95,7 @@ struct DaemonConfig {
 // a name this would not read.
 unsigned feedforward_terms(const DaemonConfig& d);
 
-// Throws std::runtime_error "FILE: KEY: what was expected".
+// Throws ConfigError (coman/core/errors.hpp) "FILE: KEY: what was expected".
 DaemonConfig load_daemon_config(const std::string& path);
 // Re-checks every value (after overrides); throws with the key (or --flag) named.
 void validate(const DaemonConfig& c);

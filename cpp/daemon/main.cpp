@@ -1,7 +1,7 @@
 // coman_daemon: the real-time control loop of the COMAN sagittal controllers.
 //
 //   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact]
-//                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--gains FILE] [--feedforward F]
+//                [--realtime on|off] [--rate HZ] [--controller NAME] [--gains FILE] [--feedforward F]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
@@ -65,7 +65,8 @@ const char* kHelp =
     "  --plant reduced|contact   simulated plant (overrides sim.plant)\n"
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
     "  --rate HZ            control rate, 100..5000\n"
-    "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
+    "  --controller NAME    a registered controller: A, B, C (PDD, PPDD, PD with gravity\n"
+    "                       compensation) or another (docs/controllers.md); the gains file must give it gains\n"
     "  --gains FILE         controller gains (overrides gains; e.g. coman tune's output)\n"
     "  --feedforward F      exact | gravity | none | terms joined by + (overrides feedforward)\n"
     "  --mode M             initial mode: idle, hold, balance, walk\n"

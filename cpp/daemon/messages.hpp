@@ -38,6 +38,19 @@ enum Fault : std::int32_t {
   kFaultPlant = 4096,            // the backend cannot go on (simulated plant diverged)
   kFaultDriver = 8192,           // the HAL's driver reports a named fault (hal.hpp DriverFault) or is in Error
 };
+// Each fault bit's name (controller_status_t FAULT_*, lower case): status read-outs.
+struct FaultName {
+  std::int32_t bit;
+  const char* name;
+};
+inline constexpr FaultName kFaultNames[] = {
+    {kFaultSensorNonFinite, "sensor_nonfinite"}, {kFaultSensorStale, "sensor_stale"},
+    {kFaultJointLimit, "joint_limit"},           {kFaultWatchdog, "watchdog"},
+    {kFaultEstop, "estop"},                      {kFaultHalWrite, "hal_write"},
+    {kFaultController, "controller"},            {kFaultFall, "fall"},
+    {kFaultSwitchCondition, "switch_condition"}, {kFaultJointBeyondLimit, "joint_beyond_limit"},
+    {kFaultSensorJump, "sensor_jump"},           {kFaultFtRange, "ft_range"},
+    {kFaultPlant, "plant"}};
 
 struct InboundMsg {
   enum Kind : std::int8_t { kOperator = 0, kReference = 1, kGains = 2 } kind = kOperator;

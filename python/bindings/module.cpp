@@ -34,6 +34,7 @@ py::dict sea_dict(const SeaParams& s) {
 void bind_control(pybind11::module_& m);
 void bind_logs(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
+void bind_loop(pybind11::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "COMAN sagittal models and algorithms (C++ core)";
@@ -136,4 +137,5 @@ PYBIND11_MODULE(_core, m) {
   bind_control(m);
   bind_logs(m);
   bind_sim(m);
+  bind_loop(m);
 }

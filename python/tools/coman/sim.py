@@ -17,6 +17,11 @@ Example::
     log = plant.simulate(pd, 3.0)              # dict of numpy arrays, runs in C++
     log = plant.simulate_open_loop(lambda t: [0.0] * 6, 0.5)
 
+A registered joint controller alone (frame + reference -> volts), without the daemon's
+modes, FSM or safety chain: ``sim.Controller(models.model("DS"), "B", gains, tracking=True)``
+and ``.compute(q, qdot, theta, theta_dot, q_d, ...)``; ``sim.controllers()`` lists the
+registered ones.  The daemon's whole loop: ``coman.loop.ControlLoop``.
+
 Options are keyword arguments (nested dicts for ``sensors``, ``fall``, ``contact``);
 ``default_options()`` lists them all with their defaults.  Unknown or invalid options
 raise ``OptionsError`` (a ``ValueError``) naming the field.
@@ -36,12 +41,14 @@ VoltagePolicy = _sim.VoltagePolicy
 ControllerPolicy = _sim.ControllerPolicy
 controller_policy = _sim.controller_policy   # the paper's controllers A, B, C as a policy
 cop_from_ft = _sim.cop_from_ft
+Controller = _core.Controller                # any registered controller: frame + reference -> volts
+controllers = _core.controllers              # the registry: name, wire code, description, gains
 default_options = _sim.default_options
 validate_options = _sim.validate_options
 
 __all__ = ["make_plant", "default_options", "validate_options", "cop_from_ft", "Plant",
            "ReducedPlant", "ContactPlant", "PlantState", "VoltagePolicy", "BaselineMotorPd",
-           "ControllerPolicy", "controller_policy",
+           "ControllerPolicy", "controller_policy", "Controller", "controllers",
            "OptionsError", "DRIVES"]
 
 
