@@ -8,6 +8,7 @@
 #include "coman/core/ds_legs.hpp"
 #include "coman/core/errors.hpp"
 #include "coman/core/planar_dynamics.hpp"
+#include "loop_constants.hpp"
 
 namespace coman::daemon {
 
@@ -117,9 +118,9 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   status_every_ = std::max<std::int64_t>(1, std::llround(cfg.rate_hz / cfg.status_rate_hz));
   dt_ = 1.0 / cfg.rate_hz;
   period_us_ = 1e6 / cfg.rate_hz;
-  bump_decay_ = std::exp(-1.0 / (0.05 * cfg.rate_hz));
-  cop_speed_alpha_ = std::min(1.0, dt_ / 0.02);
-  cop_speed_decay_ = std::exp(-dt_ / 0.5);
+  bump_decay_ = std::exp(-1.0 / (loop_constants::kBumpTimeConstant * cfg.rate_hz));
+  cop_speed_alpha_ = std::min(1.0, dt_ / loop_constants::kCopSpeedFilterTime);
+  cop_speed_decay_ = std::exp(-dt_ / loop_constants::kCopSpeedBoundDecayTime);
   switch_on_schedule_ = !switch_on_forces(cfg);
   cop_layer_.set_phase(phase_);
   for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
@@ -140,9 +141,10 @@ void ControlLoop::estimate_cop() {
   // where its foot is (cop_layer.hpp); its speed is taken in the world (the frame changes
   // feet at a switch).
   const bool layer = cop_layer_.on();
-  cop_ = layer ? cop_layer_.estimate(frame_, 0.02 * weight_)
+  const double min_load = loop_constants::kMinCopLoadFraction * weight_;
+  cop_ = layer ? cop_layer_.estimate(frame_, min_load)
                : coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
-                                     to_model_coordinates(fm, frame_.q), 0.02 * weight_);
+                                     to_model_coordinates(fm, frame_.q), min_load);
   if (!cop_.valid) return;
   // CoP speed: first-order filtered derivative (20 ms), bound = decaying max over ~0.5 s.
   const double x = layer ? support_sole_x_ + cop_.x : cop_.x;
@@ -399,40 +401,25 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   return v;
 }
 
-void ControlLoop::tick(std::int64_t now_us) {
-  ++tick_;
-  jump_this_tick_ = 0.0;
-  const std::uint8_t rs = hal_.read(frame_, now_us);
-  // Operator inbox: a bounded number of messages per tick.
-  InboundMsg m;
-  for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
-
+bool ControlLoop::started(std::uint8_t rs) {
   // Start-up: until the first frame arrives (robot HAL) command 0 V and wait; the mode's
   // posture is taken from the first frame.
-  if (!have_frame_) {
-    if (rs & hal::kReadNoData) {
-      if (!hal_.write(Vec6::Zero())) faults_ |= kFaultHalWrite;
-      last_volts_.setZero();
-      return;
-    }
-    have_frame_ = true;
-    if (mode_ == Mode::Hold) hold_q_ = hold_posture();
+  if (have_frame_) return true;
+  if (rs & hal::kReadNoData) {
+    if (!hal_.write(Vec6::Zero())) faults_ |= kFaultHalWrite;
+    last_volts_.setZero();
+    return false;
   }
-  // 1. Safety pre-check -> the mode the faults allow (safety_policy.hpp decides).
-  pre_check(rs);
-  mode_ = mode_under_faults(mode_, faults_);
-  watchdog(now_us);
+  have_frame_ = true;
+  if (mode_ == Mode::Hold) hold_q_ = hold_posture();
+  return true;
+}
 
-  // 2. The mode.
-  estimate_cop();
-  std::uint8_t ctrl_sat = 0;
-  const OutputRule rule = output_rule(mode_, shutdown_);
-  const Vec6 desired = rule == OutputRule::Controlled ? mode_output(now_us, ctrl_sat) : Vec6::Zero();
-  if (rule == OutputRule::Controlled) mode_ = mode_under_faults(mode_, faults_);   // controller fault
-
-  // 3. Safety post-check: what the rule of the mode now in force lets through (a controller
-  // fault above has already moved it to safe).
-  std::uint8_t sat = 0, slew = 0;
+Vec6 ControlLoop::post_check(const Vec6& desired, std::uint8_t ctrl_sat, std::uint8_t& sat, std::uint8_t& slew) {
+  // What the rule of the mode now in force lets through (a controller fault has already
+  // moved it to safe).
+  sat = 0;
+  slew = 0;
   bool soft = false;
   Vec6 cmd;
   const OutputRule post = output_rule(mode_, shutdown_);
@@ -446,6 +433,42 @@ void ControlLoop::tick(std::int64_t now_us) {
   }
   if (soft) faults_ |= kFaultJointLimit;
   else faults_ &= ~kFaultJointLimit;
+  return cmd;
+}
+
+void ControlLoop::end_of_walk(std::int64_t now_us) {
+  // End of the trajectory: hold its final posture in double support.
+  if (phase_ != Phase::DS) {
+    const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
+    switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
+  }
+  enter(Mode::Hold, now_us, false);
+}
+
+void ControlLoop::tick(std::int64_t now_us) {
+  ++tick_;
+  jump_this_tick_ = 0.0;
+  const std::uint8_t rs = hal_.read(frame_, now_us);
+  // Operator inbox: a bounded number of messages per tick.
+  InboundMsg m;
+  for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
+  if (!started(rs)) return;
+
+  // 1. Safety pre-check -> the mode the faults allow (safety_policy.hpp decides).
+  pre_check(rs);
+  mode_ = mode_under_faults(mode_, faults_);
+  watchdog(now_us);
+
+  // 2. The mode.
+  estimate_cop();
+  std::uint8_t ctrl_sat = 0;
+  const OutputRule rule = output_rule(mode_, shutdown_);
+  const Vec6 desired = rule == OutputRule::Controlled ? mode_output(now_us, ctrl_sat) : Vec6::Zero();
+  if (rule == OutputRule::Controlled) mode_ = mode_under_faults(mode_, faults_);   // controller fault
+
+  // 3. Safety post-check, then the HAL.
+  std::uint8_t sat = 0, slew = 0;
+  const Vec6 cmd = post_check(desired, ctrl_sat, sat, slew);
   if (!hal_.write(cmd)) {
     faults_ |= kFaultHalWrite;
     mode_ = mode_under_faults(mode_, faults_);   // the records of this tick show it
@@ -454,14 +477,7 @@ void ControlLoop::tick(std::int64_t now_us) {
   last_sat_ = sat;
 
   queue_records(now_us, cmd, sat, slew);
-  if (mode_ == Mode::Walk && walk_done_) {
-    // End of the trajectory: hold its final posture in double support.
-    if (phase_ != Phase::DS) {
-      const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
-      switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
-    }
-    enter(Mode::Hold, now_us, false);
-  }
+  if (mode_ == Mode::Walk && walk_done_) end_of_walk(now_us);
   if (tick_ % status_every_ == 0) publish_status(now_us);
 }
 

@@ -89,6 +89,13 @@ class ControlLoop {
   // Safety pre-check: the frame's status bits and the loop's own checks -> latched faults.
   void pre_check(std::uint8_t read_status);
   void watchdog(std::int64_t now_us);
+  // Start-up: false (0 V written) until the backend has delivered a first frame.
+  bool started(std::uint8_t read_status);
+  // The safety post-check of the output rule in force: the command to write, its masks;
+  // the joint-limit soft stop's fault bit is live.
+  Vec6 post_check(const Vec6& desired, std::uint8_t ctrl_saturated, std::uint8_t& sat, std::uint8_t& slew);
+  // The trajectory's end: back to double support, holding its final posture.
+  void end_of_walk(std::int64_t now_us);
   // The mode's demand before the post-check (controller output in hold/balance/walk).
   Vec6 mode_output(std::int64_t now_us, std::uint8_t& ctrl_saturated);
   void queue_records(std::int64_t now_us, const Vec6& cmd, std::uint8_t sat, std::uint8_t slew);
@@ -143,9 +150,10 @@ class ControlLoop {
   std::int64_t tick_ = 0, status_every_ = 20, status_seq_ = 0;
   // Per-tick constants of the rate (computed once in the constructor).
   double dt_ = 1e-3, period_us_ = 1e3;
-  double bump_decay_ = 1.0;       // bumpless-transfer offset: 50 ms time constant
-  double cop_speed_alpha_ = 1.0;  // CoP speed filter: 20 ms
-  double cop_speed_decay_ = 1.0;  // CoP speed bound: decays over 0.5 s
+  // loop_constants.hpp: the time constants these come from.
+  double bump_decay_ = 1.0;       // bumpless-transfer offset
+  double cop_speed_alpha_ = 1.0;  // CoP speed filter
+  double cop_speed_decay_ = 1.0;  // CoP speed bound
   bool switch_on_schedule_ = true;
 
   // Walking.

@@ -1,0 +1,16 @@
+// The loop's tuning constants that are not configuration (docs/daemon.md explains each):
+// one place, named after what they shape.
+#pragma once
+
+namespace coman::daemon::loop_constants {
+
+// Bumpless transfer: the offset a switch leaves decays with this time constant.
+inline constexpr double kBumpTimeConstant = 0.05;        // s
+// CoP speed for the switching condition (eq. 27): first-order filtered derivative ...
+inline constexpr double kCopSpeedFilterTime = 0.02;      // s
+// ... and its bound, a maximum that decays over this time.
+inline constexpr double kCopSpeedBoundDecayTime = 0.5;   // s
+// Below this fraction of the robot's weight on the feet there is no CoP to estimate.
+inline constexpr double kMinCopLoadFraction = 0.02;
+
+}  // namespace coman::daemon::loop_constants
