@@ -106,8 +106,7 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   if (slot_of_code_[static_cast<std::size_t>(chosen.code)] < 0)
     throw ConfigError(gains.source + ": no gains for controller " + chosen.name + " (controller: " + chosen.name + ")");
   active_ = slot_of_code_[static_cast<std::size_t>(chosen.code)];
-  phase_ = Phase::DS;
-  parse_phase(cfg.initial_phase, phase_);   // validated by the config loader
+  phase_ = cfg.initial_phase;
   // Joint limits in drive order: the LSS model's order is the drive order.
   safety_.lower = models_->lss.rigid.lower;
   safety_.upper = models_->lss.rigid.upper;

@@ -32,6 +32,12 @@ void range(const std::string& key, double v, double lo, double hi, const std::st
                              std::to_string(hi) + "], got " + std::to_string(v));
 }
 
+template <class E>
+void choice(const std::string& key, const Choice<E>& c, const std::string& src) {
+  if (!c.invalid().empty())
+    throw ConfigError(src + ": " + key + ": expected one of " + Choice<E>::options() + ", got '" + c.invalid() + "'");
+}
+
 void one_of(const std::string& key, const std::string& v, std::initializer_list<const char*> opts,
             const std::string& src) {
   std::string list;
@@ -201,12 +207,12 @@ void validate(const DaemonConfig& d) {
   const std::string& s = d.source;
   one_of("hal", d.hal, {"sim", "robot", "idle"}, s);
   one_of("sim.plant", d.plant, {"reduced", "contact"}, s);
-  one_of("sim.initial_phase", d.initial_phase, {"DS", "LSS", "RSS"}, s);
+  choice("sim.initial_phase", d.initial_phase, s);
   if (!find_controller(d.controller))   // any registered controller (controller_registry.hpp)
     throw ConfigError(s + ": controller (--controller): expected one of the registered controllers " +
                              registered_controller_names() + ", got '" + d.controller + "'");
   feedforward_terms(d);   // throws naming the key
-  one_of("initial_mode", d.initial_mode, {"idle", "hold", "balance", "walk"}, s);
+  choice("initial_mode (--mode)", d.initial_mode, s);
   range("rate_hz", d.rate_hz, 100.0, 5000.0, s);
   range("lcm.status_rate_hz", d.status_rate_hz, 1.0, 500.0, s);
   if (d.status_rate_hz > d.rate_hz) throw ConfigError(s + ": lcm.status_rate_hz: must not exceed rate_hz");
@@ -242,8 +248,8 @@ void validate(const DaemonConfig& d) {
   if (const std::string why = d.calibration.check(d.max_ft_force, d.max_ft_torque); !why.empty())
     throw std::runtime_error(s + ": robot_hal.calibration." + why);
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
-  one_of("walk.switch_on", d.switch_on, {"auto", "schedule", "forces"}, s);
-  one_of("cop_feedback.enabled", d.cop_feedback, {"auto", "on", "off"}, s);
+  choice("walk.switch_on", d.switch_on, s);
+  choice("cop_feedback.enabled", d.cop_feedback, s);
   range("cop_feedback.balance_cop_x", d.cop_balance_x, -0.05, 0.09, s);   // inside the sole
   range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
   const CopFeedbackGains& g = d.cop_gains;
@@ -292,13 +298,13 @@ void validate(const DaemonConfig& d) {
 bool paced(const DaemonConfig& c) { return (c.hal == "robot" && !c.lockstep) || c.realtime; }
 
 bool switch_on_forces(const DaemonConfig& c) {
-  if (c.switch_on == "auto") return c.hal == "robot" || c.plant == "contact";
-  return c.switch_on == "forces";
+  if (c.switch_on == SwitchOn::Auto) return c.hal == "robot" || c.plant == "contact";
+  return c.switch_on == SwitchOn::Forces;
 }
 
 bool cop_feedback_on(const DaemonConfig& c) {
-  if (c.cop_feedback == "auto") return c.hal == "robot" || c.plant == "contact";
-  return c.cop_feedback == "on";
+  if (c.cop_feedback == CopFeedback::Auto) return c.hal == "robot" || c.plant == "contact";
+  return c.cop_feedback == CopFeedback::On;
 }
 
 namespace {
@@ -320,11 +326,11 @@ std::string to_yaml(const DaemonConfig& d) {
     << "gains: " << d.gains << "\n"
     << "hal: " << d.hal << "\n"
     << "sim:\n  plant: " << d.plant << "\n  realtime: " << (d.realtime ? "true" : "false")
-    << "\n  initial_phase: " << d.initial_phase << "\n  imperfections: " << d.imperfections << "\n"
+    << "\n  initial_phase: " << d.initial_phase.name() << "\n  imperfections: " << d.imperfections << "\n"
     << "rate_hz: " << d.rate_hz << "\n"
     << "controller: " << d.controller << "\n"
     << "feedforward: " << d.feedforward << "\n"
-    << "initial_mode: " << d.initial_mode << "\n"
+    << "initial_mode: " << d.initial_mode.name() << "\n"
     << "lcm:\n  url: \"" << d.lcm_url << "\"\n  auth_key_file: \"" << d.auth_key_file << "\"\n  status_rate_hz: "
     << d.status_rate_hz << "\n  channels:\n"
     << "    state: " << d.channels.state << "\n    ft: " << d.channels.ft << "\n    command: "
@@ -353,11 +359,11 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n    motor_offset: " << six_yaml(d.calibration.motor_offset)
     << "\n    ft_bias_left: " << six_yaml(d.calibration.ft_bias_left)
     << "\n    ft_bias_right: " << six_yaml(d.calibration.ft_bias_right) << "\n"
-    << "walk:\n  switch_on: " << d.switch_on << "   # " << (switch_on_forces(d) ? "forces" : "schedule")
+    << "walk:\n  switch_on: " << d.switch_on.name() << "   # " << (switch_on_forces(d) ? "forces" : "schedule")
     << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop << "\n"
-    << "cop_feedback:\n  enabled: " << d.cop_feedback << "   # " << (cop_feedback_on(d) ? "on" : "off")
+    << "cop_feedback:\n  enabled: " << d.cop_feedback.name() << "   # " << (cop_feedback_on(d) ? "on" : "off")
     << "\n  ds_legs: " << (d.cop_ds_legs ? "true" : "false") << "\n  balance_cop_x: " << d.cop_balance_x
     << "\n  balance_ankle_admittance: " << d.cop_balance_admittance
     << "\n  k_dcm: " << d.cop_gains.k_dcm << "\n  ankle_admittance: " << d.cop_gains.ankle_admittance

@@ -7,6 +7,7 @@
 
 #include "coman/core/cop_feedback.hpp"
 #include "coman/hal/calibration.hpp"
+#include "config_choice.hpp"
 
 namespace coman::daemon {
 
@@ -25,16 +26,16 @@ struct DaemonConfig {
   std::string hal = "sim";         // sim | robot | idle
   std::string plant = "reduced";   // reduced | contact
   bool realtime = false;
-  std::string initial_phase = "DS";
+  Choice<Phase> initial_phase = Phase::DS;
   // The simulated robot's imperfections: none, paper-like or a YAML file with an
   // `imperfections:` block (docs/sim.md; --imperfections, seed: --imperfections-seed).
   std::string imperfections = "none";
   double rate_hz = 1000.0;
-  std::string controller = "A";
+  std::string controller = "A";   // a registered controller's name (controller_registry.hpp: an open set)
   // The controllers' feed-forward: exact (eqs. C1-C2), gravity (Fig. 7's G_ff at q_d), none,
   // or terms joined by '+' (coman/core/feedforward.hpp).
   std::string feedforward = "exact";
-  std::string initial_mode = "hold";
+  Choice<Mode> initial_mode = Mode::Hold;   // idle | hold | balance | walk
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string auth_key_file;       // lcm.auth_key_file: HMAC-SHA256 key for commands ("" = none)
   double status_rate_hz = 50.0;
@@ -71,7 +72,7 @@ struct DaemonConfig {
   // Walking: phase switching (FSM of Fig. 6) and the switching condition (eqs. 24-27).
   // auto: forces where there are contacts to sense (contact plant, robot), schedule on the
   // reduced plant (its feet are bolted down).
-  std::string switch_on = "auto";       // auto | schedule | forces
+  Choice<SwitchOn> switch_on = SwitchOn::Auto;   // auto | schedule | forces
   double unload_fraction = 0.2;         // DS -> SS when the lifting foot carries less
   double load_fraction = 0.3;           // SS -> DS when the swing foot carries more (hysteresis)
   double early_window = 0.05;           // s before t_d a force-driven switch may happen
@@ -80,7 +81,7 @@ struct DaemonConfig {
   // CoP / ZMP feedback above the joint controllers (cop_feedback.hpp, docs/daemon.md).
   // auto: on with free feet (contact plant, robot), off on the reduced plant (the paper's
   // simulation, feet bolted down); off: the paper's pure joint tracking (--no-cop-feedback).
-  std::string cop_feedback = "auto";   // auto | on | off
+  Choice<CopFeedback> cop_feedback = CopFeedback::Auto;   // auto | on | off
   bool cop_ds_legs = true;             // DS with the feet apart: each leg through its own drives
   double cop_balance_x = 0.0;          // m, desired CoP in balance, about the ankles (paper: 0)
   CopFeedbackGains cop_gains;

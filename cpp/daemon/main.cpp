@@ -107,14 +107,6 @@ void check_setpoint(const Vec6& q, const ComanModels& m) {
   }
 }
 
-Mode parse_mode(const std::string& s) {
-  if (s == "idle") return Mode::Idle;
-  if (s == "hold") return Mode::Hold;
-  if (s == "balance") return Mode::Balance;
-  if (s == "walk") return Mode::Walk;
-  usage_error("--mode: expected idle, hold, balance or walk, got '" + s + "'");
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -305,10 +297,10 @@ int main(int argc, char** argv) {
       auto plant = sim::make_plant(cfg.plant == "contact" ? sim::PlantKind::Contact : sim::PlantKind::Reduced,
                                    models, po);
       sim::InitialState s0;
-      parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
+      s0.phase = cfg.initial_phase;
       // Walking from the command line: the simulated robot starts at rest in the
       // trajectory's first posture (the robot itself would be brought there in hold).
-      if (cfg.initial_mode == "walk" && !trajectory.empty()) s0.q = trajectory.at(0.0).ref.q;
+      if (cfg.initial_mode == Mode::Walk && !trajectory.empty()) s0.q = trajectory.at(0.0).ref.q;
       plant->reset(s0);
       for (const auto& p : pushes) plant->add_push(p);
       backend = std::make_unique<hal::SimBackend>(std::move(plant));
@@ -338,7 +330,7 @@ int main(int argc, char** argv) {
   ControlLoop loop(cfg, models, gains, hal, *queues);
   loop.set_balance_setpoint(setpoint);
   if (!trajectory.empty()) loop.set_trajectory(&trajectory);
-  if (cfg.initial_mode == "walk" && trajectory.empty())
+  if (cfg.initial_mode == Mode::Walk && trajectory.empty())
     usage_error("--mode walk needs --trajectory FILE");
   IoThread io(cfg, models, *queues, robot_bridge);
   if (robot_bridge) robot_bridge->set_command_callback(&IoThread::wake_cb, &io);
@@ -403,8 +395,8 @@ int main(int argc, char** argv) {
                      "jitter):\n%s", problems.c_str());
       }
     }
-    loop.set_mode_local(parse_mode(cfg.initial_mode), 0);
-    if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
+    loop.set_mode_local(cfg.initial_mode, 0);
+    if (cfg.initial_mode == Mode::Walk && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
     const Pacing pacing = !robot ? Pacing::Own : cfg.lockstep ? Pacing::Lockstep
                                              : cfg.pacing == "frames" ? Pacing::Frames : Pacing::Own;
     rr = run_loop(loop, *queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);

@@ -10,12 +10,10 @@
 #include "coman/core/sensor_frame.hpp"
 #include "coman/hal/lockfree.hpp"
 #include "inbound_reject.hpp"
+#include "mode.hpp"
 
 namespace coman::daemon {
 
-// Values match operator_command_t MODE_* and controller_status_t constants.
-enum class Mode : std::int8_t { Idle = 0, Hold = 1, Balance = 2, Walk = 3, Safe = 4, Estop = 5, Damp = 6 };
-const char* mode_name(Mode m);
 
 enum Command : std::int8_t { kCmdHeartbeat = 0, kCmdSetMode = 1, kCmdSetSetpoint = 2,
                              kCmdSetController = 3, kCmdEstop = 4, kCmdReset = 5 };

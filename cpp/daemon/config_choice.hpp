@@ -1,0 +1,82 @@
+// The configuration's closed choices as enums, parsed once where the text arrives (the YAML
+// loader, a command-line flag, a binding's keyword): Choice<E> holds the enum and, when the
+// text named none of E's values, that text, which validate() reports naming the key
+// ("FILE: walk.switch_on: expected one of auto, schedule, forces, got 'x'").
+#pragma once
+
+#include <cstring>
+#include <string>
+
+#include "coman/core/flexible_joint.hpp"
+#include "mode.hpp"
+
+namespace coman::daemon {
+
+// walk.switch_on: when a walk's phase switches happen (auto: forces where there are contacts).
+enum class SwitchOn { Auto, Schedule, Forces };
+// cop_feedback.enabled (auto: on with free feet).
+enum class CopFeedback { Auto, On, Off };
+
+template <class E>
+struct ChoiceNames;   // static constexpr struct {E value; const char* name;} list[]
+
+template <>
+struct ChoiceNames<SwitchOn> {
+  static constexpr struct { SwitchOn value; const char* name; } list[] = {
+      {SwitchOn::Auto, "auto"}, {SwitchOn::Schedule, "schedule"}, {SwitchOn::Forces, "forces"}};
+};
+template <>
+struct ChoiceNames<CopFeedback> {
+  static constexpr struct { CopFeedback value; const char* name; } list[] = {
+      {CopFeedback::Auto, "auto"}, {CopFeedback::On, "on"}, {CopFeedback::Off, "off"}};
+};
+// initial_mode: the modes a run may start in.
+template <>
+struct ChoiceNames<Mode> {
+  static constexpr struct { Mode value; const char* name; } list[] = {
+      {Mode::Idle, "idle"}, {Mode::Hold, "hold"}, {Mode::Balance, "balance"}, {Mode::Walk, "walk"}};
+};
+template <>
+struct ChoiceNames<Phase> {
+  static constexpr struct { Phase value; const char* name; } list[] = {
+      {Phase::DS, "DS"}, {Phase::LSS, "LSS"}, {Phase::RSS, "RSS"}};
+};
+
+template <class E>
+class Choice {
+ public:
+  constexpr Choice(E v) : v_(v) {}   // NOLINT: a Choice is its value
+  Choice& operator=(E v) {
+    v_ = v;
+    invalid_.clear();
+    return *this;
+  }
+  Choice& operator=(const std::string& text) {
+    for (const auto& n : ChoiceNames<E>::list)
+      if (text == n.name) return *this = n.value;
+    invalid_ = text.empty() ? std::string("(empty)") : text;
+    return *this;
+  }
+  Choice& operator=(const char* text) { return *this = std::string(text); }
+  E get() const { return v_; }
+  operator E() const { return v_; }   // NOLINT: compared and switched on as the enum
+  const char* name() const {
+    for (const auto& n : ChoiceNames<E>::list)
+      if (n.value == v_) return n.name;
+    return "?";
+  }
+  // The text that named no value ("" when the choice is valid).
+  const std::string& invalid() const { return invalid_; }
+  // "auto, schedule, forces"
+  static std::string options() {
+    std::string s;
+    for (const auto& n : ChoiceNames<E>::list) s += (s.empty() ? "" : ", ") + std::string(n.name);
+    return s;
+  }
+
+ private:
+  E v_;
+  std::string invalid_;
+};
+
+}  // namespace coman::daemon
