@@ -73,7 +73,7 @@ class CopLayer {
   bool frame_changed_ = false;   // the frame foot changed since the last estimate
   double min_fz_ = 10.0;
   CopEstimate cop_;
-  double heel_ = -0.05, toe_ = 0.09, omega_ = 5.4, dcm_ = 0.0, dcm_ref_ = 0.0;
+  double heel_ = kSoleHeelX, toe_ = kSoleToeX, omega_ = 5.4, dcm_ = 0.0, dcm_ref_ = 0.0;
   SupportPolygon sole_;
   CopFeedbackState state_;
   PostureOffsetValues applied_;

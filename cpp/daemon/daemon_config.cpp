@@ -12,6 +12,7 @@
 #include "coman/core/errors.hpp"
 #include "coman/core/feedforward.hpp"
 #include "coman/core/input_file.hpp"
+#include "coman/core/sole.hpp"
 #include "coman/core/yaml_fields.hpp"
 
 namespace coman::daemon {
@@ -250,7 +251,7 @@ void validate(const DaemonConfig& d) {
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
   choice("walk.switch_on", d.switch_on, s);
   choice("cop_feedback.enabled", d.cop_feedback, s);
-  range("cop_feedback.balance_cop_x", d.cop_balance_x, -0.05, 0.09, s);   // inside the sole
+  range("cop_feedback.balance_cop_x", d.cop_balance_x, kSoleHeelX, kSoleToeX, s);   // inside the sole
   range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
   const CopFeedbackGains& g = d.cop_gains;
   range("cop_feedback.k_dcm", g.k_dcm, 0.0, 50.0, s);

@@ -8,6 +8,7 @@
 #include "coman/core/errors.hpp"
 #include "coman/core/gravity_bound.hpp"
 #include "coman/core/planar_dynamics.hpp"
+#include "coman/core/sole.hpp"
 #include "py_model.hpp"
 
 namespace py = pybind11;
@@ -41,6 +42,8 @@ PYBIND11_MODULE(_core, m) {
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
   py::register_exception<ModelError>(m, "ModelError", PyExc_ValueError);
   m.attr("NUM_DRIVES") = kNumDrives;
+  m.attr("SOLE_HEEL_X") = kSoleHeelX;   // m, the sole polygon about the ankle (sole.hpp)
+  m.attr("SOLE_TOE_X") = kSoleToeX;
 
   py::class_<PyModel>(m, "Model", "One phase model (DS, LSS or RSS) with its own workspace.")
       .def_property_readonly("name", [](const PyModel& p) { return p.rigid().name; })

@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import DRIVES
+from . import DRIVES, _core
 from .msgs import controller_status_t, operator_command_t
 
 # The sole about the ankle, m: the paper's 140 mm DS polygon, 50 mm behind and 90 mm ahead
 # (coman/core/cop.hpp SupportPolygon, docs/parameters.md).
-HEEL, TOE = -0.05, 0.09
+HEEL, TOE = _core.SOLE_HEEL_X, _core.SOLE_TOE_X   # the sole polygon (cpp/core/.../sole.hpp)
 EDGE_TOL = 0.005        # m: a CoP this close to an edge is on it (the FT noise is ~1 mm)
 EDGE_GAP = 0.02         # s: shorter breaks do not end a stay on an edge
 EDGE_MIN = 0.05         # s on an edge before the fall for it to count as the cause

@@ -22,14 +22,14 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.linalg import solve_discrete_are
 
-from . import DRIVES, load_models, strict_json
+from . import DRIVES, _core, load_models, strict_json
 from .cli_types import (existing_file, finite_float, nonnegative_float, nonnegative_int,
                         output_file, positive_float, positive_int)
 from .errors import InputError
 
 HELP = "walking pattern generator (ZMP preview control + planar IK): q..q4 at 1 kHz as CSV"
 
-HEEL, TOE = 0.05, 0.09  # sole contact about the ankle axis (paper section 5.1, Fig. 4)
+HEEL, TOE = -_core.SOLE_HEEL_X, _core.SOLE_TOE_X  # sole contact about the ankle axis (paper section 5.1, Fig. 4)
 FORMAT_VERSION = 1
 
 # Each preset fills every gait parameter; a user-set option overrides its preset value.

@@ -13,6 +13,7 @@
 
 #include "coman/core/flexible_joint.hpp"
 #include "coman/core/sensor_frame.hpp"
+#include "coman/core/sole.hpp"
 
 namespace coman {
 
@@ -31,7 +32,7 @@ CopEstimate estimate_cop(const FlexibleJointModel& fm, PlanarData& data, const S
 
 // Support polygon along x (sole points heel..toe about each loaded ankle).
 struct SupportPolygon {
-  double heel = -0.05, toe = 0.09;   // m, about the ankle (paper: 140 mm, 50 mm behind, 90 ahead)
+  double heel = kSoleHeelX, toe = kSoleToeX;   // m, about the ankle (sole.hpp)
 };
 
 // Eqs. (24)-(27): distance of the CoP to the polygon edge eps (24), a bound on the CoP speed

@@ -32,6 +32,7 @@
 
 #include "coman/core/planar_model.hpp"
 #include "coman/core/reference.hpp"
+#include "coman/core/sole.hpp"
 
 namespace coman {
 
@@ -65,7 +66,7 @@ struct CopFeedbackInput {
   double zmp_ref = 0.0;        // the reference's ZMP, m
   double dcm = 0.0, dcm_ref = 0.0;   // x + xdot / omega, measured and of the reference, m
   double omega = 5.4;          // sqrt(g / z_c), 1/s
-  double heel = -0.05, toe = 0.09;   // support polygon, m
+  double heel = kSoleHeelX, toe = kSoleToeX;   // support polygon, m (sole.hpp)
   double v_cop = 0.0;          // CoP speed bound of eq. (25), m/s
   double alpha_cop = 0.5, t_s = 0.05;   // eq. (27)
   bool leak = true;            // walking: the offsets return to the plan

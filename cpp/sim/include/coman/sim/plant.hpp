@@ -21,6 +21,7 @@
 #include "coman/core/coman_models.hpp"
 #include "coman/core/flexible_joint.hpp"
 #include "coman/core/sensor_frame.hpp"
+#include "coman/core/sole.hpp"
 #include "coman/core/types.hpp"
 #include "coman/sim/imperfections.hpp"
 
@@ -90,8 +91,8 @@ struct FallBounds {
 
 // Ground contact of the contact plant (docs/sim.md for the model and the values).
 struct ContactOptions {
-  double heel_x = -0.05;          // m, sole contact points from the ankle axis, foot frame
-  double toe_x = 0.09;            // (the paper's 140 mm DS polygon; CAD sole: -0.07 / +0.13)
+  double heel_x = kSoleHeelX;     // m, sole contact points from the ankle axis, foot frame
+  double toe_x = kSoleToeX;       // (coman/core/sole.hpp)
   double stiffness = 2.0e5;       // N/m per point, normal
   double damping = 44.0;          // s/m, Hunt-Crossley: F_n = k d (1 + damping * d_dot)
   double friction = 0.9;          // Coulomb coefficient
