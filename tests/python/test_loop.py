@@ -76,3 +76,29 @@ def test_status_names_faults_and_bad_input_is_refused():
         loop.ControlLoop(controller="Z")
     with pytest.raises(KeyError, match="missing field 'theta'"):
         ctl.tick({"utime": 0, "seq": 1, "q": np.zeros(6), "qdot": np.zeros(6)})
+
+
+def test_the_type_stubs_cover_every_public_binding():
+    """coman/_core.pyi names every public name of the bindings (so stubs do not rot)."""
+    import ast
+    from pathlib import Path
+
+    import coman
+    from coman import _core
+    tree = ast.parse((Path(coman.__file__).parent / "_core.pyi").read_text())
+
+    def names(body):
+        out = {}
+        for n in body:
+            if isinstance(n, (ast.ClassDef, ast.FunctionDef)):
+                out[n.name] = n
+            elif isinstance(n, ast.AnnAssign):
+                out[n.target.id] = n
+        return out
+    top = names(tree.body)
+    public = lambda m: {n for n in dir(m) if not n.startswith("_")}
+    assert public(_core) <= set(top), public(_core) - set(top)
+    for sub in ("loop", "sim"):
+        assert public(getattr(_core, sub)) <= set(names(top[sub].body)), sub
+    assert public(_core.loop.ControlLoop) <= set(names(names(top["loop"].body)["ControlLoop"].body))
+    assert public(_core.Controller) <= set(names(top["Controller"].body))
