@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "coman/core/ds_legs.hpp"
+#include "coman/core/errors.hpp"
 #include "coman/core/planar_dynamics.hpp"
+#include "loop_constants.hpp"
 
 namespace coman::daemon {
 
@@ -84,19 +87,26 @@ Vec6 SafetyChain::safe_output(const Vec6& theta_dot, double damping, std::uint8_
 ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
     : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues), cop_layer_(cfg, models_) {
-  const Saturation sat{Vec6::Constant(cfg.voltage)};
-  tracking_ = feedforward_terms(cfg) == kFfExact;
-  for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
-    for (ControllerType t : {ControllerType::A, ControllerType::B, ControllerType::C})
-      controllers_[static_cast<int>(p)][static_cast<int>(t)] =
-          std::make_unique<GravityCompensationController>(models_->model(p), t, gains.get(p, t),
-                                                          tracking_, sat);
-  for (auto& row : controllers_)
-    for (auto& c : row) c->set_feedforward(feedforward_terms(cfg));   // config: feedforward
-  ctrl_type_ = cfg.controller == "B" ? ControllerType::B
-               : cfg.controller == "C" ? ControllerType::C : ControllerType::A;
-  phase_ = Phase::DS;
-  parse_phase(cfg.initial_phase, phase_);   // validated by the config loader
+  ControllerParams params;
+  params.saturation = Saturation{Vec6::Constant(cfg.voltage)};
+  params.feedforward = feedforward_terms(cfg);   // config: feedforward
+  tracking_ = params.feedforward == kFfExact;
+  slot_of_code_.fill(-1);
+  for (const ControllerInfo* ci : registered_controllers()) {
+    const ControllerGains* cg = gains.find(ci->name);
+    if (!cg) continue;
+    slot_of_code_[static_cast<std::size_t>(ci->code)] = static_cast<std::int8_t>(slot_info_.size());
+    slot_info_.push_back(ci);
+    for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS}) {
+      params.gains = cg->phase[static_cast<int>(p)];
+      controllers_[static_cast<int>(p)].push_back(make_controller(*ci, models_->model(p), params));
+    }
+  }
+  const ControllerInfo& chosen = controller_or_throw(cfg.controller, cfg.source + ": controller");
+  if (slot_of_code_[static_cast<std::size_t>(chosen.code)] < 0)
+    throw ConfigError(gains.source + ": no gains for controller " + chosen.name + " (controller: " + chosen.name + ")");
+  active_ = slot_of_code_[static_cast<std::size_t>(chosen.code)];
+  phase_ = cfg.initial_phase;
   // Joint limits in drive order: the LSS model's order is the drive order.
   safety_.lower = models_->lss.rigid.lower;
   safety_.upper = models_->lss.rigid.upper;
@@ -107,9 +117,9 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   status_every_ = std::max<std::int64_t>(1, std::llround(cfg.rate_hz / cfg.status_rate_hz));
   dt_ = 1.0 / cfg.rate_hz;
   period_us_ = 1e6 / cfg.rate_hz;
-  bump_decay_ = std::exp(-1.0 / (0.05 * cfg.rate_hz));
-  cop_speed_alpha_ = std::min(1.0, dt_ / 0.02);
-  cop_speed_decay_ = std::exp(-dt_ / 0.5);
+  bump_decay_ = std::exp(-1.0 / (loop_constants::kBumpTimeConstant * cfg.rate_hz));
+  cop_speed_alpha_ = std::min(1.0, dt_ / loop_constants::kCopSpeedFilterTime);
+  cop_speed_decay_ = std::exp(-dt_ / loop_constants::kCopSpeedBoundDecayTime);
   switch_on_schedule_ = !switch_on_forces(cfg);
   cop_layer_.set_phase(phase_);
   for (Phase p : {Phase::DS, Phase::LSS, Phase::RSS})
@@ -130,9 +140,10 @@ void ControlLoop::estimate_cop() {
   // where its foot is (cop_layer.hpp); its speed is taken in the world (the frame changes
   // feet at a switch).
   const bool layer = cop_layer_.on();
-  cop_ = layer ? cop_layer_.estimate(frame_, 0.02 * weight_)
+  const double min_load = loop_constants::kMinCopLoadFraction * weight_;
+  cop_ = layer ? cop_layer_.estimate(frame_, min_load)
                : coman::estimate_cop(fm, *data_[static_cast<int>(phase_)], frame_,
-                                     to_model_coordinates(fm, frame_.q), 0.02 * weight_);
+                                     to_model_coordinates(fm, frame_.q), min_load);
   if (!cop_.valid) return;
   // CoP speed: first-order filtered derivative (20 ms), bound = decaying max over ~0.5 s.
   const double x = layer ? support_sole_x_ + cop_.x : cop_.x;
@@ -150,23 +161,32 @@ void ControlLoop::estimate_cop() {
   margin_ = condition_.margin(eps_, v_cop_max_, cfg_.max_switch_delay);
 }
 
-void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
-                               bool scheduled) {
+double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   // The voltage jump a switch causes: both controllers on the same frame and reference (the
   // reference as the CoP layer modifies it, so that its offsets meet both controllers).
   JointReference rm = r;
   if (cop_layer_.on()) cop_layer_.apply_current(rm);
   const Vec6 before = phase_volts(rm, other_);
-  phase_ = to;
-  hal_.on_phase(to);
-  cop_layer_.set_phase(to);
+  if (to != phase_) {
+    phase_ = to;
+    hal_.on_phase(to);
+    cop_layer_.set_phase(to);
+  }
+  active_ = slot;
+  // Bumpless transfer: the new controller starts from the old one's output (a controller
+  // with state from its activate, the rest through the offset, which decays with a 50 ms
+  // time constant, docs/daemon.md).
+  active().activate(before + bump_);
   const Vec6 after = phase_volts(rm, other_);
-  last_jump_ = (after - before).cwiseAbs().maxCoeff();
-  jump_this_tick_ = last_jump_;
-  // Bumpless transfer: the new controller starts from the old one's output; the offset
-  // decays with a 50 ms time constant (docs/daemon.md).  Off (walk.bumpless_transfer): the
-  // raw jump reaches the motors.
+  // Off (walk.bumpless_transfer): the raw jump reaches the motors.
   if (cfg_.bumpless_transfer) bump_ += before - after;
+  return (after - before).cwiseAbs().maxCoeff();
+}
+
+void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
+                               bool scheduled) {
+  last_jump_ = transfer(to, active_, r);
+  jump_this_tick_ = last_jump_;
   max_jump_ = std::max(max_jump_, last_jump_);
   ++switch_count_;
   if (!scheduled) return;
@@ -268,12 +288,20 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
         case kCmdSetSetpoint:
           balance_q_ = m.setpoint;
           break;
-        case kCmdSetController:
-          ctrl_type_ = static_cast<ControllerType>(m.controller);
+        case kCmdSetController: {
+          // A registered controller the gains set has no gains for stays refused (the
+          // status keeps showing the controller in force).
+          const int slot = m.controller >= 0 ? slot_of_code_[static_cast<std::size_t>(m.controller)] : -1;
+          if (slot < 0) break;
           tracking_ = m.tracking;
           for (auto& row : controllers_)
             for (auto& c : row) c->set_tracking(tracking_);
+          // Bumpless, on this tick's reference (mode_output); at once when not controlling.
+          const bool controlling = mode_ == Mode::Hold || mode_ == Mode::Balance || mode_ == Mode::Walk;
+          if (controlling) pending_slot_ = slot == active_ ? -1 : slot;
+          else active_ = slot;
           break;
+        }
         case kCmdEstop:
           enter(Mode::Estop, now_us, true);
           faults_ |= kFaultEstop;
@@ -294,9 +322,14 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
       AckRecord a;
       a.utime = now_us;
       a.request_seq = m.seq;
-      auto& c = *controllers_[m.gains_phase][m.gains_controller];
-      c.set_gains(m.gains);
-      a.accepted = true;
+      const int slot = m.gains_controller >= 0 ? slot_of_code_[static_cast<std::size_t>(m.gains_controller)] : -1;
+      if (slot >= 0) {
+        controllers_[m.gains_phase][slot]->set_gains(m.gains);
+        a.accepted = true;
+      } else {
+        std::snprintf(a.reason, sizeof a.reason, "controller %s has no gains in the daemon's gains file",
+                      find_controller(m.gains_controller) ? find_controller(m.gains_controller)->name.c_str() : "?");
+      }
       if (!q_.acks.push(a)) q_.dropped_records.fetch_add(1, std::memory_order_relaxed);
       break;
     }
@@ -359,6 +392,10 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
     com_x_d_ = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, r.q))[0];
   }
   used_ref_ = r;
+  if (pending_slot_ >= 0) {   // an operator's controller switch, bumpless on this reference
+    transfer(phase_, pending_slot_, r);
+    pending_slot_ = -1;
+  }
   const Vec6 ds_legs = phase_volts(r, out_) - out_.unsaturated;
   if (out_.fault != kFaultNone) faults_ |= kFaultController;
   ctrl_sat = out_.saturated;
@@ -367,40 +404,25 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   return v;
 }
 
-void ControlLoop::tick(std::int64_t now_us) {
-  ++tick_;
-  jump_this_tick_ = 0.0;
-  const std::uint8_t rs = hal_.read(frame_, now_us);
-  // Operator inbox: a bounded number of messages per tick.
-  InboundMsg m;
-  for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
-
+bool ControlLoop::started(std::uint8_t rs) {
   // Start-up: until the first frame arrives (robot HAL) command 0 V and wait; the mode's
   // posture is taken from the first frame.
-  if (!have_frame_) {
-    if (rs & hal::kReadNoData) {
-      if (!hal_.write(Vec6::Zero())) faults_ |= kFaultHalWrite;
-      last_volts_.setZero();
-      return;
-    }
-    have_frame_ = true;
-    if (mode_ == Mode::Hold) hold_q_ = hold_posture();
+  if (have_frame_) return true;
+  if (rs & hal::kReadNoData) {
+    if (!hal_.write(Vec6::Zero())) faults_ |= kFaultHalWrite;
+    last_volts_.setZero();
+    return false;
   }
-  // 1. Safety pre-check -> the mode the faults allow (safety_policy.hpp decides).
-  pre_check(rs);
-  mode_ = mode_under_faults(mode_, faults_);
-  watchdog(now_us);
+  have_frame_ = true;
+  if (mode_ == Mode::Hold) hold_q_ = hold_posture();
+  return true;
+}
 
-  // 2. The mode.
-  estimate_cop();
-  std::uint8_t ctrl_sat = 0;
-  const OutputRule rule = output_rule(mode_, shutdown_);
-  const Vec6 desired = rule == OutputRule::Controlled ? mode_output(now_us, ctrl_sat) : Vec6::Zero();
-  if (rule == OutputRule::Controlled) mode_ = mode_under_faults(mode_, faults_);   // controller fault
-
-  // 3. Safety post-check: what the rule of the mode now in force lets through (a controller
-  // fault above has already moved it to safe).
-  std::uint8_t sat = 0, slew = 0;
+Vec6 ControlLoop::post_check(const Vec6& desired, std::uint8_t ctrl_sat, std::uint8_t& sat, std::uint8_t& slew) {
+  // What the rule of the mode now in force lets through (a controller fault has already
+  // moved it to safe).
+  sat = 0;
+  slew = 0;
   bool soft = false;
   Vec6 cmd;
   const OutputRule post = output_rule(mode_, shutdown_);
@@ -414,6 +436,42 @@ void ControlLoop::tick(std::int64_t now_us) {
   }
   if (soft) faults_ |= kFaultJointLimit;
   else faults_ &= ~kFaultJointLimit;
+  return cmd;
+}
+
+void ControlLoop::end_of_walk(std::int64_t now_us) {
+  // End of the trajectory: hold its final posture in double support.
+  if (phase_ != Phase::DS) {
+    const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
+    switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
+  }
+  enter(Mode::Hold, now_us, false);
+}
+
+void ControlLoop::tick(std::int64_t now_us) {
+  ++tick_;
+  jump_this_tick_ = 0.0;
+  const std::uint8_t rs = hal_.read(frame_, now_us);
+  // Operator inbox: a bounded number of messages per tick.
+  InboundMsg m;
+  for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
+  if (!started(rs)) return;
+
+  // 1. Safety pre-check -> the mode the faults allow (safety_policy.hpp decides).
+  pre_check(rs);
+  mode_ = mode_under_faults(mode_, faults_);
+  watchdog(now_us);
+
+  // 2. The mode.
+  estimate_cop();
+  std::uint8_t ctrl_sat = 0;
+  const OutputRule rule = output_rule(mode_, shutdown_);
+  const Vec6 desired = rule == OutputRule::Controlled ? mode_output(now_us, ctrl_sat) : Vec6::Zero();
+  if (rule == OutputRule::Controlled) mode_ = mode_under_faults(mode_, faults_);   // controller fault
+
+  // 3. Safety post-check, then the HAL.
+  std::uint8_t sat = 0, slew = 0;
+  const Vec6 cmd = post_check(desired, ctrl_sat, sat, slew);
   if (!hal_.write(cmd)) {
     faults_ |= kFaultHalWrite;
     mode_ = mode_under_faults(mode_, faults_);   // the records of this tick show it
@@ -422,14 +480,7 @@ void ControlLoop::tick(std::int64_t now_us) {
   last_sat_ = sat;
 
   queue_records(now_us, cmd, sat, slew);
-  if (mode_ == Mode::Walk && walk_done_) {
-    // End of the trajectory: hold its final posture in double support.
-    if (phase_ != Phase::DS) {
-      const Vec6 q_end = traj_ ? traj_->at(traj_->duration()).ref.q : hold_posture();
-      switch_phase(Phase::DS, 0.0, 0.0, JointReference::setpoint(q_end), false);
-    }
-    enter(Mode::Hold, now_us, false);
-  }
+  if (mode_ == Mode::Walk && walk_done_) end_of_walk(now_us);
   if (tick_ % status_every_ == 0) publish_status(now_us);
 }
 
@@ -477,7 +528,7 @@ void ControlLoop::publish_status(std::int64_t now_us) {
   s.utime = now_us;
   s.seq = ++status_seq_;
   s.phase = static_cast<std::int8_t>(phase_);
-  s.controller = static_cast<std::int8_t>(ctrl_type_);
+  s.controller = slot_info_[active_]->code;
   s.mode = static_cast<std::int8_t>(mode_);
   s.tracking = tracking_;
   s.cop_x = cop_.valid ? cop_.x : 0.0;

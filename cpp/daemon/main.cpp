@@ -1,7 +1,7 @@
 // coman_daemon: the real-time control loop of the COMAN sagittal controllers.
 //
 //   coman_daemon [--config config/daemon.yaml] [--hal sim|robot|idle] [--plant reduced|contact|mujoco]
-//                [--realtime on|off] [--rate HZ] [--controller A|B|C] [--gains FILE] [--feedforward F]
+//                [--realtime on|off] [--rate HZ] [--controller NAME] [--gains FILE] [--feedforward F]
 //                [--mode idle|hold|balance|walk] [--setpoint q1,..,q6] [--duration S]
 //                [--trajectory FILE] [--switch-on auto|schedule|forces] [--push M,T0,DT[,DX,DZ]]
 //                [--cop-feedback auto|on|off] [--no-cop-feedback] [--plant-model-error M,C]
@@ -66,7 +66,8 @@ const char* kHelp =
     "  --plant NAME         simulated plant (overrides sim.plant; the plants are listed below)\n"
     "  --realtime on|off    pace the sim HAL to the wall clock (overrides sim.realtime)\n"
     "  --rate HZ            control rate, 100..5000\n"
-    "  --controller A|B|C   PDD, PPDD or PD with gravity compensation\n"
+    "  --controller NAME    a registered controller: A, B, C (PDD, PPDD, PD with gravity\n"
+    "                       compensation) or another (docs/controllers.md); the gains file must give it gains\n"
     "  --gains FILE         controller gains (overrides gains; e.g. coman tune's output)\n"
     "  --feedforward F      exact | gravity | none | terms joined by + (overrides feedforward)\n"
     "  --mode M             initial mode: idle, hold, balance, walk\n"
@@ -110,14 +111,6 @@ void check_setpoint(const Vec6& q, const ComanModels& m) {
       << m.robot.source;
     usage_error(o.str());
   }
-}
-
-Mode parse_mode(const std::string& s) {
-  if (s == "idle") return Mode::Idle;
-  if (s == "hold") return Mode::Hold;
-  if (s == "balance") return Mode::Balance;
-  if (s == "walk") return Mode::Walk;
-  usage_error("--mode: expected idle, hold, balance or walk, got '" + s + "'");
 }
 
 }  // namespace
@@ -330,10 +323,10 @@ int main(int argc, char** argv) {
       }
       auto plant = sim::make_plant(cfg.plant, models, po);
       sim::InitialState s0;
-      parse_phase(cfg.initial_phase, s0.phase);   // validated by the config loader (default DS)
+      s0.phase = cfg.initial_phase;
       // Walking from the command line: the simulated robot starts at rest in the
       // trajectory's first posture (the robot itself would be brought there in hold).
-      if (cfg.initial_mode == "walk" && !trajectory.empty()) s0.q = trajectory.at(walk_start).ref.q;
+      if (cfg.initial_mode == Mode::Walk && !trajectory.empty()) s0.q = trajectory.at(walk_start).ref.q;
       s0.q += initial_offset;
       plant->reset(s0);
       for (const auto& p : pushes) plant->add_push(p);
@@ -364,7 +357,7 @@ int main(int argc, char** argv) {
   ControlLoop loop(cfg, models, gains, hal, *queues);
   loop.set_balance_setpoint(setpoint);
   if (!trajectory.empty()) loop.set_trajectory(&trajectory);
-  if (cfg.initial_mode == "walk" && trajectory.empty())
+  if (cfg.initial_mode == Mode::Walk && trajectory.empty())
     usage_error("--mode walk needs --trajectory FILE");
   IoThread io(cfg, models, *queues, robot_bridge);
   if (robot_bridge) robot_bridge->set_command_callback(&IoThread::wake_cb, &io);
@@ -431,9 +424,8 @@ int main(int argc, char** argv) {
     }
     // --walk-start: the walk's clock starts S s before the first tick (the trajectory is
     // entered S s in, the plant already in that posture).
-    loop.set_mode_local(parse_mode(cfg.initial_mode),
-                        cfg.initial_mode == "walk" ? -std::llround(1e6 * walk_start) : 0);
-    if (cfg.initial_mode == "walk" && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
+    loop.set_mode_local(cfg.initial_mode, cfg.initial_mode == Mode::Walk ? -std::llround(1e6 * walk_start) : 0);
+    if (cfg.initial_mode == Mode::Walk && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
     const Pacing pacing = !robot ? Pacing::Own : cfg.lockstep ? Pacing::Lockstep
                                              : cfg.pacing == "frames" ? Pacing::Frames : Pacing::Own;
     rr = run_loop(loop, *queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);

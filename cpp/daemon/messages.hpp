@@ -10,12 +10,10 @@
 #include "coman/core/sensor_frame.hpp"
 #include "coman/hal/lockfree.hpp"
 #include "inbound_reject.hpp"
+#include "mode.hpp"
 
 namespace coman::daemon {
 
-// Values match operator_command_t MODE_* and controller_status_t constants.
-enum class Mode : std::int8_t { Idle = 0, Hold = 1, Balance = 2, Walk = 3, Safe = 4, Estop = 5, Damp = 6 };
-const char* mode_name(Mode m);
 
 enum Command : std::int8_t { kCmdHeartbeat = 0, kCmdSetMode = 1, kCmdSetSetpoint = 2,
                              kCmdSetController = 3, kCmdEstop = 4, kCmdReset = 5 };
@@ -38,6 +36,19 @@ enum Fault : std::int32_t {
   kFaultPlant = 4096,            // the backend cannot go on (simulated plant diverged)
   kFaultDriver = 8192,           // the HAL's driver reports a named fault (hal.hpp DriverFault) or is in Error
 };
+// Each fault bit's name (controller_status_t FAULT_*, lower case): status read-outs.
+struct FaultName {
+  std::int32_t bit;
+  const char* name;
+};
+inline constexpr FaultName kFaultNames[] = {
+    {kFaultSensorNonFinite, "sensor_nonfinite"}, {kFaultSensorStale, "sensor_stale"},
+    {kFaultJointLimit, "joint_limit"},           {kFaultWatchdog, "watchdog"},
+    {kFaultEstop, "estop"},                      {kFaultHalWrite, "hal_write"},
+    {kFaultController, "controller"},            {kFaultFall, "fall"},
+    {kFaultSwitchCondition, "switch_condition"}, {kFaultJointBeyondLimit, "joint_beyond_limit"},
+    {kFaultSensorJump, "sensor_jump"},           {kFaultFtRange, "ft_range"},
+    {kFaultPlant, "plant"}};
 
 struct InboundMsg {
   enum Kind : std::int8_t { kOperator = 0, kReference = 1, kGains = 2 } kind = kOperator;

@@ -8,6 +8,7 @@
 #include "coman/core/errors.hpp"
 #include "coman/core/gravity_bound.hpp"
 #include "coman/core/planar_dynamics.hpp"
+#include "coman/core/sole.hpp"
 #include "py_model.hpp"
 
 namespace py = pybind11;
@@ -34,12 +35,15 @@ py::dict sea_dict(const SeaParams& s) {
 void bind_control(pybind11::module_& m);
 void bind_logs(pybind11::module_& m);
 void bind_sim(pybind11::module_& m);
+void bind_loop(pybind11::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "COMAN sagittal models and algorithms (C++ core)";
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
   py::register_exception<ModelError>(m, "ModelError", PyExc_ValueError);
   m.attr("NUM_DRIVES") = kNumDrives;
+  m.attr("SOLE_HEEL_X") = kSoleHeelX;   // m, the sole polygon about the ankle (sole.hpp)
+  m.attr("SOLE_TOE_X") = kSoleToeX;
 
   py::class_<PyModel>(m, "Model", "One phase model (DS, LSS or RSS) with its own workspace.")
       .def_property_readonly("name", [](const PyModel& p) { return p.rigid().name; })
@@ -136,4 +140,5 @@ PYBIND11_MODULE(_core, m) {
   bind_control(m);
   bind_logs(m);
   bind_sim(m);
+  bind_loop(m);
 }
