@@ -116,9 +116,10 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
 # Masses x (1 + mass), CoMs moved com m along each link's x axis; the walks that fall with
 # the stock gains (docs/experiments.md, "Walking with the CoP feedback layer").
 WRONG_MODELS = [(0.1, 0.01), (-0.1, 0.01), (0.1, -0.01), (-0.1, -0.01)]
-# With issue 13's Routh-tuned A (the stock gains since) A falls in two of the four (B, which
-# fell in the first with the earlier gains, walks all four): docs/experiments.md.
-KNOWN_FALLS = {(0.1, 0.01, "A"), (-0.1, -0.01, "A")}
+# With issue 13's Routh-tuned A and C and the DS-truncated B (the stock gains since) A and B
+# each fall in two of the four, C walks all four (with the hand-set gains before, 11 of 12
+# walked): docs/experiments.md.
+KNOWN_FALLS = {(0.1, 0.01, "A"), (0.1, 0.01, "B"), (-0.1, -0.01, "A"), (-0.1, -0.01, "B")}
 
 
 @pytest.mark.parametrize("mass,com", WRONG_MODELS)

@@ -122,7 +122,7 @@ def test_cli_exit_status(tmp_path, repo, capsys):
     assert "no acknowledgement" in capsys.readouterr().out
     # An invalid gains file is refused before anything is sent.
     bad = tmp_path / "bad.yaml"
-    bad.write_text((repo / "config" / "gains.yaml").read_text().replace("K_m1: [33,", "K_m1: [-33,", 1))
+    bad.write_text((repo / "config" / "gains.yaml").read_text().replace("K_m1: [", "K_m1: [-", 1))   # a negative position gain
     with pytest.raises(_core.ConfigError):
         _core.load_gains(str(bad))
     assert cli.main(["gains", "push", str(bad), "--lcm-url", "memq://"]) == 2

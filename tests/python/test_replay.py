@@ -118,10 +118,16 @@ def test_a_walk_is_in_the_picture_and_moves(walk_log, tmp_path):
     px_per_m = project(1.0, cam["lookat_z"], 0.0, cam)[0] - project(0.0, cam["lookat_z"], 0.0, cam)[0]
     a, b = walking[0], walking[-1]
     walked = lg.com_x[ticks[b]] - lg.com_x[ticks[a]]
+    # The pose the picture shows walked this far (upper body, reconstructed with the support
+    # foot flat; the log's CoM is in the plan's frame of support soles: 0.208 against 0.199 m
+    # here), and the robot's pixel centroid moved with it (within 15 %: the centroid also
+    # shifts with how far apart the legs are at the two frames, 0.233 m here).
+    posed = base[ticks[b], 0] - base[ticks[a], 0]
     moved = (cols[b] - cols[a]) / px_per_m
-    print(f"walked {walked:.3f} m (log CoM), robot moved {moved:.3f} m in the picture "
-          f"({px_per_m:.1f} px/m)")
-    assert walked > 0.15 and moved == pytest.approx(walked, rel=0.15)
+    print(f"walked {walked:.3f} m (log CoM), {posed:.3f} m (pose shown), robot moved {moved:.3f} m in "
+          f"the picture ({px_per_m:.1f} px/m)")
+    assert walked > 0.15 and posed == pytest.approx(walked, rel=0.15)
+    assert moved == pytest.approx(posed, rel=0.15)
 
 
 def test_mp4_with_the_camera_following(walk_log, tmp_path):
