@@ -334,15 +334,7 @@ void ContactPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
     den += F[1];
     (side == 0 ? f.ft_left : f.ft_right) = wrench_at(F, tau_S, S, S, fbd_.phi[body]);
   }
-  tr.airborne = !tr.left.contact && !tr.right.contact;
-  tr.phase = tr.left.contact && tr.right.contact ? Phase::DS
-             : tr.left.contact                  ? Phase::LSS
-             : tr.right.contact                 ? Phase::RSS
-                                                : st_.phase;
-  if (den > 0.0) {
-    tr.cop_x = num / den;
-    tr.cop_in_support = tr.cop_x >= lo - 1e-12 && tr.cop_x <= hi + 1e-12;
-  }
+  contact_phase_and_cop(tr, num, den, lo, hi, st_.phase);
 }
 
 }  // namespace coman::sim

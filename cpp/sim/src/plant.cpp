@@ -387,4 +387,16 @@ Vec6 static_motor_positions(const FlexibleJointModel& fm, PlanarData& data, cons
   return fm.S * q - u.cwiseQuotient(fm.P);
 }
 
+void contact_phase_and_cop(PlantTruth& tr, double num, double den, double lo, double hi, Phase previous) {
+  tr.airborne = !tr.left.contact && !tr.right.contact;
+  tr.phase = tr.left.contact && tr.right.contact ? Phase::DS
+             : tr.left.contact                  ? Phase::LSS
+             : tr.right.contact                 ? Phase::RSS
+                                                : previous;
+  if (den > 0.0) {
+    tr.cop_x = num / den;
+    tr.cop_in_support = tr.cop_x >= lo - 1e-12 && tr.cop_x <= hi + 1e-12;
+  }
+}
+
 }  // namespace coman::sim

@@ -374,6 +374,11 @@ class Plant {
   const char* name_;
 };
 
+// The contact plants' (contact, MuJoCo) truth from their feet: airborne, the support phase
+// from which feet touch (none: `previous`), and the CoP num / den (sum of x F_n over sum of
+// F_n) with whether it lies within [lo, hi], the extent of the loaded sole points.
+void contact_phase_and_cop(PlantTruth& tr, double num, double den, double lo, double hi, Phase previous);
+
 // Static motor positions that hold link posture q_model of model fm against gravity:
 // theta = S q - P^-1 (S^T)^+ tau_g(q)  (the DS load split equally between the two drives).
 Vec6 static_motor_positions(const FlexibleJointModel& fm, PlanarData& data, const VecN& q_model);
