@@ -139,12 +139,14 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.sensor_timeout = number(c, child(c, w, "watchdog", "sensor_timeout"), "watchdog.sensor_timeout");
   d.safe_damping = number(c, child(c, w, "watchdog", "safe_damping"), "watchdog.safe_damping");
   const YAML::Node rt = child(c, r, "", "realtime");
-  check_known(c, rt, "realtime", {"priority", "cpu", "io_cpu", "pacing", "require"});
+  check_known(c, rt, "realtime", {"priority", "cpu", "io_cpu", "pacing", "require", "max_cpu_latency_us"});
   d.rt_priority = static_cast<int>(number(c, child(c, rt, "realtime", "priority"), "realtime.priority"));
   d.rt_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "cpu"), "realtime.cpu"));
   d.io_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "io_cpu"), "realtime.io_cpu"));
   d.pacing = text(c, child(c, rt, "realtime", "pacing"), "realtime.pacing");
   d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
+  if (rt["max_cpu_latency_us"])   // optional (default 0)
+    d.max_cpu_latency_us = static_cast<int>(number(c, rt["max_cpu_latency_us"], "realtime.max_cpu_latency_us"));
   const YAML::Node rh = child(c, r, "", "robot_hal");
   check_known(c, rh, "robot_hal", {"lockstep", "lockstep_timeout", "calibration"});
   d.lockstep = boolean(c, child(c, rh, "robot_hal", "lockstep"), "robot_hal.lockstep");
@@ -243,6 +245,7 @@ void validate(const DaemonConfig& d) {
   range("realtime.priority", d.rt_priority, 1, 99, s);
   range("realtime.cpu", d.rt_cpu, -1, 1023, s);
   range("realtime.io_cpu", d.io_cpu, -1, 1023, s);
+  range("realtime.max_cpu_latency_us", d.max_cpu_latency_us, -1, 100000, s);
   if (d.io_cpu >= 0 && d.io_cpu == d.rt_cpu)
     throw ConfigError(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
   one_of("realtime.pacing", d.pacing, {"frames", "clock"}, s);
@@ -363,7 +366,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "watchdog:\n  command_timeout: " << d.command_timeout << "\n  damp_after: " << d.damp_after
     << "\n  sensor_timeout: " << d.sensor_timeout << "\n  safe_damping: " << d.safe_damping << "\n"
     << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu << "\n  io_cpu: " << d.io_cpu
-    << "\n  pacing: " << d.pacing
+    << "\n  pacing: " << d.pacing << "\n  max_cpu_latency_us: " << d.max_cpu_latency_us
     << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
     << "robot_hal:\n  lockstep: " << (d.lockstep ? "true" : "false") << "\n  lockstep_timeout: " << d.lockstep_timeout
     << "\n  calibration:\n    link_offset: " << six_yaml(d.calibration.link_offset)

@@ -352,6 +352,11 @@ int main(int argc, char** argv) {
   const bool paced = daemon::paced(cfg);
   std::string why;
   const bool locked = lock_memory(why);
+  CpuLatencyRequest cpu_latency;   // held until the daemon exits
+  std::string latency_why;
+  if (paced && cfg.max_cpu_latency_us >= 0 && !cpu_latency.hold(cfg.max_cpu_latency_us, latency_why))
+    std::fprintf(stderr, "coman_daemon: warning: realtime.max_cpu_latency_us: %s (idle cores may wake late)\n",
+                 latency_why.c_str());
 
   auto queues = std::make_unique<Queues>();
   ControlLoop loop(cfg, models, gains, hal, *queues);

@@ -1,13 +1,15 @@
 #include "rt_runner.hpp"
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <thread>
+#include <unistd.h>
 
 namespace coman::daemon {
 
@@ -30,6 +32,27 @@ bool lock_memory(std::string& why) {
     why = std::string("mlockall: ") + std::strerror(errno);
     return false;
   }
+  return true;
+}
+
+CpuLatencyRequest::~CpuLatencyRequest() {
+  if (fd_ >= 0) close(fd_);   // closing the device ends the request
+}
+
+bool CpuLatencyRequest::hold(int us, std::string& why) {
+  const int fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) {
+    why = std::string("/dev/cpu_dma_latency: ") + std::strerror(errno);
+    return false;
+  }
+  const std::int32_t v = us;   // the device takes a binary 32-bit value
+  if (write(fd, &v, sizeof v) != static_cast<ssize_t>(sizeof v)) {
+    why = std::string("/dev/cpu_dma_latency: write: ") + std::strerror(errno);
+    close(fd);
+    return false;
+  }
+  if (fd_ >= 0) close(fd_);
+  fd_ = fd;
   return true;
 }
 

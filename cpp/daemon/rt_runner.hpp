@@ -23,6 +23,23 @@ struct RtSetup {
 
 // Process-wide: mlockall(MCL_CURRENT | MCL_FUTURE).
 bool lock_memory(std::string& why);
+
+// The kernel's PM QoS CPU latency request (/dev/cpu_dma_latency): while an object holds it,
+// idle cores wake within `us` microseconds (0: no deep idle states; what cyclictest asks by
+// default, so a loop without it measures the idle exit on top of the scheduler's latency).
+class CpuLatencyRequest {
+ public:
+  CpuLatencyRequest() = default;
+  ~CpuLatencyRequest();
+  CpuLatencyRequest(const CpuLatencyRequest&) = delete;
+  CpuLatencyRequest& operator=(const CpuLatencyRequest&) = delete;
+  // False with `why` when the request could not be made (no device, no permission).
+  bool hold(int us, std::string& why);
+  bool held() const { return fd_ >= 0; }
+
+ private:
+  int fd_ = -1;
+};
 // Calling thread: SCHED_FIFO at `priority`, affinity to `cpu` (-1: none), stack prefault.
 RtSetup setup_thread(int priority, int cpu);
 
