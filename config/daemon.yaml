@@ -67,8 +67,10 @@ realtime:
   priority: 80                    # SCHED_FIFO priority when allowed
   cpu: 1                          # CPU affinity of the loop thread (-1: none)
   io_cpu: 0                       # CPU affinity of the I/O thread (-1: none), not the loop's
-  max_cpu_latency_us: 0           # paced runs: PM QoS CPU wake-up latency held while running
-                                  # (/dev/cpu_dma_latency; 0: no deep idle, as cyclictest; -1: none)
+  max_cpu_latency_us: -1          # paced runs: PM QoS CPU wake-up latency held while running
+                                  # (/dev/cpu_dma_latency; 0: no deep idle, as cyclictest does; -1:
+                                  # none). 0 on a dedicated robot PC; on a shared VM it costs
+                                  # deadline misses (docs/performance.md)
   pacing: frames                  # robot HAL: frames (each tick starts on the robot's sensor frame,
                                   # the command goes out at once) | clock (the loop's own 1 kHz)
   require: false                  # --require-rt: refuse to start without SCHED_FIFO/mlockall

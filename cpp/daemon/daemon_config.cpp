@@ -145,7 +145,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.io_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "io_cpu"), "realtime.io_cpu"));
   d.pacing = text(c, child(c, rt, "realtime", "pacing"), "realtime.pacing");
   d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
-  if (rt["max_cpu_latency_us"])   // optional (default 0)
+  if (rt["max_cpu_latency_us"])   // optional (default -1)
     d.max_cpu_latency_us = static_cast<int>(number(c, rt["max_cpu_latency_us"], "realtime.max_cpu_latency_us"));
   const YAML::Node rh = child(c, r, "", "robot_hal");
   check_known(c, rh, "robot_hal", {"lockstep", "lockstep_timeout", "calibration"});

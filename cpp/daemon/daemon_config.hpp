@@ -59,8 +59,9 @@ struct DaemonConfig {
   int io_cpu = 0;                  // CPU affinity of the I/O thread (-1: none); kept off rt_cpu
   // Paced runs: the CPU wake-up latency asked of the kernel's PM QoS (/dev/cpu_dma_latency,
   // held while the daemon runs), us; 0 keeps the cores out of deep idle states, as
-  // cyclictest does by default; -1: no request.
-  int max_cpu_latency_us = 0;
+  // cyclictest does by default; -1 (default): no request (docs/performance.md: on a shared
+  // VM the request trades a lower median wake-up for many more deadline misses).
+  int max_cpu_latency_us = -1;
   std::string pacing = "frames";   // robot HAL: frames (tick on each sensor frame) | clock
   // The robot HAL (robot_hal:, docs/robot_contract.md).  lockstep: wait for each sensor frame
   // and answer it once, on simulated time (an outside simulator is the robot; --lockstep);
