@@ -192,13 +192,7 @@ void ContactPlant::reset(const InitialState& s) {
   anchored_.fill(false);
   const ContactOptions& c = opt_.contact;
   const int foot = s.phase == Phase::RSS ? 1 : 0;
-  if (s.motors_at_equilibrium) {
-    st_.theta = static_motor_positions_of_drives(models_->model(s.phase), s.q);
-    st_.theta_dot.setZero();
-  } else {
-    st_.theta = s.theta;
-    st_.theta_dot = s.theta_dot;
-  }
+  set_drive_order_motors(s);
   Vec9 q = Vec9::Zero(), v = Vec9::Zero();
   q.segment<6>(3) = s.q;
   v.segment<6>(3) = c.lock_joints ? Vec6::Zero() : s.qdot;

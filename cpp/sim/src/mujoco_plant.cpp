@@ -255,13 +255,7 @@ void MujocoPlant::reset(const InitialState& s) {
   begin_reset(s);
   mj_resetData(m_, d_);
   const int foot = s.phase == Phase::RSS ? 1 : 0;
-  if (s.motors_at_equilibrium) {
-    st_.theta = static_motor_positions_of_drives(models_->model(s.phase), s.q);
-    st_.theta_dot.setZero();
-  } else {
-    st_.theta = s.theta;
-    st_.theta_dot = s.theta_dot;
-  }
+  set_drive_order_motors(s);
   for (int i = 0; i < kNumDrives; ++i) {
     d_->qpos[qadr_[i]] = s.q[i];
     d_->qvel[vadr_[i]] = s.qdot[i];

@@ -387,6 +387,16 @@ Vec6 static_motor_positions(const FlexibleJointModel& fm, PlanarData& data, cons
   return fm.S * q - u.cwiseQuotient(fm.P);
 }
 
+void Plant::set_drive_order_motors(const InitialState& s) {
+  if (s.motors_at_equilibrium) {
+    st_.theta = static_motor_positions_of_drives(models_->model(s.phase), s.q);
+    st_.theta_dot.setZero();
+  } else {
+    st_.theta = s.theta;
+    st_.theta_dot = s.theta_dot;
+  }
+}
+
 void contact_phase_and_cop(PlantTruth& tr, double num, double den, double lo, double hi, Phase previous) {
   tr.airborne = !tr.left.contact && !tr.right.contact;
   tr.phase = tr.left.contact && tr.right.contact ? Phase::DS

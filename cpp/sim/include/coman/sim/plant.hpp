@@ -354,6 +354,9 @@ class Plant {
   }
   // Called by the derived reset(): zero time, pushes, fall flag.
   void begin_reset(const InitialState& s);
+  // The motors of a reset from drive-order links s.q (contact, MuJoCo): at the statics that
+  // hold them (motors_at_equilibrium), else s.theta / s.theta_dot.
+  void set_drive_order_motors(const InitialState& s);
   // Fills st_.measured / st_.reported from the ideal frame and truth_ (sensor model,
   // delay, fall check).  new_tick: a new sample (false: the same tick re-synthesised
   // after set_phase / perturbation).
