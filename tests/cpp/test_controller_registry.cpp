@@ -105,7 +105,7 @@ TEST(ControllerRegistry, GainsFileConfigAndLcmTakeARegisteredController) {
   register_pi();
   coman::test::Rig r;
   // The gains file: written and read back with the PI block; a gain it does not use refused.
-  const std::string path = ::testing::TempDir() + "gains_pi.yaml";
+  const std::string path = coman::test::scratch_path("gains_pi.yaml");
   save_gains(gains_with_pi(r.gains), path, "test");
   const GainSet back = load_gains(path);
   ASSERT_NE(back.find("PI"), nullptr);

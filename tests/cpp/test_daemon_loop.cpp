@@ -254,7 +254,7 @@ TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
 // A 1 s trajectory file standing still with a DS -> LSS -> DS schedule (its ZMP column:
 // zmp_x, which the robot standing still does not have unless zmp_x = 0).
 std::string standing_walk_file(double zmp_x = 0.0) {
-  const std::string path = ::testing::TempDir() + "walk_alloc.csv";
+  const std::string path = coman::test::scratch_path("walk_alloc.csv");
   std::ofstream f(path);
   f << "t,phase";
   for (const char* pre : {"q_", "qd_", "qdd_", "q3_", "q4_"})

@@ -1,6 +1,9 @@
 // Shared helpers for the C++ tests.
 #pragma once
 
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <random>
 #include <string>
 
@@ -10,6 +13,15 @@
 namespace coman::test {
 
 inline std::string source_path(const std::string& rel) { return std::string(COMAN_SOURCE_DIR) + "/" + rel; }
+
+// A scratch file path no other test process can share: ctest runs each test in its own process,
+// two at a time, so a fixed name in the temporary directory is a race between tests (two walk
+// tests once read each other's half-written trajectory file).
+inline std::string scratch_path(const std::string& name) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string test = info ? std::string(info->test_suite_name()) + "." + info->name() : "none";
+  return ::testing::TempDir() + "coman_" + std::to_string(::getpid()) + "_" + test + "_" + name;
+}
 
 inline std::shared_ptr<const ComanModels> stock_models() {
   static auto m = load_coman_models(source_path("config/coman.yaml"));
