@@ -7,11 +7,17 @@
 #include <cstring>
 #include <string>
 
+#include "coman/core/feedforward.hpp"
 #include "coman/core/flexible_joint.hpp"
 #include "mode.hpp"
 
 namespace coman::daemon {
 
+// hal (--hal): the simulator in-process, the robot (through its LCM bridge), or either's
+// frames with the motors held at 0 V.
+enum class HalKind { Sim, Robot, Idle };
+// realtime.pacing (robot HAL): a tick on each sensor frame, or on the daemon's own clock.
+enum class RobotPacing { Frames, Clock };
 // walk.switch_on: when a walk's phase switches happen (auto: forces where there are contacts).
 enum class SwitchOn { Auto, Schedule, Forces };
 // cop_feedback.enabled (auto: on with free feet).
@@ -20,6 +26,16 @@ enum class CopFeedback { Auto, On, Off };
 template <class E>
 struct ChoiceNames;   // static constexpr struct {E value; const char* name;} list[]
 
+template <>
+struct ChoiceNames<HalKind> {
+  static constexpr struct { HalKind value; const char* name; } list[] = {
+      {HalKind::Sim, "sim"}, {HalKind::Robot, "robot"}, {HalKind::Idle, "idle"}};
+};
+template <>
+struct ChoiceNames<RobotPacing> {
+  static constexpr struct { RobotPacing value; const char* name; } list[] = {
+      {RobotPacing::Frames, "frames"}, {RobotPacing::Clock, "clock"}};
+};
 template <>
 struct ChoiceNames<SwitchOn> {
   static constexpr struct { SwitchOn value; const char* name; } list[] = {
@@ -77,6 +93,30 @@ class Choice {
  private:
   E v_;
   std::string invalid_;
+};
+
+// feedforward (--feedforward): a set of terms (coman/core/feedforward.hpp), written as
+// exact, gravity, none or the terms joined by '+'; parsed once where the text arrives, the
+// text kept for --print-config and a refusal's message.
+class FeedforwardChoice {
+ public:
+  FeedforwardChoice(const char* text) { *this = text; }   // NOLINT: a choice is its text
+  FeedforwardChoice& operator=(const std::string& text) {
+    text_ = text;
+    why_.clear();
+    if (!parse_feedforward(text, terms_, why_) && why_.empty()) why_ = "cannot read '" + text + "'";
+    return *this;
+  }
+  FeedforwardChoice& operator=(const char* text) { return *this = std::string(text); }
+  unsigned terms() const { return terms_; }
+  const std::string& name() const { return text_; }
+  // Why the text names no set of terms ("" when it does).
+  const std::string& invalid() const { return why_; }
+
+ private:
+  std::string text_;
+  unsigned terms_ = kFfExact;
+  std::string why_;
 };
 
 }  // namespace coman::daemon

@@ -102,7 +102,7 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
       controllers_[static_cast<int>(p)].push_back(make_controller(*ci, models_->model(p), params));
     }
   }
-  const ControllerInfo& chosen = controller_or_throw(cfg.controller, cfg.source + ": controller");
+  const ControllerInfo& chosen = controller_or_throw(cfg.controller.name(), cfg.source + ": controller");
   if (slot_of_code_[static_cast<std::size_t>(chosen.code)] < 0)
     throw ConfigError(gains.source + ": no gains for controller " + chosen.name + " (controller: " + chosen.name + ")");
   active_ = slot_of_code_[static_cast<std::size_t>(chosen.code)];

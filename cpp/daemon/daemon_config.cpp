@@ -4,7 +4,6 @@
 #include <filesystem>
 #include <iterator>
 #include <sstream>
-#include <stdexcept>
 #include <utility>
 #include <yaml-cpp/yaml.h>
 
@@ -14,7 +13,6 @@
 #include "coman/core/input_file.hpp"
 #include "coman/core/sole.hpp"
 #include "coman/core/yaml_fields.hpp"
-#include "coman/sim/plant_names.hpp"   // header-only: the daemon library links no simulator
 
 namespace coman::daemon {
 
@@ -38,16 +36,6 @@ template <class E>
 void choice(const std::string& key, const Choice<E>& c, const std::string& src) {
   if (!c.invalid().empty())
     throw ConfigError(src + ": " + key + ": expected one of " + Choice<E>::options() + ", got '" + c.invalid() + "'");
-}
-
-void one_of(const std::string& key, const std::string& v, std::initializer_list<const char*> opts,
-            const std::string& src) {
-  std::string list;
-  for (const char* o : opts) {
-    if (v == o) return;
-    list += (list.empty() ? "" : ", ") + std::string(o);
-  }
-  throw ConfigError(src + ": " + key + ": expected one of " + list + ", got '" + v + "'");
 }
 
 }  // namespace
@@ -201,23 +189,21 @@ DaemonConfig load_daemon_config(const std::string& path) {
 }
 
 unsigned feedforward_terms(const DaemonConfig& d) {
-  unsigned t = kFfExact;
-  std::string why;
-  if (!parse_feedforward(d.feedforward, t, why))
-    throw ConfigError(d.source + ": feedforward (--feedforward): " + why);
-  return t;
+  if (!d.feedforward.invalid().empty())
+    throw ConfigError(d.source + ": feedforward (--feedforward): " + d.feedforward.invalid());
+  return d.feedforward.terms();
 }
 
 void validate(const DaemonConfig& d) {
   const std::string& s = d.source;
-  one_of("hal", d.hal, {"sim", "robot", "idle"}, s);
-  if (!sim::find_plant(d.plant))
+  choice("hal", d.hal, s);
+  if (!d.plant.info())
     throw ConfigError(s + ": sim.plant (--plant): expected one of " + sim::plant_names() + ", got '" +
-                      d.plant + "'");
+                      d.plant.name() + "'");
   choice("sim.initial_phase", d.initial_phase, s);
-  if (!find_controller(d.controller))   // any registered controller (controller_registry.hpp)
+  if (!d.controller.info())   // any registered controller (controller_registry.hpp)
     throw ConfigError(s + ": controller (--controller): expected one of the registered controllers " +
-                             registered_controller_names() + ", got '" + d.controller + "'");
+                             registered_controller_names() + ", got '" + d.controller.name() + "'");
   feedforward_terms(d);   // throws naming the key
   choice("initial_mode (--mode)", d.initial_mode, s);
   range("rate_hz", d.rate_hz, 100.0, 5000.0, s);
@@ -248,13 +234,13 @@ void validate(const DaemonConfig& d) {
   range("realtime.max_cpu_latency_us", d.max_cpu_latency_us, -1, 100000, s);
   if (d.io_cpu >= 0 && d.io_cpu == d.rt_cpu)
     throw ConfigError(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
-  one_of("realtime.pacing", d.pacing, {"frames", "clock"}, s);
+  choice("realtime.pacing", d.pacing, s);
   range("robot_hal.lockstep_timeout", d.lockstep_timeout, 0.01, 3600.0, s);
-  if (d.lockstep && d.hal != "robot")
-    throw std::runtime_error(s + ": robot_hal.lockstep (--lockstep): needs hal: robot (--hal robot), got hal '" +
-                             d.hal + "'");
+  if (d.lockstep && d.hal != HalKind::Robot)
+    throw ConfigError(s + ": robot_hal.lockstep (--lockstep): needs hal: robot (--hal robot), got hal '" +
+                      d.hal.name() + "'");
   if (const std::string why = d.calibration.check(d.max_ft_force, d.max_ft_torque); !why.empty())
-    throw std::runtime_error(s + ": robot_hal.calibration." + why);
+    throw ConfigError(s + ": robot_hal.calibration." + why);
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
   choice("walk.switch_on", d.switch_on, s);
   choice("cop_feedback.enabled", d.cop_feedback, s);
@@ -303,21 +289,21 @@ void validate(const DaemonConfig& d) {
                                  "', expected a channel name of its own for each");
 }
 
-bool paced(const DaemonConfig& c) { return (c.hal == "robot" && !c.lockstep) || c.realtime; }
+bool paced(const DaemonConfig& c) { return (c.hal == HalKind::Robot && !c.lockstep) || c.realtime; }
 
 // The simulated plant's feet are free bodies (contact, mujoco: the registry says).
 bool plant_has_free_feet(const DaemonConfig& c) {
-  const sim::PlantInfo* p = sim::find_plant(c.plant);
-  return c.hal != "robot" && p && p->free_feet;
+  const sim::PlantInfo* p = c.plant.info();
+  return c.hal != HalKind::Robot && p && p->free_feet;
 }
 
 bool switch_on_forces(const DaemonConfig& c) {
-  if (c.switch_on == SwitchOn::Auto) return c.hal == "robot" || plant_has_free_feet(c);
+  if (c.switch_on == SwitchOn::Auto) return c.hal == HalKind::Robot || plant_has_free_feet(c);
   return c.switch_on == SwitchOn::Forces;
 }
 
 bool cop_feedback_on(const DaemonConfig& c) {
-  if (c.cop_feedback == CopFeedback::Auto) return c.hal == "robot" || plant_has_free_feet(c);
+  if (c.cop_feedback == CopFeedback::Auto) return c.hal == HalKind::Robot || plant_has_free_feet(c);
   return c.cop_feedback == CopFeedback::On;
 }
 
@@ -338,12 +324,12 @@ std::string to_yaml(const DaemonConfig& d) {
   o << "# effective configuration (from " << d.source << " and the command line)\n"
     << "robot_config: " << d.robot_config << "\n"
     << "gains: " << d.gains << "\n"
-    << "hal: " << d.hal << "\n"
-    << "sim:\n  plant: " << d.plant << "\n  realtime: " << (d.realtime ? "true" : "false")
+    << "hal: " << d.hal.name() << "\n"
+    << "sim:\n  plant: " << d.plant.name() << "\n  realtime: " << (d.realtime ? "true" : "false")
     << "\n  initial_phase: " << d.initial_phase.name() << "\n  imperfections: " << d.imperfections << "\n"
     << "rate_hz: " << d.rate_hz << "\n"
-    << "controller: " << d.controller << "\n"
-    << "feedforward: " << d.feedforward << "\n"
+    << "controller: " << d.controller.name() << "\n"
+    << "feedforward: " << d.feedforward.name() << "\n"
     << "initial_mode: " << d.initial_mode.name() << "\n"
     << "lcm:\n  url: \"" << d.lcm_url << "\"\n  auth_key_file: \"" << d.auth_key_file << "\"\n  status_rate_hz: "
     << d.status_rate_hz << "\n  channels:\n"
@@ -366,7 +352,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "watchdog:\n  command_timeout: " << d.command_timeout << "\n  damp_after: " << d.damp_after
     << "\n  sensor_timeout: " << d.sensor_timeout << "\n  safe_damping: " << d.safe_damping << "\n"
     << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu << "\n  io_cpu: " << d.io_cpu
-    << "\n  pacing: " << d.pacing << "\n  max_cpu_latency_us: " << d.max_cpu_latency_us
+    << "\n  pacing: " << d.pacing.name() << "\n  max_cpu_latency_us: " << d.max_cpu_latency_us
     << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
     << "robot_hal:\n  lockstep: " << (d.lockstep ? "true" : "false") << "\n  lockstep_timeout: " << d.lockstep_timeout
     << "\n  calibration:\n    link_offset: " << six_yaml(d.calibration.link_offset)

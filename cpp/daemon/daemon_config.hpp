@@ -8,6 +8,7 @@
 #include "coman/core/cop_feedback.hpp"
 #include "coman/hal/calibration.hpp"
 #include "config_choice.hpp"
+#include "registry_key.hpp"
 
 namespace coman::daemon {
 
@@ -23,18 +24,18 @@ struct DaemonConfig {
   std::string source;              // the YAML file
   std::string robot_config;        // resolved paths
   std::string gains;
-  std::string hal = "sim";         // sim | robot | idle
-  std::string plant = "reduced";   // a name of the plant registry (sim/plant_registry.hpp)
+  Choice<HalKind> hal = HalKind::Sim;   // sim | robot | idle
+  PlantKey plant = "reduced";      // a plant of the registry (sim/plant_names.hpp: an open set)
   bool realtime = false;
   Choice<Phase> initial_phase = Phase::DS;
   // The simulated robot's imperfections: none, paper-like or a YAML file with an
   // `imperfections:` block (docs/sim.md; --imperfections, seed: --imperfections-seed).
   std::string imperfections = "none";
   double rate_hz = 1000.0;
-  std::string controller = "A";   // a registered controller's name (controller_registry.hpp: an open set)
+  ControllerKey controller = "A";   // a registered controller (controller_registry.hpp: an open set)
   // The controllers' feed-forward: exact (eqs. C1-C2), gravity (Fig. 7's G_ff at q_d), none,
   // or terms joined by '+' (coman/core/feedforward.hpp).
-  std::string feedforward = "exact";
+  FeedforwardChoice feedforward = "exact";
   Choice<Mode> initial_mode = Mode::Hold;   // idle | hold | balance | walk
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string auth_key_file;       // lcm.auth_key_file: HMAC-SHA256 key for commands ("" = none)
@@ -62,7 +63,7 @@ struct DaemonConfig {
   // cyclictest does by default; -1 (default): no request (docs/performance.md: on a shared
   // VM the request trades a lower median wake-up for many more deadline misses).
   int max_cpu_latency_us = -1;
-  std::string pacing = "frames";   // robot HAL: frames (tick on each sensor frame) | clock
+  Choice<RobotPacing> pacing = RobotPacing::Frames;   // robot HAL: frames (tick on each sensor frame) | clock
   // The robot HAL (robot_hal:, docs/robot_contract.md).  lockstep: wait for each sensor frame
   // and answer it once, on simulated time (an outside simulator is the robot; --lockstep);
   // lockstep_timeout: s of wall clock without a frame after which the robot is gone.

@@ -301,7 +301,7 @@ int main(int argc, char** argv) {
   // The HAL.
   std::unique_ptr<hal::Backend> backend;
   LcmRobotBridge* robot_bridge = nullptr;   // the robot HAL: its datagrams and commands go through the I/O thread
-  const bool robot = cfg.hal == "robot";
+  const bool robot = cfg.hal == HalKind::Robot;
   try {
     if (robot) {
       auto rb = std::make_unique<LcmRobotBridge>(cfg);
@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
         po.imperfections.mass_bias = mass_error;
         po.imperfections.com_bias = com_error;
       }
-      auto plant = sim::make_plant(cfg.plant, models, po);
+      auto plant = sim::make_plant(cfg.plant.name(), models, po);
       sim::InitialState s0;
       s0.phase = cfg.initial_phase;
       // Walking from the command line: the simulated robot starts at rest in the
@@ -335,9 +335,9 @@ int main(int argc, char** argv) {
     if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0 ||
                   initial_offset != Vec6::Zero() || imperfections_given || imperfections_seed >= 0))
       usage_error("--push, --sensor-noise, --initial-offset, --plant-model-error and --imperfections need the sim HAL");
-    if (cfg.hal == "idle") backend = std::make_unique<hal::IdleBackend>(std::move(backend));
+    if (cfg.hal == HalKind::Idle) backend = std::make_unique<hal::IdleBackend>(std::move(backend));
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.c_str(), e.what());
+    std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.name(), e.what());
     return 2;
   }
   // The HAL's lifecycle (hal.hpp): configured here, activated once the I/O thread runs,
@@ -432,7 +432,7 @@ int main(int argc, char** argv) {
     loop.set_mode_local(cfg.initial_mode, cfg.initial_mode == Mode::Walk ? -std::llround(1e6 * walk_start) : 0);
     if (cfg.initial_mode == Mode::Walk && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
     const Pacing pacing = !robot ? Pacing::Own : cfg.lockstep ? Pacing::Lockstep
-                                             : cfg.pacing == "frames" ? Pacing::Frames : Pacing::Own;
+                                             : cfg.pacing == RobotPacing::Frames ? Pacing::Frames : Pacing::Own;
     rr = run_loop(loop, *queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);
   });
   rt.join();

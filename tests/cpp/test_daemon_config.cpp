@@ -1,8 +1,10 @@
-// The daemon configuration's closed choices are enums parsed where the text arrives; a text
+// The daemon configuration's choices are parsed where the text arrives (enums; the open
+// registries' keys resolved to their entries); a text
 // naming none of them is reported by validate() as a ConfigError naming the file and key.
 #include <gtest/gtest.h>
 
 #include "coman/core/errors.hpp"
+#include "coman/core/feedforward.hpp"
 #include "daemon_config.hpp"
 #include "test_support.hpp"
 
@@ -38,4 +40,67 @@ TEST(DaemonConfig, ChoicesAreEnumsAndABadOneNamesItsKey) {
   d.initial_mode = "walk";
   d.rate_hz = 1e6;   // the remaining checks are ConfigErrors too
   EXPECT_NE(refusal(d).find(": rate_hz: expected a value in"), std::string::npos);
+}
+
+// hal and realtime.pacing are enums too; sim.plant and controller are keys of their open
+// registries, resolved to the registry's entry where the text arrives (registry_key.hpp).
+TEST(DaemonConfig, HalPlantPacingAndControllerAreResolvedOnceAndABadOneNamesItsKey) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_EQ(d.hal, HalKind::Sim);
+  EXPECT_EQ(d.pacing, RobotPacing::Frames);
+  ASSERT_NE(d.plant.info(), nullptr);
+  EXPECT_STREQ(d.plant.info()->name, "reduced");
+  EXPECT_FALSE(d.plant.info()->free_feet);
+  ASSERT_NE(d.controller.info(), nullptr);
+  EXPECT_EQ(d.controller.info()->name, "A");
+  EXPECT_EQ(d.feedforward.terms(), kFfExact);
+  d.hal = "robot";   // as --hal robot
+  d.pacing = "clock";
+  d.plant = "contact";
+  d.controller = "C";
+  d.feedforward = "gravity+rates";
+  EXPECT_EQ(d.hal, HalKind::Robot);
+  EXPECT_EQ(d.pacing, RobotPacing::Clock);
+  EXPECT_TRUE(d.plant.info()->free_feet);
+  EXPECT_EQ(d.controller.info()->code, 2);
+  EXPECT_EQ(feedforward_terms(d), kFfGravity | kFfRates);
+  EXPECT_TRUE(paced(d));
+  EXPECT_EQ(refusal(d), "");
+  const std::string& s = d.source;
+  d.hal = "hardware";
+  EXPECT_EQ(refusal(d), s + ": hal: expected one of sim, robot, idle, got 'hardware'");
+  d.hal = HalKind::Idle;
+  EXPECT_FALSE(paced(d));
+  d.pacing = "";
+  EXPECT_EQ(refusal(d), s + ": realtime.pacing: expected one of frames, clock, got '(empty)'");
+  d.pacing = RobotPacing::Frames;
+  d.plant = "mujoko";
+  EXPECT_EQ(refusal(d), s + ": sim.plant (--plant): expected one of reduced, contact, mujoco, got 'mujoko'");
+  EXPECT_EQ(d.plant.info(), nullptr);
+  d.plant = "mujoco";
+  d.controller = "Z";
+  const std::string bad_controller = refusal(d);
+  EXPECT_EQ(bad_controller.rfind(s + ": controller (--controller): expected one of the registered controllers 'A', 'B'", 0), 0u)
+      << bad_controller;
+  EXPECT_NE(bad_controller.find("got 'Z'"), std::string::npos) << bad_controller;
+  d.controller = "B";
+  d.feedforward = "gravity+magic";
+  EXPECT_NE(refusal(d).find(s + ": feedforward (--feedforward): expected exact, gravity, none"), std::string::npos);
+  d.feedforward = "none";
+  EXPECT_EQ(feedforward_terms(d), kFfNone);
+  EXPECT_EQ(refusal(d), "");
+}
+
+// The last two checks that were std::runtime_error are ConfigErrors naming their key.
+TEST(DaemonConfig, LockstepAndCalibrationRefusalsAreConfigErrorsNamingTheKey) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  d.lockstep = true;   // hal: sim
+  EXPECT_EQ(refusal(d), d.source + ": robot_hal.lockstep (--lockstep): needs hal: robot (--hal robot), got hal 'sim'");
+  d.hal = HalKind::Robot;
+  EXPECT_EQ(refusal(d), "");
+  d.calibration.motor_offset[3] = 2.0;   // more than a quarter turn
+  EXPECT_NE(refusal(d).find(d.source + ": robot_hal.calibration.motor_offset[3] (RH): "), std::string::npos);
+  d.calibration.motor_offset[3] = 0.0;
+  d.calibration.ft_bias_left[0] = 1e9;
+  EXPECT_NE(refusal(d).find(d.source + ": robot_hal.calibration.ft_bias_left[0]: "), std::string::npos);
 }
