@@ -189,10 +189,10 @@ void IoThread::publish_ack(std::int64_t utime, std::int64_t request_seq, bool ac
   emit(cfg_.channels.gains_ack, m);
 }
 
-int IoThread::drain() {
-  int n = 0;
-  const Channels& c = cfg_.channels;
-  TickRecord t;
+namespace {
+
+// The outbound messages' per-drive vectors, sized once and refilled for each record.
+joint_state_t joint_state_buffer() {
   joint_state_t js;
   js.num_joints = 6;
   js.joint_name.assign(kDriveNames, kDriveNames + kNumDrives);
@@ -201,130 +201,186 @@ int IoThread::drain() {
   js.theta.resize(6);
   js.theta_dot.resize(6);
   js.tau.resize(6);
+  return js;
+}
+
+voltage_command_t voltage_command_buffer() {
   voltage_command_t vc;
   vc.num_drives = 6;
   vc.volts.resize(6);
   vc.saturated.resize(6);
   vc.slew_limited.resize(6);
+  return vc;
+}
+
+void fill_joint_state(const TickRecord& t, joint_state_t& js) {
+  js.utime = t.utime;
+  js.seq = t.seq;
+  for (int i = 0; i < 6; ++i) {
+    js.q[i] = t.frame.q[i];
+    js.qdot[i] = t.frame.qdot[i];
+    js.theta[i] = t.frame.theta[i];
+    js.theta_dot[i] = t.frame.theta_dot[i];
+    js.tau[i] = t.frame.tau[i];
+  }
+}
+
+force_torque_t force_torque_of(const TickRecord& t) {
+  force_torque_t ft;
+  ft.utime = t.utime;
+  ft.seq = t.seq;
+  for (int i = 0; i < 6; ++i) {
+    ft.left[i] = t.frame.ft_left[i];
+    ft.right[i] = t.frame.ft_right[i];
+  }
+  return ft;
+}
+
+void fill_voltage_command(const TickRecord& t, voltage_command_t& vc) {
+  vc.utime = t.utime;
+  vc.seq = t.seq;
+  vc.sensor_seq = t.frame.seq;
+  for (int i = 0; i < 6; ++i) {
+    vc.volts[i] = t.volts[i];
+    vc.saturated[i] = (t.saturated >> i) & 1u;
+    vc.slew_limited[i] = (t.slew_limited >> i) & 1u;
+  }
+  vc.mode = t.mode;
+}
+
+walk_state_t walk_state_of(const TickRecord& t) {
+  walk_state_t ws;
+  ws.utime = t.utime;
+  ws.seq = t.seq;
+  ws.phase = t.phase;
+  ws.mode = t.mode;
+  for (int i = 0; i < 6; ++i) {
+    ws.q_d[i] = t.q_d[i];
+    ws.qd_d[i] = t.qd_d[i];
+  }
+  ws.com_x_d = t.com_x_d;
+  ws.com_x = t.com_x;
+  ws.com_z = t.com_z;
+  ws.cop_x = t.cop_x;
+  ws.cop_valid = t.cop_valid;
+  ws.support_sole_x = t.support_sole_x;
+  ws.switching_margin = t.margin;
+  ws.volts_jump = t.jump;
+  return ws;
+}
+
+// The loop's status record with the I/O side's counters (rejects by reason, the record's
+// and the log's completeness as of this message: the loop does not see the log).
+controller_status_t status_of(const StatusRecord& s, std::int64_t run_id, const Queues& q, const LogCounts& lc) {
+  controller_status_t m;
+  m.utime = s.utime;
+  m.seq = s.seq;
+  m.run_id = run_id;
+  m.phase = s.phase;
+  m.controller = s.controller;
+  m.mode = s.mode;
+  m.tracking = s.tracking;
+  m.cop_x = s.cop_x;
+  m.cop_valid = s.cop_valid;
+  m.switching_margin = s.switching_margin;
+  m.switch_count = s.switch_count;
+  m.last_switch_voltage_jump = s.last_switch_voltage_jump;
+  m.period_p50_us = s.period_p50_us;
+  m.period_p99_us = s.period_p99_us;
+  m.period_max_us = s.period_max_us;
+  m.jitter_p99_us = s.jitter_p99_us;
+  m.compute_p50_us = s.compute_p50_us;
+  m.compute_p99_us = s.compute_p99_us;
+  m.compute_max_us = s.compute_max_us;
+  m.deadline_misses = s.deadline_misses;
+  m.ticks = s.ticks;
+  m.fault_flags = s.fault_flags;
+  m.rejected_messages = s.rejected_messages;
+  m.num_reject_reasons = static_cast<std::int8_t>(kRejectReasons);   // index 0 (none) stays 0
+  m.rejected_by.resize(kRejectReasons);
+  for (int i = 0; i < kRejectReasons; ++i) m.rejected_by[i] = q.rejected_by[i].load(std::memory_order_relaxed);
+  m.sensor_gaps = s.sensor_gaps;
+  m.saturated_mask = static_cast<int8_t>(s.saturated_mask);
+  m.hal_state = static_cast<int8_t>(s.hal_state);
+  m.driver_faults = static_cast<std::int32_t>(s.driver_faults);
+  m.dropped_records = q.dropped_records.load(std::memory_order_relaxed);
+  m.log_state = static_cast<int8_t>(lc.state);
+  m.log_events = lc.events;
+  m.log_bytes = lc.bytes;
+  m.log_events_dropped = lc.dropped;
+  m.log_events_unwritten = lc.unwritten;
+  return m;
+}
+
+// A robot command on the robot's channel: the voltages and the frame they answer (the
+// per-drive flags and the mode of the same command are published on the command channel).
+voltage_command_t robot_command_of(const hal::RobotCommand& rc) {
+  voltage_command_t m;
+  m.utime = std::chrono::duration_cast<std::chrono::microseconds>(
+                std::chrono::steady_clock::now().time_since_epoch()).count();
+  m.seq = rc.seq;
+  m.sensor_seq = rc.sensor_seq;
+  m.num_drives = 6;
+  m.volts.assign(rc.volts.data(), rc.volts.data() + 6);
+  m.saturated.assign(6, false);
+  m.slew_limited.assign(6, false);
+  m.mode = 0;
+  return m;
+}
+
+}  // namespace
+
+// Each tick record: the state, FT, command and walk channels.
+int IoThread::drain_ticks() {
+  int n = 0;
+  const Channels& c = cfg_.channels;
+  TickRecord t;
+  joint_state_t js = joint_state_buffer();
+  voltage_command_t vc = voltage_command_buffer();
   while (q_.ticks.pop(t)) {
-    js.utime = t.utime;
-    js.seq = t.seq;
-    for (int i = 0; i < 6; ++i) {
-      js.q[i] = t.frame.q[i];
-      js.qdot[i] = t.frame.qdot[i];
-      js.theta[i] = t.frame.theta[i];
-      js.theta_dot[i] = t.frame.theta_dot[i];
-      js.tau[i] = t.frame.tau[i];
-    }
+    fill_joint_state(t, js);
     emit(c.state, js);
-    force_torque_t ft;
-    ft.utime = t.utime;
-    ft.seq = t.seq;
-    for (int i = 0; i < 6; ++i) {
-      ft.left[i] = t.frame.ft_left[i];
-      ft.right[i] = t.frame.ft_right[i];
-    }
-    emit(c.ft, ft);
-    vc.utime = t.utime;
-    vc.seq = t.seq;
-    vc.sensor_seq = t.frame.seq;
-    for (int i = 0; i < 6; ++i) {
-      vc.volts[i] = t.volts[i];
-      vc.saturated[i] = (t.saturated >> i) & 1u;
-      vc.slew_limited[i] = (t.slew_limited >> i) & 1u;
-    }
-    vc.mode = t.mode;
+    emit(c.ft, force_torque_of(t));
+    fill_voltage_command(t, vc);
     emit(c.command, vc);
-    walk_state_t ws;
-    ws.utime = t.utime;
-    ws.seq = t.seq;
-    ws.phase = t.phase;
-    ws.mode = t.mode;
-    for (int i = 0; i < 6; ++i) {
-      ws.q_d[i] = t.q_d[i];
-      ws.qd_d[i] = t.qd_d[i];
-    }
-    ws.com_x_d = t.com_x_d;
-    ws.com_x = t.com_x;
-    ws.com_z = t.com_z;
-    ws.cop_x = t.cop_x;
-    ws.cop_valid = t.cop_valid;
-    ws.support_sole_x = t.support_sole_x;
-    ws.switching_margin = t.margin;
-    ws.volts_jump = t.jump;
-    emit(c.walk, ws);
+    emit(c.walk, walk_state_of(t));
     n += 4;
   }
+  return n;
+}
+
+int IoThread::drain_status() {
+  int n = 0;
   StatusRecord s;
   while (q_.status.pop(s)) {
-    controller_status_t m;
-    m.utime = s.utime;
-    m.seq = s.seq;
-    m.run_id = origin_.run_id;
-    m.phase = s.phase;
-    m.controller = s.controller;
-    m.mode = s.mode;
-    m.tracking = s.tracking;
-    m.cop_x = s.cop_x;
-    m.cop_valid = s.cop_valid;
-    m.switching_margin = s.switching_margin;
-    m.switch_count = s.switch_count;
-    m.last_switch_voltage_jump = s.last_switch_voltage_jump;
-    m.period_p50_us = s.period_p50_us;
-    m.period_p99_us = s.period_p99_us;
-    m.period_max_us = s.period_max_us;
-    m.jitter_p99_us = s.jitter_p99_us;
-    m.compute_p50_us = s.compute_p50_us;
-    m.compute_p99_us = s.compute_p99_us;
-    m.compute_max_us = s.compute_max_us;
-    m.deadline_misses = s.deadline_misses;
-    m.ticks = s.ticks;
-    m.fault_flags = s.fault_flags;
-    m.rejected_messages = s.rejected_messages;
-    m.num_reject_reasons = static_cast<std::int8_t>(kRejectReasons);   // index 0 (none) stays 0
-    m.rejected_by.resize(kRejectReasons);
-    for (int i = 0; i < kRejectReasons; ++i) m.rejected_by[i] = q_.rejected_by[i].load(std::memory_order_relaxed);
-    m.sensor_gaps = s.sensor_gaps;
-    m.saturated_mask = static_cast<int8_t>(s.saturated_mask);
-    m.hal_state = static_cast<int8_t>(s.hal_state);
-    m.driver_faults = static_cast<std::int32_t>(s.driver_faults);
-    // The record's completeness, as of this message (the loop does not see the log).
-    m.dropped_records = q_.dropped_records.load(std::memory_order_relaxed);
     const LogCounts lc = log_counts();
-    m.log_state = static_cast<int8_t>(lc.state);
-    m.log_events = lc.events;
-    m.log_bytes = lc.bytes;
-    m.log_events_dropped = lc.dropped;
-    m.log_events_unwritten = lc.unwritten;
-    emit(c.status, m, lc.state == LogState::Capped);   // a capped log ends with this status
+    emit(cfg_.channels.status, status_of(s, origin_.run_id, q_, lc), lc.state == LogState::Capped);   // a capped log ends with this status
     ++n;
   }
+  return n;
+}
+
+int IoThread::drain_acks() {
+  int n = 0;
   AckRecord a;
   while (q_.acks.pop(a)) {
     publish_ack(a.utime, a.request_seq, a.accepted, a.reason);
     ++n;
   }
-  if (robot_) {
-    hal::RobotCommand rc;
-    while (robot_->pop_command(rc)) {
-      voltage_command_t m;
-      m.utime = std::chrono::duration_cast<std::chrono::microseconds>(
-                    std::chrono::steady_clock::now().time_since_epoch()).count();
-      m.seq = rc.seq;
-      m.sensor_seq = rc.sensor_seq;
-      m.num_drives = 6;
-      m.volts.assign(rc.volts.data(), rc.volts.data() + 6);
-      // The robot driver needs the voltages (and the frame they answer); the per-drive
-      // flags and the mode of the same command are published on the command channel.
-      m.saturated.assign(6, false);
-      m.slew_limited.assign(6, false);
-      m.mode = 0;
-      emit(c.robot_command, m);
-      ++n;
-    }
+  return n;
+}
+
+int IoThread::drain_robot_commands() {
+  int n = 0;
+  hal::RobotCommand rc;
+  while (robot_ && robot_->pop_command(rc)) {
+    emit(cfg_.channels.robot_command, robot_command_of(rc));
+    ++n;
   }
   return n;
 }
+
+int IoThread::drain() { return drain_ticks() + drain_status() + drain_acks() + drain_robot_commands(); }
 
 void IoThread::wake() {
   // The loop's thread, after queueing a robot command: one 8-byte write, never blocking.

@@ -56,7 +56,12 @@ class IoThread {
  private:
   void run();
   void pin_to_cpu();   // realtime.io_cpu, where the machine has more than one core
+  // Publishes what the loop queued, one handler per record type; returns the messages sent.
   int drain();
+  int drain_ticks();            // TickRecord: state, FT, command and walk channels
+  int drain_status();           // StatusRecord: the status channel
+  int drain_acks();             // AckRecord: gains acknowledgements
+  int drain_robot_commands();   // the robot bridge's commands: the robot command channel
   void publish_ack(std::int64_t utime, std::int64_t request_seq, bool accepted,
                    const std::string& reason);
   void reject(Reject r) { q_.count_reject(r); }

@@ -113,194 +113,277 @@ void check_setpoint(const Vec6& q, const ComanModels& m) {
   }
 }
 
-}  // namespace
+// What the command line asks beyond the configuration's keys.
+struct SimExperiment {                   // sim HAL only: experiments
+  std::vector<sim::Push> pushes;
+  long long noise_seed = -1;             // seeded sensor noise
+  double mass_error = 0.0, com_error = 0.0;   // plant model != controller model
+  Vec6 initial_offset = Vec6::Zero();         // the trial's initial posture error
+  long long imperfections_seed = -1;          // -1 = the file's or 1
+  bool imperfections_given = false;
+  bool any() const {
+    return !pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0 ||
+           initial_offset != Vec6::Zero() || imperfections_given || imperfections_seed >= 0;
+  }
+};
+struct Args {
+  bool help = false;
+  bool print_config = false;
+  Vec6 setpoint = Vec6::Zero();
+  double walk_start = 0.0;               // s into the trajectory where the walk begins
+  SimExperiment sim;
+};
 
-int main(int argc, char** argv) {
+// --config FILE (the last one given), loaded and validated; exits 2 when it cannot be.
+DaemonConfig load_config(int argc, char** argv) {
   std::string config_path = default_daemon_config_path();
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc) config_path = argv[i + 1];
-  DaemonConfig cfg;
   try {
-    cfg = load_daemon_config(config_path);
+    return load_daemon_config(config_path);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
-    return 2;
+    std::exit(2);
   }
-  bool print_config = false;
-  Vec6 setpoint = Vec6::Zero();
-  std::vector<sim::Push> pushes;     // sim HAL only: experiments
-  long long noise_seed = -1;         // sim HAL only: seeded sensor noise
-  double mass_error = 0.0, com_error = 0.0;   // sim HAL only: plant model != controller model
-  Vec6 initial_offset = Vec6::Zero();         // sim HAL only: the trial's initial posture error
-  double walk_start = 0.0;                    // s into the trajectory where the walk begins
-  long long imperfections_seed = -1;          // sim HAL only: -1 = the file's or 1
-  bool imperfections_given = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto val = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(a + ": missing value");
-      return argv[++i];
-    };
-    auto number = [&](const std::string& s) {
-      char* end = nullptr;
-      const double x = std::strtod(s.c_str(), &end);
-      if (s.empty() || *end != '\0') usage_error(a + ": expected a number, got '" + s + "'");
-      if (!std::isfinite(x)) usage_error(a + ": expected a finite number, got '" + s + "'");
-      return x;
-    };
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      std::fputs("plants (--plant, sim.plant):\n", stdout);
-      for (const sim::PlantInfo& p : sim::kPlants) std::printf("  %-9s %s\n", p.name, p.description);
-      return 0;
-    } else if (a == "--config") {
-      ++i;
-    } else if (a == "--hal") {
-      cfg.hal = val();
-    } else if (a == "--plant") {
-      cfg.plant = val();
-    } else if (a == "--realtime") {
-      const std::string v = val();
-      if (v != "on" && v != "off") usage_error("--realtime: expected on or off, got '" + v + "'");
-      cfg.realtime = v == "on";
-    } else if (a == "--rate") {
-      cfg.rate_hz = number(val());
-    } else if (a == "--controller") {
-      cfg.controller = val();
-    } else if (a == "--gains") {
-      cfg.gains = val();
-    } else if (a == "--feedforward") {
-      cfg.feedforward = val();
-    } else if (a == "--mode") {
-      cfg.initial_mode = val();
-    } else if (a == "--setpoint") {
-      std::stringstream ss(val());
-      std::string item;
-      int n = 0;
-      while (std::getline(ss, item, ',')) {
-        if (n >= 6) usage_error("--setpoint: expected 6 comma-separated angles");
-        char* end = nullptr;
-        const double x = std::strtod(item.c_str(), &end);
-        if (item.empty() || *end != '\0' || !std::isfinite(x))
-          usage_error("--setpoint: " + std::string(kDriveNames[n]) + ": expected a finite angle in rad, got '" +
-                      item + "'");
-        setpoint[n++] = x;
-      }
-      if (n != 6) usage_error("--setpoint: expected 6 comma-separated angles (LA LK LH RH RK RA)");
-    } else if (a == "--duration") {
-      cfg.duration = number(val());
-    } else if (a == "--push") {
-      // MAG,START,DURATION[,DIR_X,DIR_Z]: N, s, s; world direction (default +x, a rear push)
-      std::stringstream ss(val());
-      std::vector<double> f;
-      for (std::string item; std::getline(ss, item, ',');) f.push_back(number(item));
-      if (f.size() != 3 && f.size() != 5) usage_error("--push: expected MAG,START,DURATION[,DIR_X,DIR_Z]");
-      sim::Push p;
-      p.magnitude = f[0];
-      p.start = f[1];
-      p.duration = f[2];
-      if (f.size() == 5) p.direction = Vec2(f[3], f[4]);
-      pushes.push_back(p);
-    } else if (a == "--sensor-noise") {
-      const double seed = number(val());
-      if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
-        usage_error("--sensor-noise: expected an integer seed >= 0");
-      noise_seed = static_cast<long long>(seed);
-    } else if (a == "--initial-offset") {
-      std::stringstream ss(val());
-      int n = 0;
-      for (std::string item; std::getline(ss, item, ',');) {
-        if (n >= 6) usage_error("--initial-offset: expected 6 comma-separated angles (LA LK LH RH RK RA)");
-        const double x = number(item);
-        if (!(std::abs(x) <= 0.05)) usage_error("--initial-offset: each angle must be within [-0.05, 0.05] rad");
-        initial_offset[n++] = x;
-      }
-      if (n != 6) usage_error("--initial-offset: expected 6 comma-separated angles (LA LK LH RH RK RA)");
-    } else if (a == "--walk-start") {
-      walk_start = number(val());
-      if (!(walk_start >= 0.0 && walk_start <= 1.0)) usage_error("--walk-start: expected seconds in [0, 1]");
-    } else if (a == "--plant-model-error") {
-      std::stringstream ss(val());
-      std::vector<double> f;
-      for (std::string item; std::getline(ss, item, ',');) f.push_back(number(item));
-      if (f.size() != 2) usage_error("--plant-model-error: expected MASS_FRACTION,COM_OFFSET_M");
-      if (!(std::abs(f[0]) <= 0.5)) usage_error("--plant-model-error: mass fraction must be within [-0.5, 0.5]");
-      if (!(std::abs(f[1]) <= 0.05)) usage_error("--plant-model-error: CoM offset must be within [-0.05, 0.05] m");
-      mass_error = f[0];
-      com_error = f[1];
-    } else if (a == "--imperfections") {
-      cfg.imperfections = val();
-      imperfections_given = true;
-    } else if (a == "--imperfections-seed") {
-      const double seed = number(val());
-      if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
-        usage_error("--imperfections-seed: expected an integer seed >= 0");
-      imperfections_seed = static_cast<long long>(seed);
-    } else if (a == "--trajectory") {
-      cfg.trajectory = val();
-    } else if (a == "--switch-on") {
-      cfg.switch_on = val();
-    } else if (a == "--cop-feedback") {
-      cfg.cop_feedback = val();
-    } else if (a == "--bumpless") {
-      const std::string v = val();
-      if (v != "on" && v != "off") usage_error("--bumpless: expected on or off, got '" + v + "'");
-      cfg.bumpless_transfer = v == "on";
-    } else if (a == "--no-cop-feedback") {
-      cfg.cop_feedback = "off";
-    } else if (a == "--log") {
-      cfg.log_path = val();
-    } else if (a == "--log-max-bytes") {
-      cfg.log_max_bytes = number(val());
-    } else if (a == "--lcm-url") {
-      cfg.lcm_url = val();
-    } else if (a == "--run-id") {
-      const double id = number(val());
-      if (!(id >= 1 && id <= 9.007199254740992e15 && id == std::floor(id)))
-        usage_error("--run-id: expected a whole number from 1 to 2^53");
-      cfg.run_id = static_cast<std::int64_t>(id);
-    } else if (a == "--auth-key-file") {
-      cfg.auth_key_file = val();
-    } else if (a == "--lockstep") {
-      cfg.lockstep = true;
-    } else if (a == "--require-rt") {
-      cfg.require_rt = true;
-    } else if (a == "--print-config") {
-      print_config = true;
-    } else {
-      usage_error("unknown option '" + a + "'");
-    }
-  }
-  try {
-    validate(cfg);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
-    return 2;
-  }
-  if (print_config) {
-    std::fputs(to_yaml(cfg).c_str(), stdout);
-    return 0;
-  }
+}
 
+double parse_seed(const std::string& flag, double seed) {
+  if (!(seed >= 0.0 && seed <= 9007199254740992.0 && seed == std::floor(seed)))
+    usage_error(flag + ": expected an integer seed >= 0");
+  return seed;
+}
+
+// The command line, one option at a time: a malformed value exits 2 (usage_error).
+struct ArgReader {
+  int argc;
+  char** argv;
+  int i = 1;
+  std::string a;   // the option being read
+  std::string val() {
+    if (i + 1 >= argc) usage_error(a + ": missing value");
+    return argv[++i];
+  }
+  double number(const std::string& s) const {
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || *end != '\0') usage_error(a + ": expected a number, got '" + s + "'");
+    if (!std::isfinite(v)) usage_error(a + ": expected a finite number, got '" + s + "'");
+    return v;
+  }
+};
+
+// An option overriding a configuration key (validated afterwards); false for any other.
+bool config_override(ArgReader& r, DaemonConfig& cfg, SimExperiment& x) {
+  const std::string& a = r.a;
+  if (a == "--hal") {
+    cfg.hal = r.val();
+  } else if (a == "--plant") {
+    cfg.plant = r.val();
+  } else if (a == "--realtime") {
+    const std::string v = r.val();
+    if (v != "on" && v != "off") usage_error("--realtime: expected on or off, got '" + v + "'");
+    cfg.realtime = v == "on";
+  } else if (a == "--rate") {
+    cfg.rate_hz = r.number(r.val());
+  } else if (a == "--controller") {
+    cfg.controller = r.val();
+  } else if (a == "--gains") {
+    cfg.gains = r.val();
+  } else if (a == "--feedforward") {
+    cfg.feedforward = r.val();
+  } else if (a == "--mode") {
+    cfg.initial_mode = r.val();
+  } else if (a == "--duration") {
+    cfg.duration = r.number(r.val());
+  } else if (a == "--imperfections") {
+    cfg.imperfections = r.val();
+    x.imperfections_given = true;
+  } else if (a == "--trajectory") {
+    cfg.trajectory = r.val();
+  } else if (a == "--switch-on") {
+    cfg.switch_on = r.val();
+  } else if (a == "--cop-feedback") {
+    cfg.cop_feedback = r.val();
+  } else if (a == "--bumpless") {
+    const std::string v = r.val();
+    if (v != "on" && v != "off") usage_error("--bumpless: expected on or off, got '" + v + "'");
+    cfg.bumpless_transfer = v == "on";
+  } else if (a == "--no-cop-feedback") {
+    cfg.cop_feedback = "off";
+  } else if (a == "--log") {
+    cfg.log_path = r.val();
+  } else if (a == "--log-max-bytes") {
+    cfg.log_max_bytes = r.number(r.val());
+  } else if (a == "--lcm-url") {
+    cfg.lcm_url = r.val();
+  } else if (a == "--run-id") {
+    const double id = r.number(r.val());
+    if (!(id >= 1 && id <= 9.007199254740992e15 && id == std::floor(id)))
+      usage_error("--run-id: expected a whole number from 1 to 2^53");
+    cfg.run_id = static_cast<std::int64_t>(id);
+  } else if (a == "--auth-key-file") {
+    cfg.auth_key_file = r.val();
+  } else if (a == "--lockstep") {
+    cfg.lockstep = true;
+  } else if (a == "--require-rt") {
+    cfg.require_rt = true;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// An option of this run that is not a configuration key (the set-point, the sim HAL's
+// experiments, --print-config); false for an unknown one.
+bool run_option(ArgReader& r, Args& args) {
+  const std::string& a = r.a;
+  SimExperiment& x = args.sim;
+  if (a == "--setpoint") {
+    std::stringstream ss(r.val());
+    std::string item;
+    int n = 0;
+    while (std::getline(ss, item, ',')) {
+      if (n >= 6) usage_error("--setpoint: expected 6 comma-separated angles");
+      char* end = nullptr;
+      const double v = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end != '\0' || !std::isfinite(v))
+        usage_error("--setpoint: " + std::string(kDriveNames[n]) + ": expected a finite angle in rad, got '" +
+                    item + "'");
+      args.setpoint[n++] = v;
+    }
+    if (n != 6) usage_error("--setpoint: expected 6 comma-separated angles (LA LK LH RH RK RA)");
+  } else if (a == "--push") {
+    // MAG,START,DURATION[,DIR_X,DIR_Z]: N, s, s; world direction (default +x, a rear push)
+    std::stringstream ss(r.val());
+    std::vector<double> f;
+    for (std::string item; std::getline(ss, item, ',');) f.push_back(r.number(item));
+    if (f.size() != 3 && f.size() != 5) usage_error("--push: expected MAG,START,DURATION[,DIR_X,DIR_Z]");
+    sim::Push p;
+    p.magnitude = f[0];
+    p.start = f[1];
+    p.duration = f[2];
+    if (f.size() == 5) p.direction = Vec2(f[3], f[4]);
+    x.pushes.push_back(p);
+  } else if (a == "--sensor-noise") {
+    x.noise_seed = static_cast<long long>(parse_seed(a, r.number(r.val())));
+  } else if (a == "--initial-offset") {
+    std::stringstream ss(r.val());
+    int n = 0;
+    for (std::string item; std::getline(ss, item, ',');) {
+      if (n >= 6) usage_error("--initial-offset: expected 6 comma-separated angles (LA LK LH RH RK RA)");
+      const double v = r.number(item);
+      if (!(std::abs(v) <= 0.05)) usage_error("--initial-offset: each angle must be within [-0.05, 0.05] rad");
+      x.initial_offset[n++] = v;
+    }
+    if (n != 6) usage_error("--initial-offset: expected 6 comma-separated angles (LA LK LH RH RK RA)");
+  } else if (a == "--walk-start") {
+    args.walk_start = r.number(r.val());
+    if (!(args.walk_start >= 0.0 && args.walk_start <= 1.0)) usage_error("--walk-start: expected seconds in [0, 1]");
+  } else if (a == "--plant-model-error") {
+    std::stringstream ss(r.val());
+    std::vector<double> f;
+    for (std::string item; std::getline(ss, item, ',');) f.push_back(r.number(item));
+    if (f.size() != 2) usage_error("--plant-model-error: expected MASS_FRACTION,COM_OFFSET_M");
+    if (!(std::abs(f[0]) <= 0.5)) usage_error("--plant-model-error: mass fraction must be within [-0.5, 0.5]");
+    if (!(std::abs(f[1]) <= 0.05)) usage_error("--plant-model-error: CoM offset must be within [-0.05, 0.05] m");
+    x.mass_error = f[0];
+    x.com_error = f[1];
+  } else if (a == "--imperfections-seed") {
+    x.imperfections_seed = static_cast<long long>(parse_seed(a, r.number(r.val())));
+  } else if (a == "--print-config") {
+    args.print_config = true;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// The command line's overrides onto cfg (validated afterwards) and its other options;
+// stops at --help.
+Args parse_args(int argc, char** argv, DaemonConfig& cfg) {
+  Args args;
+  for (ArgReader r{argc, argv, 1, {}}; r.i < argc; ++r.i) {
+    r.a = argv[r.i];
+    if (r.a == "--help" || r.a == "-h") {
+      args.help = true;
+      return args;
+    }
+    if (r.a == "--config") {
+      ++r.i;   // read by load_config
+      continue;
+    }
+    if (!config_override(r, cfg, args.sim) && !run_option(r, args)) usage_error("unknown option '" + r.a + "'");
+  }
+  return args;
+}
+
+void print_help() {
+  std::fputs(kHelp, stdout);
+  std::fputs("plants (--plant, sim.plant):\n", stdout);
+  for (const sim::PlantInfo& p : sim::kPlants) std::printf("  %-9s %s\n", p.name, p.description);
+}
+
+// What the configuration names: the robot's models, the gains, the trajectory.
+struct Inputs {
   std::shared_ptr<const ComanModels> models;
   GainSet gains;
   Trajectory trajectory;
+};
+
+// Exits 2 when a file cannot be read or is refused (gains outside gain_bounds, a balance
+// set-point outside the joint limits).
+Inputs load_inputs(const DaemonConfig& cfg, const Args& args) {
+  Inputs in;
   try {
-    models = load_coman_models(cfg.robot_config);
-    gains = load_gains(cfg.gains);
-    const std::string out_of_bounds = check_gain_bounds(gains, cfg);
-    if (!out_of_bounds.empty()) throw std::runtime_error(cfg.gains + ": " + out_of_bounds);
-    if (!cfg.trajectory.empty())
-      trajectory = Trajectory::load(cfg.trajectory, models->lss.rigid.lower, models->lss.rigid.upper);   // drive order
+    in.models = load_coman_models(cfg.robot_config);
+    in.gains = load_gains(cfg.gains);
+    const std::string out_of_bounds = check_gain_bounds(in.gains, cfg);
+    if (!out_of_bounds.empty()) throw ConfigError(cfg.gains + ": " + out_of_bounds);
+    if (!cfg.trajectory.empty())   // drive order
+      in.trajectory = Trajectory::load(cfg.trajectory, in.models->lss.rigid.lower, in.models->lss.rigid.upper);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
-    return 2;
+    std::exit(2);
   }
-  check_setpoint(setpoint, *models);
+  check_setpoint(args.setpoint, *in.models);
+  return in;
+}
 
-  // The HAL.
+// The sim HAL's backend: the plant of sim.plant with its imperfections and the command
+// line's experiments, reset to the run's initial state.
+std::unique_ptr<hal::Backend> sim_backend(const DaemonConfig& cfg, const Args& args, const Inputs& in) {
+  const SimExperiment& x = args.sim;
+  sim::PlantOptions po;
+  po.io_period = 1.0 / cfg.rate_hz;
+  if (x.noise_seed >= 0) {
+    po.sensors.noise = true;
+    po.sensors.seed = static_cast<std::uint64_t>(x.noise_seed);
+  }
+  // The plant differs from the controller's model by its imperfections (docs/sim.md);
+  // --plant-model-error adds its systematic mass and CoM errors to them.
+  po.imperfections = load_imperfections(cfg.imperfections, x.imperfections_seed);
+  if (x.mass_error != 0.0 || x.com_error != 0.0) {
+    po.imperfections.mass_bias = x.mass_error;
+    po.imperfections.com_bias = x.com_error;
+  }
+  auto plant = sim::make_plant(cfg.plant.name(), in.models, po);
+  sim::InitialState s0;
+  s0.phase = cfg.initial_phase;
+  // Walking from the command line: the simulated robot starts at rest in the
+  // trajectory's first posture (the robot itself would be brought there in hold).
+  if (cfg.initial_mode == Mode::Walk && !in.trajectory.empty()) s0.q = in.trajectory.at(args.walk_start).ref.q;
+  s0.q += x.initial_offset;
+  plant->reset(s0);
+  for (const auto& p : x.pushes) plant->add_push(p);
+  return std::make_unique<hal::SimBackend>(std::move(plant));
+}
+
+// The backend of `hal`; robot_bridge is set with the robot HAL (its datagrams and commands
+// go through the I/O thread).  Exits 2 when it cannot be built.
+std::unique_ptr<hal::Backend> build_backend(const DaemonConfig& cfg, const Args& args, const Inputs& in,
+                                            LcmRobotBridge*& robot_bridge) {
   std::unique_ptr<hal::Backend> backend;
-  LcmRobotBridge* robot_bridge = nullptr;   // the robot HAL: its datagrams and commands go through the I/O thread
+  robot_bridge = nullptr;
   const bool robot = cfg.hal == HalKind::Robot;
   try {
     if (robot) {
@@ -308,65 +391,21 @@ int main(int argc, char** argv) {
       robot_bridge = rb.get();
       backend = std::move(rb);
     } else {
-      sim::PlantOptions po;
-      po.io_period = 1.0 / cfg.rate_hz;
-      if (noise_seed >= 0) {
-        po.sensors.noise = true;
-        po.sensors.seed = static_cast<std::uint64_t>(noise_seed);
-      }
-      // The plant differs from the controller's model by its imperfections (docs/sim.md);
-      // --plant-model-error adds its systematic mass and CoM errors to them.
-      po.imperfections = load_imperfections(cfg.imperfections, imperfections_seed);
-      if (mass_error != 0.0 || com_error != 0.0) {
-        po.imperfections.mass_bias = mass_error;
-        po.imperfections.com_bias = com_error;
-      }
-      auto plant = sim::make_plant(cfg.plant.name(), models, po);
-      sim::InitialState s0;
-      s0.phase = cfg.initial_phase;
-      // Walking from the command line: the simulated robot starts at rest in the
-      // trajectory's first posture (the robot itself would be brought there in hold).
-      if (cfg.initial_mode == Mode::Walk && !trajectory.empty()) s0.q = trajectory.at(walk_start).ref.q;
-      s0.q += initial_offset;
-      plant->reset(s0);
-      for (const auto& p : pushes) plant->add_push(p);
-      backend = std::make_unique<hal::SimBackend>(std::move(plant));
+      backend = sim_backend(cfg, args, in);
     }
-    if (robot && (!pushes.empty() || noise_seed >= 0 || mass_error != 0.0 || com_error != 0.0 ||
-                  initial_offset != Vec6::Zero() || imperfections_given || imperfections_seed >= 0))
+    if (robot && args.sim.any())
       usage_error("--push, --sensor-noise, --initial-offset, --plant-model-error and --imperfections need the sim HAL");
     if (cfg.hal == HalKind::Idle) backend = std::make_unique<hal::IdleBackend>(std::move(backend));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: HAL '%s': %s\n", cfg.hal.name(), e.what());
-    return 2;
+    std::exit(2);
   }
-  // The HAL's lifecycle (hal.hpp): configured here, activated once the I/O thread runs,
-  // deactivated after the loop has ramped to 0 V.
-  hal::Hal hal(std::move(backend), hal_limits(cfg), hal::Hal::Start::Manual);
-  if (!hal.configure()) {
-    std::fprintf(stderr, "coman_daemon: HAL '%s': configure failed: %s\n", hal.name(), hal.error_text());
-    return 2;
-  }
+  return backend;
+}
 
-  // Real time: memory locking now, scheduling on the loop thread.
-  const bool paced = daemon::paced(cfg);
-  std::string why;
-  const bool locked = lock_memory(why);
-  CpuLatencyRequest cpu_latency;   // held until the daemon exits
-  std::string latency_why;
-  if (paced && cfg.max_cpu_latency_us >= 0 && !cpu_latency.hold(cfg.max_cpu_latency_us, latency_why))
-    std::fprintf(stderr, "coman_daemon: warning: realtime.max_cpu_latency_us: %s (idle cores may wake late)\n",
-                 latency_why.c_str());
-
-  auto queues = std::make_unique<Queues>();
-  ControlLoop loop(cfg, models, gains, hal, *queues);
-  loop.set_balance_setpoint(setpoint);
-  if (!trajectory.empty()) loop.set_trajectory(&trajectory);
-  if (cfg.initial_mode == Mode::Walk && trajectory.empty())
-    usage_error("--mode walk needs --trajectory FILE");
-  IoThread io(cfg, models, *queues, robot_bridge);
-  if (robot_bridge) robot_bridge->set_command_callback(&IoThread::wake_cb, &io);
-  // Commands only from where they belong: this run's id, and the key's HMAC when configured.
+// Commands only from where they belong: this run's id (--run-id or a random one), and the
+// key's HMAC when lcm.auth_key_file is set (exits 2 when the key cannot be read or is short).
+Origin make_origin(const DaemonConfig& cfg) {
   Origin origin;
   origin.run_id = cfg.run_id;
   if (origin.run_id == 0) {
@@ -382,44 +421,50 @@ int main(int argc, char** argv) {
       usage_error("lcm.auth_key_file: '" + cfg.auth_key_file + "' holds " + std::to_string(origin.key.size()) +
                   " bytes, expected a key of at least 16");
   }
-  io.set_origin(origin);
-  std::fprintf(stderr, "coman_daemon: run id %lld%s (operator, gains and reference messages must carry it)\n",
-               static_cast<long long>(origin.run_id), origin.key.empty() ? "" : ", commands HMAC-SHA256 signed");
-  // Paced: every thread but the loop's (the I/O thread, the log writer) starts on
-  // realtime.io_cpu, inheriting this thread's affinity; the loop thread moves itself to
-  // realtime.cpu (setup_thread).  Unpaced runs keep both cores for both.
+  return origin;
+}
+
+// Paced: every thread but the loop's (the I/O thread, the log writer) starts on
+// realtime.io_cpu, inheriting this thread's affinity; the loop thread moves itself to
+// realtime.cpu (setup_thread).  Unpaced runs keep both cores for both.
+void pin_helper_threads(const DaemonConfig& cfg, bool paced) {
   if (paced && cfg.io_cpu >= 0 && cfg.io_cpu < static_cast<int>(std::thread::hardware_concurrency())) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(cfg.io_cpu, &set);
     pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
   }
-  try {
-    io.start();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
-    return 2;
-  }
-  if (!hal.activate()) {
-    std::fprintf(stderr, "coman_daemon: HAL '%s': activate failed: %s\n", hal.name(), hal.error_text());
-    io.stop_and_flush();
-    return 1;
-  }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+}
 
-  std::atomic<int> rt_status{0};   // 0 ok, 3 refused
-  RunResult rr;
+// Memory locking (process-wide, now) and the PM QoS latency request (held by `latency`
+// until the daemon exits); the loop thread's scheduling is set up in run_realtime.
+bool set_up_realtime(const DaemonConfig& cfg, bool paced, CpuLatencyRequest& latency, std::string& lock_why) {
+  const bool locked = lock_memory(lock_why);
+  std::string latency_why;
+  if (paced && cfg.max_cpu_latency_us >= 0 && !latency.hold(cfg.max_cpu_latency_us, latency_why))
+    std::fprintf(stderr, "coman_daemon: warning: realtime.max_cpu_latency_us: %s (idle cores may wake late)\n",
+                 latency_why.c_str());
+  return locked;
+}
+
+struct LoopRun {
+  RunResult result;
+  bool refused = false;   // --require-rt and the real-time set-up failed
+};
+
+// The loop thread: real-time set-up (paced runs), the initial mode, then run_loop until
+// SIGINT/SIGTERM, --duration or the end of a walk.
+LoopRun run_realtime(ControlLoop& loop, Queues& queues, DaemonConfig& cfg, hal::Hal& hal, bool paced, bool locked,
+                     const std::string& lock_why, const Trajectory& trajectory, double walk_start) {
+  LoopRun out;
   std::thread rt([&] {
     if (paced) {
       const RtSetup r = setup_thread(cfg.rt_priority, cfg.rt_cpu);
-      std::string problems = r.problems + (locked ? "" : why + "\n");
+      std::string problems = r.problems + (locked ? "" : lock_why + "\n");
       if (!r.complete() || !locked) {
         if (cfg.require_rt) {
           std::fprintf(stderr, "coman_daemon: --require-rt: real-time set-up failed:\n%s", problems.c_str());
-          rt_status = 3;
+          out.refused = true;
           return;
         }
         std::fprintf(stderr,
@@ -431,14 +476,19 @@ int main(int argc, char** argv) {
     // entered S s in, the plant already in that posture).
     loop.set_mode_local(cfg.initial_mode, cfg.initial_mode == Mode::Walk ? -std::llround(1e6 * walk_start) : 0);
     if (cfg.initial_mode == Mode::Walk && cfg.duration <= 0.0) cfg.duration = trajectory.duration() + 1.0;
+    const bool robot = cfg.hal == HalKind::Robot;
     const Pacing pacing = !robot ? Pacing::Own : cfg.lockstep ? Pacing::Lockstep
                                              : cfg.pacing == RobotPacing::Frames ? Pacing::Frames : Pacing::Own;
-    rr = run_loop(loop, *queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);
+    out.result = run_loop(loop, queues, cfg, paced, g_stop, pacing == Pacing::Own ? nullptr : &hal, pacing);
   });
   rt.join();
-  hal.deactivate();
-  io.stop_and_flush();
-  if (rt_status == 3) return 3;
+  return out;
+}
+
+// The run summary on stderr: what was controlled, and how complete its record is
+// (docs/daemon.md).
+void print_summary(const DaemonConfig& cfg, const RunResult& rr, const ControlLoop& loop, hal::Hal& hal,
+                   const Queues& queues, const IoThread& io, bool paced) {
   if (loop.fatal_error()) {
     std::fprintf(stderr, "coman_daemon: run ended at t = %.3f s: %s (faults 0x%x)\n",
                  static_cast<double>(rr.ticks) / cfg.rate_hz, loop.fatal_error(),
@@ -453,7 +503,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "coman_daemon: the simulated robot fell at t = %.4f s: %s\n",
                  s ? s->plant().truth().fall_time : std::nan(""), why);
   }
-  // The run summary: what was controlled, and how complete its record is (docs/daemon.md).
   const LogCounts lc = io.log_counts();
   const std::string log_summary =
       cfg.log_path.empty()
@@ -467,8 +516,8 @@ int main(int argc, char** argv) {
                "%lld phase switches (largest voltage jump %.3f V, %lld switching-condition "
                "violations)\n",
                static_cast<long long>(rr.ticks), hal.name(), paced ? "paced" : "unpaced",
-               static_cast<long long>(rr.misses), static_cast<long long>(queues->rejected.load()),
-               static_cast<long long>(queues->dropped_records.load()),
+               static_cast<long long>(rr.misses), static_cast<long long>(queues.rejected.load()),
+               static_cast<long long>(queues.dropped_records.load()),
                static_cast<long long>(io.published()), log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
@@ -486,8 +535,79 @@ int main(int argc, char** argv) {
   // Which checks the rejected messages failed (cpp/daemon/inbound_reject.hpp).
   std::string by_reason;
   for (int i = 1; i < kRejectReasons; ++i)
-    if (const long long n = queues->rejected_by[i].load())
+    if (const long long n = queues.rejected_by[i].load())
       by_reason += std::string(" ") + reject_name(static_cast<Reject>(i)) + "=" + std::to_string(n);
   if (!by_reason.empty()) std::fprintf(stderr, "coman_daemon: rejected by reason:%s\n", by_reason.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  DaemonConfig cfg = load_config(argc, argv);
+  const Args args = parse_args(argc, argv, cfg);
+  if (args.help) {
+    print_help();
+    return 0;
+  }
+  try {
+    validate(cfg);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
+    return 2;
+  }
+  if (args.print_config) {
+    std::fputs(to_yaml(cfg).c_str(), stdout);
+    return 0;
+  }
+  const Inputs in = load_inputs(cfg, args);
+
+  // The HAL's lifecycle (hal.hpp): configured here, activated once the I/O thread runs,
+  // deactivated after the loop has ramped to 0 V.
+  LcmRobotBridge* robot_bridge = nullptr;
+  hal::Hal hal(build_backend(cfg, args, in, robot_bridge), hal_limits(cfg), hal::Hal::Start::Manual);
+  if (!hal.configure()) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': configure failed: %s\n", hal.name(), hal.error_text());
+    return 2;
+  }
+
+  const bool paced = daemon::paced(cfg);
+  CpuLatencyRequest cpu_latency;   // held until the daemon exits
+  std::string lock_why;
+  const bool locked = set_up_realtime(cfg, paced, cpu_latency, lock_why);
+
+  auto queues = std::make_unique<Queues>();
+  ControlLoop loop(cfg, in.models, in.gains, hal, *queues);
+  loop.set_balance_setpoint(args.setpoint);
+  if (!in.trajectory.empty()) loop.set_trajectory(&in.trajectory);
+  if (cfg.initial_mode == Mode::Walk && in.trajectory.empty())
+    usage_error("--mode walk needs --trajectory FILE");
+  IoThread io(cfg, in.models, *queues, robot_bridge);
+  if (robot_bridge) robot_bridge->set_command_callback(&IoThread::wake_cb, &io);
+  io.set_origin(make_origin(cfg));
+  std::fprintf(stderr, "coman_daemon: run id %lld%s (operator, gains and reference messages must carry it)\n",
+               static_cast<long long>(io.origin().run_id),
+               io.origin().key.empty() ? "" : ", commands HMAC-SHA256 signed");
+  pin_helper_threads(cfg, paced);
+  try {
+    io.start();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coman_daemon: %s\n", e.what());
+    return 2;
+  }
+  if (!hal.activate()) {
+    std::fprintf(stderr, "coman_daemon: HAL '%s': activate failed: %s\n", hal.name(), hal.error_text());
+    io.stop_and_flush();
+    return 1;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  const LoopRun run = run_realtime(loop, *queues, cfg, hal, paced, locked, lock_why, in.trajectory, args.walk_start);
+  hal.deactivate();
+  io.stop_and_flush();
+  if (run.refused) return 3;
+  print_summary(cfg, run.result, loop, hal, *queues, io, paced);
   return loop.fatal_error() ? 1 : 0;
 }
