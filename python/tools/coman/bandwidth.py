@@ -26,8 +26,7 @@ def add_arguments(p):
 
 def bandwidths(models, gains) -> dict:
     out = {}
-    for ctrl in ("A", "B", "C"):
-        table, ref = paper.BANDWIDTH_TABLES[ctrl]
+    for ctrl, (table, ref) in paper.BANDWIDTH_TABLES.items():   # the paper's A, B, C (Tables 6-8)
         out[ctrl] = {"paper_table": table, "phases": {}}
         for phase in ("DS", "RSS", "LSS"):
             m = models.model(phase)

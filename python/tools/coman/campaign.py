@@ -33,10 +33,11 @@ import yaml
 
 from .cli_types import output_dir, positive_int
 from .errors import InputError
+from .typed import registered_controllers
 
 HELP = "run a robustness campaign (controllers x imperfections x seeds x trajectories x pushes) on Dask"
 
-CONTROLLERS = ("A", "B", "C")
+CONTROLLERS = registered_controllers()   # the C++ registry's (controller_registry.hpp)
 PLANTS = ("reduced", "contact")
 PRESETS = ("none", "paper-like")
 TRAJECTORIES = ("paper", "short", "long")

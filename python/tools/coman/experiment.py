@@ -37,6 +37,7 @@ import numpy as np
 from . import analyze, logs, strict_json
 from .cli_types import comma_choices, output_dir, positive_int
 from .daemon_proc import daemon_binary
+from .typed import registered_controllers
 
 HELP = "run the paper's experiments (step, push, walk, all) through coman_daemon on the simulator"
 # Fig. 2: 0.3 rad on every joint; ankle and hip negative so the robot crouches forward with
@@ -85,7 +86,8 @@ def add_arguments(p):
     p.add_argument("--feedforward", type=feedforward_list, default="exact",
                    help="walk: comma list of feed-forward variants, each run with every one "
                         "(exact, gravity, none or terms joined by '+'; default exact)")
-    p.add_argument("--controllers", type=comma_choices(("A", "B", "C"), "controller"), default="A,B,C")
+    p.add_argument("--controllers", type=comma_choices(registered_controllers(), "controller"),
+                   default=",".join(registered_controllers()))
     p.add_argument("--trials", type=positive_int, default=None, help="walk trials per controller")
     p.add_argument("--preset", choices=("paper", "short", "long"), default=None,
                    help="walk trajectory preset (default paper)")
@@ -243,8 +245,9 @@ def run(args) -> int:
             return 2
     controllers = args.controllers.split(",")
     for c in controllers:
-        if c not in ("A", "B", "C"):
-            print(f"coman experiment: --controllers: unknown controller '{c}' (A, B, C)", file=sys.stderr)
+        if c not in registered_controllers():
+            print(f"coman experiment: --controllers: unknown controller '{c}' "
+                  f"({', '.join(registered_controllers())})", file=sys.stderr)
             return 2
     trials = args.trials or (10 if args.full else 2)
     preset = args.preset or "paper"

@@ -14,11 +14,12 @@ import time
 from . import _core, lcm_io
 from .cli_types import existing_file, positive_float, positive_int
 from .errors import InputError
+from .typed import registered_controllers
 
 HELP = "send a gains file to the running daemon (gains push FILE)"
 
 PHASES = ("DS", "LSS", "RSS")
-CONTROLLERS = ("A", "B", "C")
+CONTROLLERS = registered_controllers()   # the C++ registry's (controller_registry.hpp)
 GAIN_NAMES = ("K_m1", "K_m2", "K_j1", "K_j2")
 
 
