@@ -119,7 +119,20 @@ def write_report(folder: Path, runs: list) -> None:
           f"({len(runs)} daemon runs, every number below computed from their LCM logs).", ""]
     models = load_models()
     gains = gains_io.load()
+    md += _table4_section(models, gains)
+    md += _bandwidth_sections(figs, models, gains)
+    md += _step_sections(figs, plt, runs)
+    md += _push_section(figs, plt, runs)
+    md += _walk_sections(folder, figs, plt, runs)
+    md += _completeness(runs)
+    md += _differences_section()
+    text = "\n".join(md)
+    (folder / "report.md").write_text(text)
+    (folder / "report.html").write_text(_html(text))
 
+
+def _table4_section(models, gains) -> list:
+    md = []
     # Table 4.
     crit = check.criteria(models, gains)
     md += ["## Table 4: stability criteria", "",
@@ -131,6 +144,11 @@ def write_report(folder: Path, runs: list) -> None:
                     f"{c['paper']['lambda_min_gamma_lqr']:.4g}"] for ph, c in crit.items()]),
            "", "alpha_SS differs by 2.4x: see docs/model.md; gamma depends on the motor damping "
            "D (25.52 Nm s/rad here vs the paper's printed 0.1387), docs/controllers.md.", ""]
+    return md
+
+
+def _bandwidth_sections(figs, models, gains) -> list:
+    md = []
     # Tables 6-8.
     bw = bandwidths(models, gains)
     for ctrl, r in bw.items():
@@ -149,7 +167,11 @@ def write_report(folder: Path, runs: list) -> None:
            "*Bode plot.* The paper shows no Bode plot, only the bandwidths of Tables 6-8. Ours: every "
            "joint's closed loop q_d,i -> q_i of the linearised model at the stance, for A (solid), B "
            "(dashed) and C (dotted), one colour per joint; the -3 dB line gives the tables above.", ""]
+    return md
 
+
+def _step_sections(figs, plt, runs) -> list:
+    md = []
     # Step (Fig. 2), on each plant it ran on.
     steps = sorted([r for r in runs if r["experiment"] == "step"], key=lambda r: r["plant"] != "reduced")
     for r in steps:
@@ -175,7 +197,11 @@ def write_report(folder: Path, runs: list) -> None:
                   if fall else
                   "The simulated response oscillates less than the paper's Fig. 2: our motor "
                   "damping D includes the back-EMF (25.5 Nm s/rad)."), ""]
+    return md
 
+
+def _push_section(figs, plt, runs) -> list:
+    md = []
     # Push (Fig. 5).
     pushes = [r for r in runs if r["experiment"] == "push"]
     if pushes:
@@ -235,7 +261,11 @@ def write_report(folder: Path, runs: list) -> None:
                    f"{len(multi[0].get('push_starts_s', []))} rear pushes of {multi[0]['force_N']:g} N, "
                    f"{multi[0].get('single_push_duration_s', 0.2):g} s each, at "
                    + ", ".join(f"{t:g}" for t in multi[0].get("push_starts_s", [])) + " s (grey), both plants.", ""]
+    return md
 
+
+def _walk_sections(folder, figs, plt, runs) -> list:
+    md = []
     # Walk (Tables 9, 10): one section per plant and feed-forward variant.
     walks = [r for r in runs if r["experiment"] == "walk"]
     groups = sorted({(r["plant"], r.get("feedforward", "exact")) for r in walks})
@@ -246,7 +276,11 @@ def write_report(folder: Path, runs: list) -> None:
     from . import campaign_analysis   # a campaign run into <folder>/campaign (scripts/run --full)
     md += campaign_analysis.report_section(folder, figs)
     md += report_animations.section(folder, walks)
-    md += _completeness(runs)
+    return md
+
+
+def _differences_section() -> list:
+    md = []
     md += ["## Where and why the numbers differ", "",
            "- The paper's numbers come from COMAN itself (walking, Tables 9-10) and from its own "
            "simulations (Tables 4, 6-8); ours come from the simulated robot of `cpp/sim` with the "
@@ -272,9 +306,7 @@ def write_report(folder: Path, runs: list) -> None:
            "the swing leg's angles as offsets frozen through DS, with the dynamics of equal legs "
            "(docs/sim.md); the contact plant has two feet on compliant contacts "
            "(docs/experiments.md).", ""]
-    text = "\n".join(md)
-    (folder / "report.md").write_text(text)
-    (folder / "report.html").write_text(_html(text))
+    return md
 
 
 def _fall(r: dict):
