@@ -104,6 +104,11 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
   bumpless_transfer: true         # the controller-output jump at a switch as a 50 ms decaying
                                   # offset; false: the raw jump reaches the motors (the paper's
                                   # robot; --bumpless off)
+  switch_instant: first           # first: the first tick of the window the schedule / FT sensors
+                                  # and eq. (27) allow; least_jump: the first such tick whose raw
+                                  # controller jump is within switch_jump_target (the window's end
+                                  # still forces it; --switch-instant; docs/controllers.md)
+  switch_jump_target: 1.2         # V, least_jump's bound: the top of the paper's 0.8-1.2 V band
 
 cop_feedback:                     # CoP / ZMP feedback above the joint controllers (docs/daemon.md)
   enabled: auto                   # auto: on with free feet (contact plant, robot), off on the

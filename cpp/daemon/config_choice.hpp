@@ -22,6 +22,10 @@ enum class RobotPacing { Frames, Clock };
 enum class SwitchOn { Auto, Schedule, Forces };
 // cop_feedback.enabled (auto: on with free feet).
 enum class CopFeedback { Auto, On, Off };
+// walk.switch_instant: at which tick of the switching window a phase switch happens (first:
+// the first tick the schedule / FT sensors and eq. (27) allow; least_jump: the first such tick
+// whose raw controller jump is within walk.switch_jump_target, docs/controllers.md).
+enum class SwitchInstant { First, LeastJump };
 
 template <class E>
 struct ChoiceNames;   // static constexpr struct {E value; const char* name;} list[]
@@ -45,6 +49,11 @@ template <>
 struct ChoiceNames<CopFeedback> {
   static constexpr struct { CopFeedback value; const char* name; } list[] = {
       {CopFeedback::Auto, "auto"}, {CopFeedback::On, "on"}, {CopFeedback::Off, "off"}};
+};
+template <>
+struct ChoiceNames<SwitchInstant> {
+  static constexpr struct { SwitchInstant value; const char* name; } list[] = {
+      {SwitchInstant::First, "first"}, {SwitchInstant::LeastJump, "least_jump"}};
 };
 // initial_mode: the modes a run may start in.
 template <>

@@ -91,6 +91,7 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   params.saturation = Saturation{Vec6::Constant(cfg.voltage)};
   params.feedforward = feedforward_terms(cfg);   // config: feedforward
   tracking_ = params.feedforward == kFfExact;
+  rates_ = (params.feedforward & kFfRates) != 0;
   slot_of_code_.fill(-1);
   for (const ControllerInfo* ci : registered_controllers()) {
     const ControllerGains* cg = gains.find(ci->name);
@@ -166,7 +167,10 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   // reference as the CoP layer modifies it, so that its offsets meet both controllers).
   JointReference rm = r;
   if (cop_layer_.on()) cop_layer_.apply_current(rm);
-  const Vec6 before = phase_volts(rm, other_);
+  const Phase from = phase_;
+  const int from_slot = active_;
+  Vec6 legs_from, legs_to;
+  const Vec6 before = volts_of(from, from_slot, rm, from_out_, legs_from);
   if (to != phase_) {
     phase_ = to;
     hal_.on_phase(to);
@@ -177,9 +181,21 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   // with state from its activate, the rest through the offset, which decays with a 50 ms
   // time constant, docs/daemon.md).
   active().activate(before + bump_);
-  const Vec6 after = phase_volts(rm, other_);
+  const Vec6 after = volts_of(phase_, active_, rm, to_out_, legs_to);
+  terms_ = decompose_switch_jump(
+      {&models_->model(from), &controllers_[static_cast<int>(from)][from_slot]->gains(), &from_out_, legs_from},
+      {&models_->model(phase_), &active().gains(), &to_out_, legs_to}, frame_, rm, rates_);
   // Off (walk.bumpless_transfer): the raw jump reaches the motors.
   if (cfg_.bumpless_transfer) bump_ += before - after;
+  return (after - before).cwiseAbs().maxCoeff();
+}
+
+double ControlLoop::candidate_jump(Phase to, const JointReference& r) {
+  JointReference rm = r;
+  if (cop_layer_.on()) cop_layer_.apply_current(rm);
+  Vec6 legs_from, legs_to;
+  const Vec6 before = volts_of(phase_, active_, rm, from_out_, legs_from);
+  const Vec6 after = volts_of(to, active_, rm, to_out_, legs_to);
   return (after - before).cwiseAbs().maxCoeff();
 }
 
@@ -214,9 +230,15 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
   if (pending_switch_ < sws.size()) {
     const PhaseSwitch& sw = sws[pending_switch_];
     if (t >= sw.t_d - cfg_.early_window) {
+      const bool least_jump = cfg_.switch_instant == SwitchInstant::LeastJump;
+      // eq. (27) for this switching-time error holds (a switch that would violate it waits,
+      // up to the bound).
+      const bool condition = condition_.margin(eps_, v_cop_max_, std::abs(t - sw.t_d)) >= 0.0;
+      const bool forced = t > sw.t_d + cfg_.max_switch_delay;   // the t_s bound is reached
       bool go = false;
       if (switch_on_schedule_) {
-        go = t >= sw.t_d;
+        // At t_d; least_jump: anywhere in the window where eq. (27) holds.
+        go = least_jump ? condition : t >= sw.t_d;
       } else {
         // DS -> SS when the foot that lifts is unloaded; SS -> DS when the swing foot loads.
         const double fl = cop_.fz_left, fr = cop_.fz_right;
@@ -224,11 +246,25 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
           go = (sw.to == Phase::LSS ? fr : fl) < cfg_.unload_fraction * weight_;
         else
           go = (sw.from == Phase::LSS ? fr : fl) > cfg_.load_fraction * weight_;
-        // ... and with the switching condition of eq. (27) holding for this switching-time
-        // error (a switch that would violate it waits, up to the bound).
-        go = go && condition_.margin(eps_, v_cop_max_, std::abs(t - sw.t_d)) >= 0.0;
-        go = go || t > sw.t_d + cfg_.max_switch_delay;   // forced: the t_s bound is reached
+        go = go && condition;
       }
+      // least_jump: of the ticks allowed, the first whose raw jump is within the target (the
+      // incoming controller evaluated on this tick's frame, not applied).
+      // When none is (the jump changes slowly over the window), the tick after the least
+      // jump seen in the window: once it has grown 0.1 V above that least one.
+      if (go && least_jump && !forced) {
+        const double j = candidate_jump(sw.to, s.ref);
+        if (window_switch_ != pending_switch_) {
+          window_switch_ = pending_switch_;
+          window_least_ = j;
+        }
+        window_least_ = std::min(window_least_, j);
+        if (j > cfg_.switch_jump_target && j <= window_least_ + loop_constants::kLeastJumpRise) {
+          go = false;
+          ++deferred_ticks_;
+        }
+      }
+      go = go || forced;
       if (go) {
         switch_phase(sw.to, t, sw.t_d, s.ref);
         ++pending_switch_;
@@ -242,10 +278,18 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
   return s.ref;
 }
 
+Vec6 ControlLoop::volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, Vec6& legs) {
+  JointController& c = *controllers_[static_cast<int>(p)][slot];
+  c.compute(frame_, r, o);
+  legs.setZero();
+  if (cop_layer_.ds_legs() && p == Phase::DS && o.fault == kFaultNone)
+    legs = ds_leg_correction(models_->ds, c.gains(), tracking_, r, frame_);
+  return o.unsaturated + legs;
+}
+
 Vec6 ControlLoop::phase_volts(const JointReference& r, ControlOutput& o) {
-  active().compute(frame_, r, o);
-  if (!cop_layer_.ds_legs() || phase_ != Phase::DS || o.fault != kFaultNone) return o.unsaturated;
-  return o.unsaturated + ds_leg_correction(models_->ds, active().gains(), tracking_, r, frame_);
+  Vec6 legs;
+  return volts_of(phase_, active_, r, o, legs);
 }
 
 Vec6 ControlLoop::hold_posture() const {

@@ -18,6 +18,7 @@
 #include "loop_stats.hpp"
 #include "messages.hpp"
 #include "safety_policy.hpp"
+#include "switch_jump.hpp"
 #include "trajectory_file.hpp"
 
 namespace coman::daemon {
@@ -81,6 +82,10 @@ class ControlLoop {
   double max_switch_jump() const { return max_jump_; }
   double switching_margin() const { return margin_; }
   std::int64_t switch_violations() const { return violations_; }
+  // The last switch's raw jump split into its parts (switch_jump.hpp), per drive.
+  const SwitchJumpTerms& last_switch_terms() const { return terms_; }
+  // Ticks the least_jump rule (walk.switch_instant) has held switches back, over the run.
+  std::int64_t switch_deferred_ticks() const { return deferred_ticks_; }
   bool walk_finished() const { return walk_done_; }
   const CopLayer& cop_layer() const { return cop_layer_; }
 
@@ -106,6 +111,11 @@ class ControlLoop {
   // The active controller's output on r (unsaturated in o), with the per-leg DS term when
   // the feet may be apart (ds_legs.hpp).
   Vec6 phase_volts(const JointReference& r, ControlOutput& o);
+  // Controller `slot` of phase p on r (unsaturated, in o), with its per-leg DS term (legs).
+  Vec6 volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, Vec6& legs);
+  // The raw jump a switch to phase `to` would cause on this tick's frame and reference r:
+  // the incoming controller evaluated, not applied (walk.switch_instant least_jump).
+  double candidate_jump(Phase to, const JointReference& r);
   void estimate_cop();
   JointReference walk_reference(std::int64_t now_us);
   // scheduled: a switch of the trajectory, judged by the switching condition (eqs. 26-27);
@@ -167,7 +177,12 @@ class ControlLoop {
   double cop_prev_ = std::numeric_limits<double>::quiet_NaN(), v_cop_ = 0.0, v_cop_max_ = 0.0;
   double eps_ = 0.0, margin_ = 0.0, last_jump_ = 0.0, max_jump_ = 0.0, weight_ = 0.0;
   std::int64_t switch_count_ = 0, violations_ = 0;
-  ControlOutput other_;
+  ControlOutput other_, from_out_, to_out_;
+  SwitchJumpTerms terms_;
+  std::int64_t deferred_ticks_ = 0;
+  std::size_t window_switch_ = static_cast<std::size_t>(-1);   // the switch whose window is open
+  double window_least_ = 0.0;        // the least candidate jump seen in that window (V)
+  bool rates_ = false;               // the feed-forward's rates term (switch_jump.hpp)
   CopLayer cop_layer_;                    // the CoP / ZMP feedback above the controllers
   const TrajectorySample* sample_ = nullptr;   // this tick's trajectory sample (walk)
   JointReference used_ref_;

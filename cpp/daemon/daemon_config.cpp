@@ -153,7 +153,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   six("ft_bias_right", d.calibration.ft_bias_right);
   const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
-                              "max_switch_delay", "alpha_cop", "bumpless_transfer"});
+                              "max_switch_delay", "alpha_cop", "bumpless_transfer", "switch_instant",
+                              "switch_jump_target"});
   d.switch_on = text(c, child(c, wk, "walk", "switch_on"), "walk.switch_on");
   d.unload_fraction = number(c, child(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
   d.load_fraction = number(c, child(c, wk, "walk", "load_fraction"), "walk.load_fraction");
@@ -161,6 +162,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.max_switch_delay = number(c, child(c, wk, "walk", "max_switch_delay"), "walk.max_switch_delay");
   d.alpha_cop = number(c, child(c, wk, "walk", "alpha_cop"), "walk.alpha_cop");
   d.bumpless_transfer = boolean(c, child(c, wk, "walk", "bumpless_transfer"), "walk.bumpless_transfer");
+  d.switch_instant = text(c, child(c, wk, "walk", "switch_instant"), "walk.switch_instant");
+  d.switch_jump_target = number(c, child(c, wk, "walk", "switch_jump_target"), "walk.switch_jump_target");
   const YAML::Node cf = child(c, r, "", "cop_feedback");
   check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
@@ -243,6 +246,8 @@ void validate(const DaemonConfig& d) {
     throw ConfigError(s + ": robot_hal.calibration." + why);
   range("duration (--duration)", d.duration, 0.0, 1e6, s);
   choice("walk.switch_on", d.switch_on, s);
+  choice("walk.switch_instant", d.switch_instant, s);
+  range("walk.switch_jump_target", d.switch_jump_target, 0.0, 48.0, s);
   choice("cop_feedback.enabled", d.cop_feedback, s);
   range("cop_feedback.balance_cop_x", d.cop_balance_x, kSoleHeelX, kSoleToeX, s);   // inside the sole
   range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
@@ -363,7 +368,8 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  unload_fraction: " << d.unload_fraction
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop
-    << "\n  bumpless_transfer: " << (d.bumpless_transfer ? "true" : "false") << "\n"
+    << "\n  bumpless_transfer: " << (d.bumpless_transfer ? "true" : "false")
+    << "\n  switch_instant: " << d.switch_instant.name() << "\n  switch_jump_target: " << d.switch_jump_target << "\n"
     << "cop_feedback:\n  enabled: " << d.cop_feedback.name() << "   # " << (cop_feedback_on(d) ? "on" : "off")
     << "\n  ds_legs: " << (d.cop_ds_legs ? "true" : "false") << "\n  balance_cop_x: " << d.cop_balance_x
     << "\n  balance_ankle_admittance: " << d.cop_balance_admittance

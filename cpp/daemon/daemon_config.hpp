@@ -84,6 +84,11 @@ struct DaemonConfig {
   double early_window = 0.05;           // s before t_d a force-driven switch may happen
   double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
   double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
+  // Where in the window a switch happens: first (the first tick allowed) or least_jump (the
+  // first allowed tick whose raw controller jump is at most switch_jump_target volts, the top
+  // of the paper's 0.8-1.2 V stiction band; the window's end forces it as before).
+  Choice<SwitchInstant> switch_instant = SwitchInstant::First;
+  double switch_jump_target = 1.2;
   // Bumpless transfer: the controller-output jump at a switch carried as a decaying offset
   // (50 ms) so the motors see no step; off: the raw jump reaches the motors, as on the paper's
   // robot, which kept it inside the stiction band by its gains (section 5.2).

@@ -12,5 +12,8 @@ inline constexpr double kCopSpeedFilterTime = 0.02;      // s
 inline constexpr double kCopSpeedBoundDecayTime = 0.5;   // s
 // Below this fraction of the robot's weight on the feet there is no CoP to estimate.
 inline constexpr double kMinCopLoadFraction = 0.02;
+// walk.switch_instant least_jump: a switch waits while its raw jump is within this of the
+// least seen in its window (V); past it the least has gone by and the switch happens.
+inline constexpr double kLeastJumpRise = 0.1;
 
 }  // namespace coman::daemon::loop_constants

@@ -82,6 +82,9 @@ const char* kHelp =
     "  --push M,T0,DT[,DX,DZ]  sim HAL: push the upper body with M newtons from T0 for DT s\n"
     "  --sensor-noise SEED  sim HAL: seeded sensor noise (docs/sim.md)\n"
     "  --bumpless on|off    the decaying offset at phase switches (walk.bumpless_transfer)\n"
+    "  --switch-instant first|least_jump   where in the switching window a phase switch happens\n"
+    "                       (walk.switch_instant; least_jump: the first allowed tick whose raw\n"
+    "                       controller jump is within --switch-jump-target V, default 1.2)\n"
     "  --initial-offset A,A,A,A,A,A  sim HAL: rad added to the plant's initial posture per drive\n"
     "                       (LA..RA, each within 0.05; a trial's posture error, docs/experiments.md)\n"
     "  --walk-start S       --mode walk: enter the trajectory S s in (0..1 s; a trial's start\n"
@@ -202,6 +205,10 @@ bool config_override(ArgReader& r, DaemonConfig& cfg, SimExperiment& x) {
     cfg.trajectory = r.val();
   } else if (a == "--switch-on") {
     cfg.switch_on = r.val();
+  } else if (a == "--switch-instant") {
+    cfg.switch_instant = r.val();
+  } else if (a == "--switch-jump-target") {
+    cfg.switch_jump_target = r.number(r.val());
   } else if (a == "--cop-feedback") {
     cfg.cop_feedback = r.val();
   } else if (a == "--bumpless") {

@@ -214,6 +214,16 @@ class PyLoop {
     d["last_switch_jump"] = l.last_switch_jump();
     d["max_switch_jump"] = l.max_switch_jump();
     d["switch_violations"] = l.switch_violations();
+    // The last switch's raw jump split into its parts (switch_jump.hpp), per drive.
+    const SwitchJumpTerms& j = l.last_switch_terms();
+    py::dict terms;
+    terms["feedforward"] = Vec(j.feedforward);
+    terms["ds_averaging"] = Vec(j.averaging);
+    terms["gains"] = Vec(j.gains);
+    terms["ds_legs"] = Vec(j.ds_legs);
+    terms["total"] = Vec(j.total);
+    d["last_switch_terms"] = terms;
+    d["switch_deferred_ticks"] = l.switch_deferred_ticks();
     d["walk_finished"] = l.walk_finished();
     d["finished"] = l.finished();
     return d;
@@ -245,10 +255,14 @@ class PyLoop {
     else if (k == "trajectory") cfg_.trajectory = s();
     else if (k == "switch_on") cfg_.switch_on = s();
     else if (k == "cop_feedback") cfg_.cop_feedback = s();
+    else if (k == "switch_instant") cfg_.switch_instant = s();
+    else if (k == "switch_jump_target") cfg_.switch_jump_target = v.cast<double>();
+    else if (k == "bumpless_transfer") cfg_.bumpless_transfer = v.cast<bool>();
     else if (k == "rate_hz") cfg_.rate_hz = v.cast<double>();
     else if (k == "initial_phase") cfg_.initial_phase = s();
     else throw py::key_error("ControlLoop: unknown option '" + k + "' (controller, feedforward, gains, plant, hal, "
-                             "trajectory, switch_on, cop_feedback, rate_hz, initial_phase)");
+                             "trajectory, switch_on, cop_feedback, switch_instant, switch_jump_target, "
+                             "bumpless_transfer, rate_hz, initial_phase)");
   }
   InboundMsg op(std::int8_t cmd) const {
     InboundMsg m;

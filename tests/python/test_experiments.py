@@ -135,7 +135,7 @@ def test_main_job_writes_logs_and_report(tmp_path):
     assert (tmp_path / "report.md").stat().st_size > 2000
     assert (tmp_path / "report.html").read_text().startswith("<!doctype html>")
     text = (tmp_path / "report.md").read_text()
-    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 23 runs",
+    for needle in ("Table 4", "Table 7", "Table 9", "Table 10", "Fig. 5", "Every log is complete: 25 runs",
                    "Fig. 5 (below)", "Switching (eqs. 24-27", "Coverage of each average", "Fig. 13"):
         assert needle in text
     html_text = (tmp_path / "report.html").read_text()
@@ -144,8 +144,12 @@ def test_main_job_writes_logs_and_report(tmp_path):
     sw = (tmp_path / "switches_reduced.md").read_text()
     assert sw.count("| A |") + sw.count("| B |") >= 2 * 8
     # step on each plant, 5 force pushes, 5 speed shoves on each plant, a multiple push on
-    # each plant, one walk per controller and plant
-    assert len(list((tmp_path / "logs").glob("*.lcmlog.gz"))) == 2 + 5 + 2 * 5 + 2 + 2 * 2
+    # each plant, one walk per controller and plant, and one per controller on the contact plant
+    # with the CoP layer off (issue 11: the joint-tracking-only runs and where they fall)
+    assert len(list((tmp_path / "logs").glob("*.lcmlog.gz"))) == 2 + 5 + 2 * 5 + 2 + 2 * 2 + 2
+    assert len(list((tmp_path / "logs").glob("walk_*_contact_no_cop_00.lcmlog.gz"))) == 2
+    off = text[text.index("## Walking on the contact plant, CoP feedback layer off"):]
+    assert "**fell** at" in off.split("### Table 9")[0]         # where they fall, with time and step
     assert not list((tmp_path / "logs").glob("*.lcmlog"))
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
     assert len(list((tmp_path / "animations").glob("*.gif"))) == 2 * 2    # each walk, animated

@@ -1,5 +1,6 @@
 """coman tune / check / bandwidth: the control-design tools over the C++ core."""
 import json
+import re
 import subprocess
 import sys
 
@@ -56,9 +57,23 @@ def test_structured_never_costs_more_than_truncation(models):
                 assert d.structured_cost <= d.truncated_cost * (1 + 1e-12)
 
 
+def test_tune_refuses_a_set_unstable_in_the_walks_posture_range(tmp_path):
+    """Issue 13: `coman tune` checks the closed loop over the posture range the walk visits
+    (the paper walk's postures and seeded ones within 0.3 rad, posture_range.py), not only at
+    the stance.  The truncated single-support B is stable at the stance and unstable there:
+    exit 1, the message names the phase, the controller and the posture; nothing written."""
+    out = tmp_path / "gains.yaml"
+    r = coman_cli("tune", "--output", str(out))
+    assert r.returncode == 1 and not out.exists()
+    assert "nothing written" in r.stderr
+    assert re.search(r"RSS controller B: unstable at posture q = \([-+0-9., ]+\) rad", r.stderr), r.stderr
+    assert "DS controller B" not in r.stderr          # the DS set is stable over its range
+    assert "UNSTABLE" in r.stdout
+
+
 def test_tune_verifies_and_writes(tmp_path):
     out = tmp_path / "gains.yaml"
-    r = coman_cli("tune", "--output", str(out), "--json")
+    r = coman_cli("tune", "--posture-range", "stance", "--output", str(out), "--json")
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
     assert rep["verified"]

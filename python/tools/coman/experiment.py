@@ -94,6 +94,10 @@ def add_arguments(p):
     p.add_argument("--bumpless", choices=("on", "off"), default="off",
                    help="walk: the daemon's decaying offset at phase switches (default off: the raw "
                         "controller jump reaches the motors, as in the paper)")
+    p.add_argument("--switch-instant", choices=("first", "least_jump"), default="first",
+                   help="walk: where in the switching window a phase switch happens (the daemon's "
+                        "--switch-instant; least_jump: the first allowed tick whose raw controller jump is "
+                        "within 1.2 V, docs/controllers.md)")
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
     p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
@@ -212,23 +216,24 @@ def trial_variation(k: int) -> dict:
 
 
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
-             feedforwards=("exact",), extra=(), bumpless="on"):
+             feedforwards=("exact",), extra=(), bumpless="on", switch_instant="first"):
     """extra: more coman_daemon options for every run (e.g. --no-cop-feedback); bumpless: the
     daemon's switch offset (coman experiment walk passes off, its --bumpless default)."""
     traj = make_trajectory(out, preset)
     todo = [(p, c, k, ff) for ff in feedforwards for p in plants for c in controllers for k in range(trials)]
 
     def one(p, c, k, ff):
-        tag = "" if tuple(feedforwards) == ("exact",) else f"_{ff.replace('+', '-')}"
+        tag = ("" if tuple(feedforwards) == ("exact",) else f"_{ff.replace('+', '-')}") + \
+              ("_no_cop" if "--no-cop-feedback" in extra else "")
         log = out / "logs" / f"walk_{c}_{p}{tag}_{k:02d}.lcmlog"
         v = trial_variation(k)
         summary, log, fall = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
                                       "--sensor-noise", v["noise_seed"],
                                       "--initial-offset", ",".join(map(str, v["initial_offset_rad"])),
                                       "--walk-start", v["walk_start_s"], "--bumpless", bumpless,
-                                      "--feedforward", ff, *extra], log, keep)
+                                      "--feedforward", ff, "--switch-instant", switch_instant, *extra], log, keep)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
-                "feedforward": ff, "bumpless": bumpless, "trial_variation": v, "daemon_options": list(extra),
+                "feedforward": ff, "bumpless": bumpless, "switch_instant": switch_instant, "trial_variation": v, "daemon_options": list(extra),
                 "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
@@ -275,7 +280,16 @@ def run(args) -> int:
             print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}, "
                   f"feed-forward {ffs}, bumpless transfer {args.bumpless}", flush=True)
             runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep, ffs,
-                             bumpless=args.bumpless)
+                             bumpless=args.bumpless, switch_instant=args.switch_instant)
+            if args.which == "all" and "contact" in plants:
+                # Issue 11: the joint-tracking-only runs (CoP layer off) and where they fall; one
+                # seed each in the quick report, every trial with --full.
+                n_off = trials if args.full else 1
+                print(f"walk: the same with the CoP feedback layer off (--no-cop-feedback), contact plant, "
+                      f"{n_off} trial(s)", flush=True)
+                runs += run_walk(out, args.jobs, ["contact"], controllers, n_off, preset, keep, ffs,
+                                 extra=("--no-cop-feedback",), bumpless=args.bumpless,
+                                 switch_instant=args.switch_instant)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1

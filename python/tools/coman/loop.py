@@ -57,6 +57,10 @@ class LoopStatus:
     last_switch_jump: float = 0.0
     max_switch_jump: float = 0.0
     switch_violations: int = 0
+    # the last switch's raw jump per drive, split (cpp/daemon/switch_jump.hpp): feedforward,
+    # ds_averaging, gains, ds_legs and their sum total
+    last_switch_terms: dict = field(default_factory=dict)
+    switch_deferred_ticks: int = 0               # ticks walk.switch_instant least_jump held switches back
     walk_finished: bool = False
     finished: bool = False
 
@@ -66,7 +70,8 @@ class ControlLoop:
     keyword options override it as coman_daemon's flags do: ``controller`` (any registered
     name), ``feedforward``, ``gains``, ``plant`` (which plant the frames come from: decides
     the ``auto`` choices and, for ``reduced``, that a phase switch remaps its state),
-    ``hal``, ``trajectory``, ``switch_on``, ``cop_feedback``, ``rate_hz``, ``initial_phase``.
+    ``hal``, ``trajectory``, ``switch_on``, ``cop_feedback``, ``switch_instant``,
+    ``switch_jump_target``, ``bumpless_transfer``, ``rate_hz``, ``initial_phase``.
     ``mode``: the initial mode (idle, hold, balance, walk); ``setpoint``: the balance set-point;
     ``on_phase(name)``: called at each phase switch, before the tick's command is returned
     (the reduced plant's ``set_phase``)."""

@@ -267,11 +267,12 @@ def _push_section(figs, plt, runs) -> list:
 def _walk_sections(folder, figs, plt, runs) -> list:
     md = []
     # Walk (Tables 9, 10): one section per plant and feed-forward variant.
-    walks = [r for r in runs if r["experiment"] == "walk"]
+    walks = [r for r in runs if r["experiment"] == "walk" and not _layer_off(r)]
     groups = sorted({(r["plant"], r.get("feedforward", "exact")) for r in walks})
     for plant, ff in groups:
         ws = [r for r in walks if r["plant"] == plant and r.get("feedforward", "exact") == ff]
         md += _walk_section(figs, plt, plant, ff, ws, several=len({g[1] for g in groups}) > 1)
+    md += _layer_off_sections(figs, plt, [r for r in runs if r["experiment"] == "walk" and _layer_off(r)])
     md += _feedforward_comparison(walks)
     from . import campaign_analysis   # a campaign run into <folder>/campaign (scripts/run --full)
     md += campaign_analysis.report_section(folder, figs)
@@ -334,11 +335,29 @@ def _outcome(r: dict) -> list:
     return [f"**fell** at {f['time_s']:.3f} s{t}, {f['step']}; {f['cause']}: {f['cause_text']}"] + cells
 
 
-def _walk_section(figs, plt, plant, ff, ws, several) -> list:
+def _layer_off(r: dict) -> bool:
+    """A walk with the CoP / ZMP feedback layer off (`--no-cop-feedback`): the paper's
+    joint tracking alone."""
+    return "--no-cop-feedback" in r.get("daemon_options", [])
+
+
+def _layer_off_sections(figs, plt, ws) -> list:
+    """Issue 11: with the layer off the report still shows the joint-tracking-only runs and
+    where they fall (a section per plant, the same tables and figures, falls marked)."""
+    md = []
+    for plant in sorted({r["plant"] for r in ws}):
+        for ff in sorted({r.get("feedforward", "exact") for r in ws if r["plant"] == plant}):
+            sel = [r for r in ws if r["plant"] == plant and r.get("feedforward", "exact") == ff]
+            md += _walk_section(figs, plt, plant, ff, sel, several=False, variant="no_cop")
+    return md
+
+
+def _walk_section(figs, plt, plant, ff, ws, several, variant="") -> list:
     """Tables 9 and 10 over the runs that walked to the end (fallen runs listed, not
-    averaged, with the count each average covers) and the walking figures, falls marked."""
+    averaged, with the count each average covers) and the walking figures, falls marked.
+    variant "no_cop": the runs with the CoP feedback layer off (own figure names)."""
     ctrls = sorted({r["controller"] for r in ws})
-    tag = f"_{ff.replace('+', '-')}" if several else ""
+    tag = (f"_{ff.replace('+', '-')}" if several else "") + (f"_{variant}" if variant else "")
     agg = {}
     for c in ctrls:
         all_c = [r for r in ws if r["controller"] == c]
@@ -358,7 +377,9 @@ def _walk_section(figs, plt, plant, ff, ws, several) -> list:
     cell = lambda c, v, fmt, ref: (f"{v:{fmt}} / {ref}" if agg[c]["n"] else f"- / {ref}")
     head = [f"{c} ({agg[c]['n']} of {agg[c]['of']} runs)" for c in ctrls]
     fallen = [r for r in ws if _fall(r)]
-    md = [f"## Walking on the {plant} plant ({ws[0].get('preset', '?')} trajectory, feed-forward {ff}, "
+    layer = (", CoP feedback layer off (`--no-cop-feedback`: the paper's joint tracking alone)"
+             if variant == "no_cop" else "")
+    md = [f"## Walking on the {plant} plant{layer} ({ws[0].get('preset', '?')} trajectory, feed-forward {ff}, "
           f"{max(a['of'] for a in agg.values())} trials per controller, seeded sensor noise)", "",
           "### Runs", "",
           f"{len(ws) - len(fallen)} of {len(ws)} runs walked to the end"

@@ -146,6 +146,9 @@ def run(args) -> int:
             why.append(f"{phase}: a joint's characteristic polynomial is not Hurwitz")
         if vpk > m.voltage_limit:
             why.append(f"{phase}: the verification step needs {vpk:.1f} V, beyond {m.voltage_limit:g} V")
+    from .tune import posture_range_failures
+    from . import posture_range
+    why += [posture_range.failure_text(f) for f in posture_range_failures(args, models, ctrl, new, report)]
     refusal = _loader_refusal(new)
     if refusal:
         why.append(f"the gains file would be refused: {refusal}")
@@ -208,3 +211,5 @@ def _print(r):
         print("  bandwidth Hz  " + " ".join(f"{d:>5}" for d in DRIVES))
         print("    ours        " + " ".join(f"{x:5.2f}" for x in p["bandwidth_hz_drive_order"]))
         print("    paper       " + " ".join(f"{x:5.2f}" for x in p["paper_bandwidth_hz"]))
+    from . import posture_range
+    posture_range.print_summary(r)

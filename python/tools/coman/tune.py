@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DRIVES, _core, data_path, gains_io, load_models, paper, strict_json, trajectory
+from . import DRIVES, _core, data_path, gains_io, load_models, paper, posture_range, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
 from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
 
@@ -45,6 +45,10 @@ def add_arguments(p):
                    "instead of the stance")
     p.add_argument("--stride", type=positive_int, default=1,
                    help="use every STRIDE-th row of --trajectory (default 1)")
+    p.add_argument("--posture-range", choices=["walk", "stance"], default="walk",
+                   help="walk (default): also verify the closed loop at the paper walk's postures and "
+                        "150 seeded postures within 0.3 rad of the stance, refusing a set unstable at any "
+                        "(posture_range.py); stance: only at the linearisation points")
     p.add_argument("--eig-tol", type=nonnegative_float, default=1e-6,
                    help="closed-loop eigenvalues must have real part < -EIG_TOL (1/s)")
     p.add_argument("--fit-table7", action="store_true",
@@ -150,6 +154,9 @@ def run(args) -> int:
         r["voltage_limit"] = vmax
         if not stable or not gl > 0 or vpk > vmax:
             ok = False
+    posture_failures = posture_range_failures(args, models, "B", new, report)
+    if posture_failures:
+        ok = False
     # What `coman check` and the daemon will read: the file through the C++ loader, its rules
     # (K_m1, K_m2 > 0, finite, no gain a controller does not use) applied to every block.
     refusal = _loader_refusal(new)
@@ -171,6 +178,7 @@ def run(args) -> int:
             if "step_peak_voltage" in r and r["step_peak_voltage"] > r["voltage_limit"]:
                 why.append(f"{phase}: the verification step needs {r['step_peak_voltage']:.1f} V, "
                            f"beyond the {r['voltage_limit']:g} V limit")
+        why += [posture_range.failure_text(f) for f in posture_failures]
         if refusal:
             why.append(f"the gains file would be refused: {refusal}")
         print("coman tune: the gain set fails verification; nothing written: " + "; ".join(why),
@@ -183,6 +191,17 @@ def run(args) -> int:
         if not args.json:
             print(f"wrote {args.output}")
     return 0
+
+
+def posture_range_failures(args, models, ctrl: str, new: dict, report: dict) -> list:
+    """--posture-range walk: the set's closed loop over the walk's posture range
+    (posture_range.py); the check goes into report['posture_range'], the failures are returned."""
+    if getattr(args, "posture_range", "walk") != "walk":
+        return []
+    walk = posture_range.walk_postures(models)
+    pr = posture_range.check(models, ctrl, {p: new[p][ctrl] for p in ("DS", "LSS", "RSS")}, walk, args.eig_tol)
+    report["posture_range"] = pr
+    return pr["failures"]
 
 
 def _capped_joints(m, phase, g, weights, pts, method) -> list:
@@ -273,3 +292,5 @@ def _print(r):
         print("  bandwidth Hz  " + " ".join(f"{d:>5}" for d in DRIVES))
         print("    ours        " + " ".join(f"{x:5.2f}" for x in p["bandwidth_hz"]))
         print("    Table 7     " + " ".join(f"{x:5.2f}" for x in p["paper_bandwidth_hz"]))
+    from . import posture_range
+    posture_range.print_summary(r)

@@ -1,0 +1,40 @@
+// The raw controller jump at a phase switch, split into what it is made of (issue 13;
+// docs/controllers.md, "Switching jumps").  Both controllers run the one law
+//   V = K_m1 (theta_d - theta) + K_j1 (S q_d - S q) + K_m2 (thd_d - thd) + K_j2 (S qd_d - S qd) + V_mff
+// on the same frame and reference; with e the four errors of the outgoing controller and
+// D = incoming - outgoing, the jump splits exactly into
+//   feedforward:  D V_mff + K_to (D (theta_d - S q_d), D (thd_d - S qd_d))   the phase models'
+//                 motor references: spring deflection and V_mff of eqs. (C1)-(C2) / (10), (14)
+//   ds_averaging: K_to (D S q_d, D S qd_d, D (S q_d - S q), D (S qd_d - S qd))   the DS model
+//                 feeds back and references the mean of the two legs, SS each leg's own
+//   gains:        D K * e                                                    the gain sets differ
+//   ds_legs:      the per-leg double-support term's difference (ds_legs.hpp; CoP layer on)
+// and total = after - before = their sum (tested).  Nothing here allocates.
+#pragma once
+
+#include "coman/core/controller.hpp"
+#include "coman/core/flexible_joint.hpp"
+#include "coman/core/reference.hpp"
+#include "coman/core/sensor_frame.hpp"
+
+namespace coman::daemon {
+
+struct SwitchJumpTerms {
+  Vec6 feedforward = Vec6::Zero(), averaging = Vec6::Zero(), gains = Vec6::Zero(),
+       ds_legs = Vec6::Zero(), total = Vec6::Zero();
+};
+
+// One controller's side of a switch: its model, gains, output (motor reference) and the
+// per-leg DS term it had (zero outside DS or with the layer off).
+struct SwitchSide {
+  const FlexibleJointModel* model = nullptr;
+  const PhaseGains* gains = nullptr;
+  const ControlOutput* out = nullptr;
+  Vec6 ds_legs = Vec6::Zero();
+};
+
+// rates: the feed-forward's `rates` term is on (the K_j2 term then damps toward q_d's rate).
+SwitchJumpTerms decompose_switch_jump(const SwitchSide& from, const SwitchSide& to, const SensorFrame& s,
+                                      const JointReference& r, bool rates);
+
+}  // namespace coman::daemon

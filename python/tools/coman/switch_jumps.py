@@ -1,0 +1,115 @@
+"""What the raw controller jump at a phase switch is made of (issue 13; docs/controllers.md,
+"Switching jumps"): a walk through the daemon's own loop (coman.loop) on a simulated plant,
+recording at every switch the jump per drive split into the phase models' feed-forward
+difference, the DS averaging of the two legs, the gain difference times the errors and the
+per-leg DS term (cpp/daemon/switch_jump.hpp).
+
+    python -m coman.switch_jumps --plant reduced --controller A --preset paper [--switch-instant least_jump]
+"""
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import DRIVES, loop, sim
+
+PARTS = ("feedforward", "ds_averaging", "gains", "ds_legs")
+PHASES = {"DS": "DS", "LSS": "LSS", "RSS": "RSS"}
+
+
+def make_trajectory(preset: str, folder) -> Path:
+    path = Path(folder) / f"{preset}.csv"
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "trajectory", "--preset", preset, "--output", str(path)],
+                       capture_output=True, text=True, timeout=600)
+    if r.returncode != 0:
+        raise RuntimeError(f"coman trajectory --preset {preset}: {r.stderr.strip()}")
+    return path
+
+
+def walk_switches(plant_kind: str, controller: str, trajectory, duration=None, **options) -> dict:
+    """Walks `trajectory` (bumpless transfer off unless options say otherwise) and returns
+    {"switches": [{time_s, from, to, jump_V, applied_V, terms: {part: 6 volts}}], "fell": bool,
+    "deferred_ticks": int, "ticks": int}."""
+    options.setdefault("bumpless_transfer", False)
+    plant = sim.make_plant(plant_kind)
+    ctl = loop.ControlLoop(plant=plant_kind, controller=controller, mode="walk", trajectory=str(trajectory),
+                           on_phase=plant.set_phase, **options)
+    plant.reset(q=ctl.trajectory_start())
+    n_max = int(((duration or ctl.trajectory_duration) + 0.5) * ctl.rate_hz)
+    out, count, prev_phase, prev_v = [], 0, "DS", np.zeros(6)
+    fell = False
+    for k in range(n_max):
+        v = ctl.tick(plant.sensors())
+        plant.step(v)
+        st = ctl.status()
+        if st.switch_count != count:
+            count = st.switch_count
+            out.append({"time_s": st.time, "from": prev_phase, "to": st.phase, "jump_V": st.last_switch_jump,
+                        "applied_V": float(np.abs(v - prev_v).max()),
+                        "terms": {p: np.asarray(st.last_switch_terms[p]) for p in (*PARTS, "total")}})
+        prev_phase, prev_v = st.phase, v
+        if (k % 20 == 0 and plant.truth()["fallen"]) or st.mode in ("safe", "estop"):
+            fell = True
+            break
+        if st.walk_finished and st.mode == "hold":
+            break
+    return {"switches": out, "fell": fell, "deferred_ticks": st.switch_deferred_ticks, "ticks": k + 1}
+
+
+def summary_rows(switches: list) -> list:
+    """Per kind of switch (DS->SS, SS->DS): median |part| per drive over the switches."""
+    rows = []
+    for kind, sel in (("DS->SS", lambda s: s["from"] == "DS"), ("SS->DS", lambda s: s["to"] == "DS")):
+        ss = [s for s in switches if sel(s)]
+        if not ss:
+            continue
+        for part in (*PARTS, "total"):
+            m = np.median([np.abs(s["terms"][part]) for s in ss], axis=0)
+            rows.append([kind, part, len(ss), *[f"{x:.2f}" for x in m]])
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m coman.switch_jumps", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--plant", default="reduced", choices=sim.plant_names())
+    ap.add_argument("--controller", default="A")
+    ap.add_argument("--preset", default="paper", choices=("paper", "short", "long"))
+    ap.add_argument("--feedforward", default=None)
+    ap.add_argument("--switch-instant", default="first", choices=("first", "least_jump"))
+    ap.add_argument("--no-cop-feedback", action="store_true")
+    ap.add_argument("--bumpless", choices=("on", "off"), default="off")
+    a = ap.parse_args(argv)
+    opts = {"switch_instant": a.switch_instant, "bumpless_transfer": a.bumpless == "on"}
+    if a.feedforward:
+        opts["feedforward"] = a.feedforward
+    if a.no_cop_feedback:
+        opts["cop_feedback"] = "off"
+    with tempfile.TemporaryDirectory() as d:
+        res = walk_switches(a.plant, a.controller, make_trajectory(a.preset, d), **opts)
+    sw = res["switches"]
+    jumps = np.array([s["jump_V"] for s in sw])
+    print(f"{a.plant} plant, controller {a.controller}, {a.preset} walk, switch_instant {a.switch_instant}: "
+          f"{len(sw)} switches, {'FELL' if res['fell'] else 'walked to the end'} ({res['ticks']} ticks), "
+          f"deferred ticks {res['deferred_ticks']}")
+    if len(jumps):
+        print(f"raw jump V min / median / max {jumps.min():.2f} / {np.median(jumps):.2f} / {jumps.max():.2f}; "
+              f"within 1.2 V: {int((jumps <= 1.2).sum())} of {len(jumps)}")
+    print("\nmedian |part| per drive (V) over the switches of each kind:")
+    print("| switch | part | n | " + " | ".join(DRIVES) + " |")
+    print("|---|---|---|" + "---|" * len(DRIVES))
+    for r in summary_rows(sw):
+        print("| " + " | ".join(map(str, r)) + " |")
+    print("\nevery switch: time s, from -> to, raw jump V, applied V, largest part")
+    for s in sw:
+        big = max(PARTS, key=lambda p: np.abs(s["terms"][p]).max())
+        print(f"  {s['time_s']:7.3f}  {s['from']:>3} -> {s['to']:<3}  {s['jump_V']:6.2f}  {s['applied_V']:5.2f}  {big}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
