@@ -289,6 +289,29 @@ TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
   EXPECT_TRUE(r.loop->walk_finished() || r.loop->mode() == Mode::Hold);
 }
 
+// walk.switch_instant least_jump evaluates the incoming controller on the ticks of the
+// window where the switch is allowed (here the standing robot's eq. (27) allows it at t_d;
+// the walk deferrals are tests/python/test_switch_jumps.py's): still nothing allocated.
+TEST(DaemonLoop, LeastJumpSwitchingDoesNotAllocate) {
+  const Trajectory traj = Trajectory::load(standing_walk_file());
+  Rig r("A", [](DaemonConfig& c) {
+    c.switch_instant = "least_jump";
+    c.switch_jump_target = 0.0;
+    c.switch_on = "schedule";
+  });
+  r.loop->set_trajectory(&traj);
+  r.run(0.05);
+  long n = 0;
+  {
+    coman::test::AllocCounter c;
+    r.loop->set_mode_local(Mode::Walk, r.now);
+    r.run_as_the_runner(1200);
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(r.loop->switch_count(), 2);
+}
+
 // The same with the CoP / ZMP feedback layer on (its CoP estimate, DCM, offsets, the per-leg
 // DS term), walking and then balancing: still nothing allocated, and the layer did act.
 TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
