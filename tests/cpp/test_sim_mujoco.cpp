@@ -31,7 +31,7 @@ TEST(MujocoPlant, StandingCarriesTheWeightAndTheFtSensorsGiveTheCop) {
   auto models = stock_models();
   MujocoPlant p(models);
   EXPECT_NE(p.model_path().find("coman_sagittal_mujoco.xml"), std::string::npos);
-  EXPECT_EQ(p.internal_step(), 5e-4);
+  EXPECT_EQ(p.internal_step(), 1e-3);
   BaselineMotorPd pd(models);
   pd.add_setpoint(0.0, Vec6::Zero());
   simulate(p, pd, 1.0);
@@ -85,7 +85,7 @@ TEST(MujocoPlant, Fig2StepAgreesWithTheContactPlant) {
 }
 
 TEST(MujocoPlant, DefaultStepIsCloseToAFineOne) {
-  // The default internal step (0.5 ms, two MuJoCo steps per I/O tick) against 0.1 ms on the
+  // The default internal step (1 ms, one MuJoCo step per I/O tick) against 0.1 ms on the
   // Fig. 2 step: what the coarser step costs in accuracy, beside the contact plant's
   // difference from MuJoCo.
   auto models = stock_models();
@@ -94,7 +94,7 @@ TEST(MujocoPlant, DefaultStepIsCloseToAFineOne) {
   MujocoPlant f(models, fine), m(models);
   const SimulationLog lf = fig2_step(f), lm = fig2_step(m);
   const double d_rms = rms(lm.q - lf.q), d_max = (lm.q - lf.q).cwiseAbs().maxCoeff();
-  std::printf("MuJoCo plant, Fig. 2 step: 0.5 ms (default) vs 0.1 ms: RMS %.3f mrad, max %.3f mrad\n", 1e3 * d_rms,
+  std::printf("MuJoCo plant, Fig. 2 step: 1 ms (default) vs 0.1 ms: RMS %.3f mrad, max %.3f mrad\n", 1e3 * d_rms,
               1e3 * d_max);
   EXPECT_LT(d_rms, 0.5e-3);
   EXPECT_LT(d_max, 3e-3);

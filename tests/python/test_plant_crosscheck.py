@@ -52,7 +52,7 @@ def test_the_daemons_auto_choices_treat_mujoco_like_the_contact_plant():
 
 def test_mujoco_plant_from_python_and_its_errors():
     p = sim.make_plant("mujoco")
-    assert isinstance(p, sim.MujocoPlant) and p.kind == "mujoco" and p.internal_step == 5e-4
+    assert isinstance(p, sim.MujocoPlant) and p.kind == "mujoco" and p.internal_step == 1e-3
     assert p.model_path.endswith("models/coman_sagittal_mujoco.xml")
     assert sim.mujoco_version() == __import__("mujoco").__version__   # the wheel's library
     pd = sim.BaselineMotorPd(p)

@@ -1,6 +1,6 @@
 """Lockstep over LCM (issue 12): an outside simulator process is the robot.  The daemon
 (`--hal robot --lockstep`) walks the `short` and `paper` presets against `coman sim-robot
---engine contact` over real UDP multicast in a private network namespace
+--engine contact` and `--engine mujoco` over real UDP multicast in a private network namespace
 (sim_robot_scenario.py), and every command it sends is the one the in-process simulator
 (`--hal sim --plant contact`) gives, bit for bit: the doubles cross LCM unchanged and each
 frame is answered exactly once, so the two runs are the same computation."""
@@ -13,9 +13,9 @@ from pathlib import Path
 import lcm
 import pytest
 
-from coman import logs
+from coman import analyze, logs, trajectory
 from coman.daemon_proc import daemon_binary
-from coman.msgs import controller_status_t, joint_state_t, voltage_command_t
+from coman.msgs import controller_status_t, joint_state_t, operator_command_t, voltage_command_t
 
 HERE = Path(__file__).resolve().parent
 
@@ -72,12 +72,15 @@ def lockstep_walk_is_the_in_process_walk(tmp_path, preset, engine):
     last = channel_records(robot_log, "COMAN_STATUS", controller_status_t)[-1]
     assert last.fault_flags & ~controller_status_t.FAULT_SWITCH_CONDITION == 0, last.fault_flags
     assert last.driver_faults == 0 and last.hal_state == controller_status_t.HAL_ACTIVE
-    assert logs.read(robot_log) is not None
-
-
-@pytest.mark.parametrize("preset", ["short", "paper"])
-def test_lockstep_walk_against_sim_robot_is_the_in_process_walk_bit_for_bit(tmp_path, preset):
-    lockstep_walk_is_the_in_process_walk(tmp_path, preset, "contact")
+    # The log's analysis: no fall, every phase switch of the trajectory made, ended holding.
+    lg = logs.read(robot_log)
+    m = analyze.metrics(lg)
+    phases = list(trajectory.read_csv(traj)[1])
+    switches = sum(a != b for a, b in zip(phases, phases[1:]))
+    assert not m["fell"], analyze.fall_line(m)
+    assert m["switches"]["count"] == switches > 0, (m["switches"]["count"], switches)
+    assert lg.mode[-1] == operator_command_t.MODE_HOLD   # the walk ended, holding
+    print(f"{preset} on {engine}: {analyze.fall_line(m)}, {m['switches']['count']} of {switches} switches")
 
 
 def mujoco_plant_built() -> str:
@@ -90,13 +93,15 @@ def mujoco_plant_built() -> str:
         return str(e)
 
 
-def test_the_mujoco_engine_walks_in_lockstep_where_the_mujoco_plant_is_built(tmp_path):
-    """--engine mujoco is a name lookup in coman.sim: with the MuJoCo plant built, the short
-    walk in lockstep against it is the in-process --plant mujoco walk, bit for bit; without
-    it, sim-robot refuses with one line naming the engine (exit 2)."""
+@pytest.mark.parametrize("preset", ["short", "paper"])
+def test_the_mujoco_engine_walks_in_lockstep_where_the_mujoco_plant_is_built(tmp_path, preset):
+    """--engine mujoco is a name lookup in coman.sim: with the MuJoCo plant built, the walk
+    of the preset (short; paper: 12 steps, 10 s) in lockstep against it is the in-process
+    --plant mujoco walk, bit for bit, and walks to the end without a fall; without it,
+    sim-robot refuses with one line naming the engine (exit 2)."""
     why = mujoco_plant_built()
     if not why:
-        lockstep_walk_is_the_in_process_walk(tmp_path, "short", "mujoco")
+        lockstep_walk_is_the_in_process_walk(tmp_path, preset, "mujoco")
         return
     r = subprocess.run([sys.executable, "-m", "coman.cli", "sim-robot", "--engine", "mujoco",
                         "--lcm-url", "memq://"], capture_output=True, text=True, timeout=60)

@@ -64,7 +64,7 @@ std::unique_ptr<Plant> make_mujoco_plant(std::shared_ptr<const ComanModels> mode
 }
 
 MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
-    : Plant(std::move(models), o, "mujoco", 5e-4, Integrator::SemiImplicitEuler),
+    : Plant(std::move(models), o, "mujoco", 1e-3, Integrator::SemiImplicitEuler),
       path_(mujoco_model_path(*models_, opt_.mujoco)) {
   if (integrator_ != Integrator::SemiImplicitEuler)
     throw OptionsError(std::string("PlantOptions.integrator = ") + integrator_name(integrator_) +
@@ -95,6 +95,9 @@ MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantO
     if (m_->nu != 0 || m_->na != 0)
       bad_model(path_, "has actuators; the drives are the plant's own (remove the <actuator> section)");
     m_->opt.timestep = h_;   // the plant's internal step (internal_step option)
+    // One robot is one constraint island: MuJoCo's island discovery and its per-island
+    // dispatch cost 16 % of a step here and change nothing (docs/sim.md, "Step").
+    m_->opt.disableflags |= mjDSBL_ISLAND;
     const RobotConfig& rc = models_->config.robot;
     auto body = [&](const std::string& name) {
       const int id = mj_name2id(m_, mjOBJ_BODY, name.c_str());

@@ -7,7 +7,7 @@ The plants of the registry behind one interface (docs/sim.md; ``plants()`` lists
 - ``contact``: a planar floating-base robot on compliant heel/toe contacts with friction
   (semi-implicit Euler with implicit contact damping, 0.2 ms);
 - ``mujoco``: the contact plant's drives on MuJoCo's rigid bodies and soft contacts
-  (models/coman_sagittal_mujoco.xml, 0.5 ms; ``mujoco={"model": ..., "joint_map": ...}``).
+  (models/coman_sagittal_mujoco.xml, 1 ms; ``mujoco={"model": ..., "joint_map": ...}``).
 
 Example::
 
