@@ -8,10 +8,10 @@ printed by
 
 The contact and MuJoCo plants (the same drives, two independent rigid-body and contact
 models) must agree to 5 mrad RMS over the run on every joint together: on the step, and on
-the walk with the paper's pure joint tracking (--no-cop-feedback).  With the CoP feedback
-layer on (the default with free feet) the walk is printed, not bounded: the layer feeds each
-plant's measured CoP back into the references, and the two contact models' CoPs differ
-around the load transfers (docs/sim.md).
+the walk both with the CoP feedback layer on (the default with free feet: the layer feeds
+each plant's measured CoP back into the references, so the two contact models' CoPs must
+agree too; they do with MuJoCo's contacts as soft as the contact plant's soles, solref
+10 ms, docs/sim.md) and with the paper's pure joint tracking (--no-cop-feedback).
 """
 import subprocess
 import sys
@@ -113,7 +113,8 @@ def test_short_walk_side_by_side_through_the_daemon(tmp_path):
     assert r.returncode == 0, r.stderr
     walk = ("--mode", "walk", "--trajectory", str(traj))
     runs = {p: _run(tmp_path, p, *walk) for p in PLANTS}
-    _side_by_side(runs, "short walk preset, controller A (defaults: CoP feedback on, FT switching on the free feet)")
+    d_layer = _side_by_side(runs, "short walk preset, controller A (defaults: CoP feedback on, FT switching on the "
+                                  "free feet)")
     (tmp_path / "pure").mkdir()
     pure = {p: _run(tmp_path / "pure", p, *walk, "--no-cop-feedback") for p in ("contact", "mujoco")}
     d = _side_by_side(pure, "short walk preset, controller A, --no-cop-feedback (pure joint tracking)")
@@ -121,6 +122,7 @@ def test_short_walk_side_by_side_through_the_daemon(tmp_path):
         assert fell is None, f"{p} fell at {fell:.3f} s"
         assert lg.mode[-1] == 1, p   # the walk ended, holding
     assert d <= 5e-3
+    assert d_layer <= 5e-3
 
 
 def test_a_users_mjcf_with_a_joint_map_is_the_same_robot(tmp_path, repo):

@@ -71,7 +71,7 @@ def _parse_urdf(path: Path):
 
 def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0.05,
              toe_x: float = 0.09, feet=("l_foot", "r_foot"), soles=("l_sole", "r_sole"),
-             friction: float = 0.9, timestep: float = 1e-4, solref=(0.005, 1.0),
+             friction: float = 0.9, timestep: float = 1e-4, solref=(0.01, 1.0),
              locked: dict | None = None) -> str:
     """The MJCF text.  locked: {joint name: angle} bakes those joints in (all leg joints
     must be given); None keeps them as hinges."""
