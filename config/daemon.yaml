@@ -121,3 +121,10 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   hip_leak_time: 0.5              # s, the trunk returns upright
   max_trunk: 0.3                  # rad, bound of the trunk pitch offset
   min_margin: 0.01                # m, the CoP command never nearer the sole's edge (eq. 27 may ask more)
+  # Standing, the hip strategy through angular momentum (cop_feedback.hpp part 4; 0: the law above)
+  balance_hip_accel_gain: 1000.0  # rad/s^2 of trunk acceleration per m of CMP offset (m g / I_trunk)
+  balance_hip_return_time: 0.3    # s, the trunk's critically damped return upright
+  balance_max_trunk_accel: 200.0  # rad/s^2
+  balance_hip_edge_excess: 0.02   # m of CMP offset wanted while the CoP sits on an edge (foot rolling)
+  com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
+                                  # standing before the first lift-off, then held (0: off)

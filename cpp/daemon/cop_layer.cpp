@@ -18,6 +18,11 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
   gains_ = cfg.cop_gains;
   balance_gains_ = cfg.cop_gains;
   balance_gains_.ankle_admittance = cfg.cop_balance_admittance;
+  balance_gains_.hip_accel_gain = cfg.cop_balance_hip.hip_accel_gain;   // standing: part 4
+  balance_gains_.hip_return_time = cfg.cop_balance_hip.hip_return_time;
+  balance_gains_.max_trunk_accel = cfg.cop_balance_hip.max_trunk_accel;
+  balance_gains_.hip_edge_excess = cfg.cop_balance_hip.hip_edge_excess;
+  com_offset_time_ = cfg.cop_com_offset_time;
   gravity_ = models_->lss.rigid.gravity;
   offsets_ = posture_offsets(models_->lss.rigid);
   lss_data_ = std::make_unique<PlanarData>(models_->lss.rigid);
@@ -31,6 +36,7 @@ void CopLayer::set_phase(Phase p) {
   if (p == Phase::LSS) right_frame_ = false;
   if (p == Phase::RSS) right_frame_ = true;
   frame_changed_ = frame_changed_ || right_frame_ != before;
+  if (p != Phase::DS) calibrating_ = false;   // the first lift-off: the CoM offset is held
   phase_ = p;
 }
 
@@ -54,13 +60,14 @@ const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
   return cop_;
 }
 
-double CopLayer::dcm_of(const Vec6& q, const Vec6& qd, bool set_omega) {
+double CopLayer::dcm_of(const Vec6& q, const Vec6& qd, bool set_omega, double& x) {
   const FlexibleJointModel& fm = frame_model();
   PlanarData& d = frame_data();
   const VecN qm = to_model_coordinates(fm, q), vm = to_model_coordinates(fm, qd);
   const Vec2 c = com_position(fm.rigid, d, qm);
   const Vec2 v = com_velocity(fm.rigid, d, qm, vm);
   if (set_omega) omega_ = std::sqrt(gravity_ / std::max(c[1], 0.1));
+  x = c[0];
   return c[0] + v[0] / omega_;
 }
 
@@ -99,6 +106,7 @@ void CopLayer::step(double p_ref, double xi_ref, double v_cop, double dt,
   blend(applied_.lean_right, applied_.lean_right_rate, phase_ != Phase::LSS);
   applied_.trunk = state_.trunk;
   applied_.trunk_rate += b * (state_.trunk_rate - applied_.trunk_rate);
+  applied_.trunk_accel += b * (state_.trunk_accel - applied_.trunk_accel);
   apply_posture_offsets(offsets_, applied_, r);
 }
 
@@ -108,14 +116,25 @@ void CopLayer::walk(const SensorFrame& s, const TrajectorySample& smp, double v_
   // The reference's DCM from its own joint motion through the same model as the
   // measurement's: a model error common to both cancels.
   if (frame_changed_) estimate(s, min_fz_);   // a switch this tick: the CoP in the new frame
-  dcm_ = dcm_of(s.q, s.qdot, true);
-  const double xi_ref = dcm_of(r.q, r.qd, false);
-  step(smp.zmp_x - sole_x, xi_ref, v_cop, dt, true, r);
+  double x = 0.0, x_ref = 0.0;
+  dcm_ = dcm_of(s.q, s.qdot, true, x);
+  const double xi_ref = dcm_of(r.q, r.qd, false, x_ref);
+  const double p_ref = smp.zmp_x - sole_x;
+  // A plant whose CoM is not the model's: standing before the first lift-off the CoP sits
+  // under the true CoM, so the CoP's offset from the model's CoM, less the plan's own ZMP -
+  // CoM offset, is the model error b (a standing robot's CoM-offset calibration).  The same
+  // joint motion then needs its CoP b further on: the ZMP reference is shifted by b for the
+  // rest of the walk (shifting the measured DCM instead, so that the layer steers the true
+  // CoM onto the plan, walked 9 of the 12 wrong-model runs against 10: docs/experiments.md).
+  if (com_offset_time_ > 0.0 && calibrating_ && cop_.valid)
+    com_offset_ += std::min(1.0, dt / com_offset_time_) * ((cop_.x - x) - (p_ref - x_ref) - com_offset_);
+  step(p_ref + com_offset_, xi_ref, v_cop, dt, true, r);
 }
 
 void CopLayer::balance(const SensorFrame& s, double v_cop, double dt, JointReference& r) {
   // Standing: CoP and CoM at rest over the desired CoP; the lean holds what it takes.
-  dcm_ = dcm_of(s.q, s.qdot, true);
+  double x = 0.0;
+  dcm_ = dcm_of(s.q, s.qdot, true, x);
   step(balance_cop_, balance_cop_, v_cop, dt, false, r);
 }
 

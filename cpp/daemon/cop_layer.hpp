@@ -47,18 +47,23 @@ class CopLayer {
   void reset() {
     state_.reset();
     applied_ = PostureOffsetValues{};
+    com_offset_ = 0.0;
+    calibrating_ = true;
   }
 
   const CopFeedbackState& state() const { return state_; }
   const PostureOffsetValues& applied() const { return applied_; }
   const CopFeedbackOutput& output() const { return out_; }
   double dcm_error() const { return dcm_ - dcm_ref_; }
+  // The CoM offset of the plant from the model, m (walking; see walk()).
+  double com_offset() const { return com_offset_; }
 
  private:
   const FlexibleJointModel& frame_model() const { return right_frame_ ? models_->rss : models_->lss; }
   PlanarData& frame_data() { return right_frame_ ? *rss_data_ : *lss_data_; }
-  // xi = x + xdot / omega of q, qd in the frame foot's frame; sets omega_ from the height.
-  double dcm_of(const Vec6& q, const Vec6& qd, bool set_omega);
+  // xi = x + xdot / omega of q, qd in the frame foot's frame; sets omega_ from the height;
+  // x: the CoM's x.
+  double dcm_of(const Vec6& q, const Vec6& qd, bool set_omega, double& x);
   // leak: walking (the offsets return to the plan, the walking gains); else standing.
   void step(double p_ref, double xi_ref, double v_cop, double dt, bool leak, JointReference& r);
 
@@ -80,6 +85,10 @@ class CopLayer {
   static constexpr double kLegBlendTime = 0.05;     // s, a leg's lean in and out at a switch
   static constexpr double kRateFilterTime = 0.005;  // s, the offsets' rates into qd
   CopFeedbackOutput out_;
+  // The plant's CoM against the model's, from the CoP standing (walking, before the first
+  // lift-off), then held: com_offset_time_ 0 turns it off.
+  double com_offset_time_ = 0.0, com_offset_ = 0.0;
+  bool calibrating_ = true;
 };
 
 }  // namespace coman::daemon

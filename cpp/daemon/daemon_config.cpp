@@ -164,7 +164,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
   const YAML::Node cf = child(c, r, "", "cop_feedback");
   check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
-                                      "max_trunk", "min_margin"});
+                                      "max_trunk", "min_margin", "balance_hip_accel_gain",
+                                      "balance_hip_return_time", "balance_max_trunk_accel",
+                                      "balance_hip_edge_excess", "com_offset_time"});
   d.cop_feedback = text(c, child(c, cf, "cop_feedback", "enabled"), "cop_feedback.enabled");
   d.cop_ds_legs = boolean(c, child(c, cf, "cop_feedback", "ds_legs"), "cop_feedback.ds_legs");
   auto cfnum = [&](const char* k) {
@@ -180,6 +182,11 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.cop_gains.hip_leak_time = cfnum("hip_leak_time");
   d.cop_gains.max_trunk = cfnum("max_trunk");
   d.cop_gains.min_margin = cfnum("min_margin");
+  d.cop_balance_hip.hip_accel_gain = cfnum("balance_hip_accel_gain");
+  d.cop_balance_hip.hip_return_time = cfnum("balance_hip_return_time");
+  d.cop_balance_hip.max_trunk_accel = cfnum("balance_max_trunk_accel");
+  d.cop_balance_hip.hip_edge_excess = cfnum("balance_hip_edge_excess");
+  d.cop_com_offset_time = cfnum("com_offset_time");
   const YAML::Node lg = child(c, r, "", "log");
   check_known(c, lg, "log", {"path", "max_bytes"});
   d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
@@ -255,6 +262,12 @@ void validate(const DaemonConfig& d) {
   range("cop_feedback.hip_leak_time", g.hip_leak_time, 0.0, 100.0, s);
   range("cop_feedback.max_trunk", g.max_trunk, 0.0, 0.8, s);
   range("cop_feedback.min_margin", g.min_margin, 0.0, 0.07, s);
+  const CopFeedbackGains& h = d.cop_balance_hip;
+  range("cop_feedback.balance_hip_accel_gain", h.hip_accel_gain, 0.0, 1e5, s);
+  range("cop_feedback.balance_hip_return_time", h.hip_return_time, 0.01, 100.0, s);
+  range("cop_feedback.balance_max_trunk_accel", h.max_trunk_accel, 0.0, 1000.0, s);
+  range("cop_feedback.balance_hip_edge_excess", h.hip_edge_excess, 0.0, 0.1, s);
+  range("cop_feedback.com_offset_time", d.cop_com_offset_time, 0.0, 100.0, s);
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
   range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
   if (d.load_fraction <= d.unload_fraction)
@@ -370,7 +383,12 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  k_dcm: " << d.cop_gains.k_dcm << "\n  ankle_admittance: " << d.cop_gains.ankle_admittance
     << "\n  ankle_leak_time: " << d.cop_gains.ankle_leak_time << "\n  max_lean: " << d.cop_gains.max_lean
     << "\n  hip_gain: " << d.cop_gains.hip_gain << "\n  hip_leak_time: " << d.cop_gains.hip_leak_time
-    << "\n  max_trunk: " << d.cop_gains.max_trunk << "\n  min_margin: " << d.cop_gains.min_margin << "\n"
+    << "\n  max_trunk: " << d.cop_gains.max_trunk << "\n  min_margin: " << d.cop_gains.min_margin
+    << "\n  balance_hip_accel_gain: " << d.cop_balance_hip.hip_accel_gain
+    << "\n  balance_hip_return_time: " << d.cop_balance_hip.hip_return_time
+    << "\n  balance_max_trunk_accel: " << d.cop_balance_hip.max_trunk_accel
+    << "\n  balance_hip_edge_excess: " << d.cop_balance_hip.hip_edge_excess
+    << "\n  com_offset_time: " << d.cop_com_offset_time << "\n"
     << "log:\n  path: \"" << d.log_path << "\"\n  max_bytes: " << static_cast<long long>(d.log_max_bytes) << "\n"
     << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
   return o.str();

@@ -96,6 +96,10 @@ struct DaemonConfig {
   double cop_balance_x = 0.0;          // m, desired CoP in balance, about the ankles (paper: 0)
   CopFeedbackGains cop_gains;
   double cop_balance_admittance = 40.0;   // rad/s per m: the ankle admittance standing
+  // Standing: the hip strategy through angular momentum (cop_feedback.hpp part 4); only
+  // its hip_* / max_trunk_accel fields are used.
+  CopFeedbackGains cop_balance_hip;
+  double cop_com_offset_time = 0.2;    // s, walking: the CoM-offset calibration before lift-off (0: off)
   // Command line only.
   std::int64_t run_id = 0;         // --run-id: this run's id (0: a random one at start)
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM

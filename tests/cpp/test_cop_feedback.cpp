@@ -36,14 +36,25 @@ JointReference some_reference() {
   return r;
 }
 
+// Part 4 (standing) as config/daemon.yaml sets it.
+CopFeedbackGains hip_momentum_gains() {
+  CopFeedbackGains g;
+  g.hip_accel_gain = 1000.0;
+  g.hip_return_time = 0.3;
+  g.max_trunk_accel = 60.0;
+  g.hip_edge_excess = 0.02;
+  return g;
+}
+
 }  // namespace
 
 TEST(CopFeedback, NoErrorLeavesTheReferenceUnchanged) {
   // CoP on its command, DCM on its reference: over 10 s the offsets stay exactly zero and
   // the reference comes back bit for bit, walking (leak) or balancing.
-  const CopFeedbackGains g;
   const PostureOffsets o = posture_offsets(test::stock_models()->lss.rigid);
   for (bool leak : {true, false}) {
+    CopFeedbackGains g;
+    if (!leak) g = hip_momentum_gains();   // standing: part 4 as the daemon sets it
     CopFeedbackInput in = standing_input();
     in.leak = leak;
     CopFeedbackState s;
@@ -55,6 +66,8 @@ TEST(CopFeedback, NoErrorLeavesTheReferenceUnchanged) {
     PostureOffsetValues v;
     v.lean_left = v.lean_right = s.lean;
     v.trunk = s.trunk;
+    v.trunk_accel = s.trunk_accel;
+    EXPECT_EQ(s.trunk_accel, 0.0);
     const JointReference r0 = some_reference();
     JointReference r = r0;
     apply_posture_offsets(o, v, r);
@@ -133,6 +146,84 @@ TEST(CopFeedback, DirectionsOfTheCorrections) {
       EXPECT_EQ(s.lean, 0.05);
     }
   }
+}
+
+TEST(CopFeedback, HipMomentumAcceleratesTheTrunkTowardsTheExcessWithinItsBounds) {
+  // Part 4: a demand beyond the toe accelerates the trunk forward at most max_trunk_accel,
+  // brakes it to stop at max_trunk (never past it), holds it there while the demand lasts
+  // and, the demand gone, returns it upright; the acceleration is the rate's derivative.
+  const CopFeedbackGains g = hip_momentum_gains();
+  CopFeedbackInput in = standing_input();
+  in.leak = false;
+  in.dcm = 0.2;   // p_d far beyond the toe
+  CopFeedbackState s;
+  CopFeedbackOutput out;
+  const double dt = 1e-3;
+  cop_feedback_step(g, in, dt, s, out);
+  EXPECT_GT(out.cop_desired, in.toe);
+  EXPECT_NEAR(s.trunk_accel, g.max_trunk_accel, 1e-9);
+  double peak = 0.0, prev_rate = s.trunk_rate;
+  int arrivals = 0;
+  for (int k = 0; k < 1000; ++k) {
+    const bool was_at_bound = s.trunk == g.max_trunk;
+    cop_feedback_step(g, in, dt, s, out);
+    peak = std::max(peak, s.trunk);
+    // The tick it arrives at the bound stops what rate is left (at most one tick's worth
+    // beyond full braking); every other tick within max_trunk_accel.
+    const bool arrival = !was_at_bound && s.trunk == g.max_trunk;
+    arrivals += arrival;
+    EXPECT_LE(std::abs(s.trunk_accel), (arrival ? 2.0 : 1.0) * g.max_trunk_accel + 1e-9) << k;
+    EXPECT_NEAR(s.trunk_accel, (s.trunk_rate - prev_rate) / dt, 1e-9);
+    prev_rate = s.trunk_rate;
+  }
+  EXPECT_LE(peak, g.max_trunk);
+  EXPECT_EQ(arrivals, 1);
+  EXPECT_EQ(s.trunk, g.max_trunk);   // held at the bound
+  in.dcm = in.dcm_ref;                          // the demand gone
+  for (int k = 0; k < 3000; ++k) cop_feedback_step(g, in, dt, s, out);
+  EXPECT_LT(std::abs(s.trunk), 0.01 * g.max_trunk);
+  // A demand behind the heel: backwards.
+  s.reset();
+  in.dcm = -0.2;
+  cop_feedback_step(g, in, dt, s, out);
+  EXPECT_NEAR(s.trunk_accel, -g.max_trunk_accel, 1e-9);
+}
+
+TEST(CopFeedback, HipMomentumActsWhileTheCopSitsOnAnEdge) {
+  // A rolled foot: the flat-foot DCM asks for a CoP inside the polygon while the measured
+  // CoP sits on the toe (or heel) edge.  The ankle is saturated, so the hip takes at least
+  // hip_edge_excess towards that edge; with hip_edge_excess 0 nothing happens.
+  for (double edge_excess : {0.02, 0.0}) {
+    CopFeedbackGains g = hip_momentum_gains();
+    g.hip_edge_excess = edge_excess;
+    for (double sign : {1.0, -1.0}) {
+      CopFeedbackInput in = standing_input();
+      in.leak = false;
+      in.cop = sign > 0 ? in.toe - 0.001 : in.heel + 0.001;
+      CopFeedbackState s;
+      CopFeedbackOutput out;
+      cop_feedback_step(g, in, 1e-3, s, out);
+      EXPECT_EQ(out.cop_desired, out.cop_command);   // no excess from the DCM
+      if (edge_excess > 0) {
+        EXPECT_NEAR(s.trunk_accel, sign * std::min(g.max_trunk_accel, g.hip_accel_gain * edge_excess), 1e-9);
+      } else {
+        EXPECT_EQ(s.trunk_accel, 0.0);
+        EXPECT_EQ(s.trunk, 0.0);
+      }
+    }
+  }
+}
+
+TEST(CopFeedback, TheTrunkAccelerationGoesIntoTheReferencesAcceleration) {
+  const PostureOffsets o = posture_offsets(test::stock_models()->lss.rigid);
+  PostureOffsetValues v;
+  v.trunk_accel = 3.0;
+  const JointReference r0 = some_reference();
+  JointReference r = r0;
+  apply_posture_offsets(o, v, r);
+  EXPECT_EQ(r.q, r0.q);
+  EXPECT_EQ(r.qd, r0.qd);
+  EXPECT_TRUE(r.qdd.isApprox(r0.qdd + 3.0 * o.trunk));
 }
 
 TEST(CopFeedback, PostureOffsetsLeanTheLegsAndPitchTheTrunkOnTheModel) {

@@ -117,9 +117,10 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
 # the stock gains (docs/experiments.md, "Walking with the CoP feedback layer").
 WRONG_MODELS = [(0.1, 0.01), (-0.1, 0.01), (0.1, -0.01), (-0.1, -0.01)]
 # With issue 13's Routh-tuned A and C and the DS-truncated B (the stock gains since) A and B
-# each fall in two of the four, C walks all four (with the hand-set gains before, 11 of 12
-# walked): docs/experiments.md.
-KNOWN_FALLS = {(0.1, 0.01, "A"), (0.1, 0.01, "B"), (-0.1, -0.01, "A"), (-0.1, -0.01, "B")}
+# each fell in two of the four (masses x 1.1 / CoMs +10 mm and x 0.9 / -10 mm), C walked all
+# four; with the CoM-offset calibration (cop_feedback.com_offset_time) 10 of the 12 walk:
+# docs/experiments.md.
+KNOWN_FALLS = {(0.1, 0.01, "A"), (-0.1, 0.01, "B")}
 
 
 @pytest.mark.parametrize("mass,com", WRONG_MODELS)
@@ -133,6 +134,14 @@ def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
             continue   # reported as it comes out (printed above)
         m = assert_walked_to_the_end(lg, fell, 20, f"{c}, masses x {1 + mass}, CoMs {com:+} m")
         print(f"    max joint error {max(m['joint_error_rad'].values()):.4f} rad")
+    if (mass, com) == (-0.1, -0.01):
+        # What carries these two: the CoM-offset calibration; without it A and B fall.
+        cfg = config(tmp_path, repo, com_offset_time=0.0)
+        for c in "AB":
+            lg, fell = walk(paper, tmp_path / f"no_offset_{c}.lcmlog", c, "--plant-model-error", f"{mass},{com}",
+                            "--config", cfg)
+            print(f"[{c}] without the CoM-offset calibration: fell at {fell}")
+            assert fell is not None
     if (mass, com) == (0.1, 0.01):
         # The CoP feedback is what carries it: with only the per-leg DS law A falls (with the
         # hand-set gains this was measured with, before issue 13's tuning).

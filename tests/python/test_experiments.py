@@ -21,10 +21,10 @@ def cli(*args, timeout=600):
 
 def test_rear_pushes_paper_forces_and_speeds(tmp_path):
     """Sec. 5.1 under controller A: the paper's 5-25 N as 0.2 s hand pushes are withstood on
-    the contact plant; shoves sized for its 0.2-0.6 m/s initial CoM speeds are withstood on
-    the reduced plant (the paper's own model: feet bolted); on the contact plant 0.2 m/s
-    is withstood and the fastest, beyond the capture-point bound of a 0.09 m toe, tips the
-    robot over: the fall is reported and the daemon goes safe."""
+    the contact plant; shoves sized for its 0.2-0.6 m/s initial CoM speeds (each plant's own
+    force) are withstood on the reduced plant (the paper's own model: feet bolted); on the
+    contact plant 0.2 and 0.3 m/s are withstood and the fastest, beyond the capture-point
+    bound of a 0.09 m toe, tips the robot over: the fall is reported and the daemon goes safe."""
     cli("experiment", "push", "--out", tmp_path)
     runs = json.loads((tmp_path / "runs.json").read_text())
     res = {}
@@ -45,16 +45,18 @@ def test_rear_pushes_paper_forces_and_speeds(tmp_path):
     assert all(b > a for a, b in zip(speeds, speeds[1:]))            # harder pushes, faster CoM
 
     for v in (0.2, 0.3, 0.4, 0.5, 0.6):
+        for plant in ("reduced", "contact"):   # each plant's own force (coman.shove), its truth
+            assert res[("speeds", plant, v)][0]["v0_sized_m_s"] == pytest.approx(v, rel=0.01)
         r, pm, lg = res[("speeds", "reduced", v)]
         assert pm["peak_com_speed_m_s"] == pytest.approx(v, rel=0.1)      # the shove was sized right
         assert not pm["fell"] and lg.mode[-1] == 2, f"reduced {v} m/s: fell"
         assert pm["recovery_s"] < 3.0
-    slow = res[("speeds", "contact", 0.2)]
-    assert not slow[1]["fell"] and slow[2].mode[-1] == 2, "contact 0.2 m/s: fell"
-    # 0.3 m/s: the 54.9 N shove of the hand-set gains is recovered since the ankle
-    # admittance's anti-windup; the Routh-tuned A sizes it at 61.8 N, which tips the robot
-    # (docs/experiments.md "Pushes"): reported as it comes out.
-    for v in (0.3, 0.4, 0.5):
+    # The contact plant: 0.2 and 0.3 m/s recovered (each controller:
+    # tests/python/test_push_recovery.py); the faster ones reported as they come out.
+    for v in (0.2, 0.3):
+        r, pm, lg = res[("speeds", "contact", v)]
+        assert not pm["fell"] and lg.mode[-1] == 2, f"contact {v} m/s: fell"
+    for v in (0.4, 0.5):
         print(f"contact {v} m/s: " + ("fell" if res[("speeds", "contact", v)][1]["fell"] else "recovered"))
     fast = res[("speeds", "contact", 0.6)]
     assert fast[1]["fell"]

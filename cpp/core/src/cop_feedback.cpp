@@ -38,12 +38,49 @@ void cop_feedback_step(const CopFeedbackGains& g, const CopFeedbackInput& in, do
   s.lean_rate = (lean - s.lean) / dt;
   s.lean = lean;
 
+  if (g.hip_accel_gain > 0.0) {
+    // Part 4: a CMP offset through the trunk's angular acceleration.  The ankle saturated
+    // (the measured CoP on an edge) asks at least hip_edge_excess towards that edge.
+    double e = excess;
+    if (in.cop_valid && g.hip_edge_excess > 0.0) {
+      if (in.cop >= in.toe - g.hip_edge_band) e = std::max(e, g.hip_edge_excess);
+      if (in.cop <= in.heel + g.hip_edge_band) e = std::min(e, -g.hip_edge_excess);
+    }
+    double rate = s.trunk_rate + dt * hip_trunk_accel(g, e, s.trunk, s.trunk_rate, dt);
+    double trunk = s.trunk + dt * rate;
+    if (std::abs(trunk) > g.max_trunk) {   // on the bound: held there
+      trunk = std::clamp(trunk, -g.max_trunk, g.max_trunk);
+      rate = 0.0;
+    }
+    s.trunk_accel = (rate - s.trunk_rate) / dt;
+    s.trunk_rate = rate;
+    s.trunk = trunk;
+    return;
+  }
   // Hip strategy: the trunk pitches towards what the polygon could not take, then returns.
+  s.trunk_accel = 0.0;
   double trunk_rate = g.hip_gain * excess;
   if (g.hip_leak_time > 0.0) trunk_rate -= s.trunk / g.hip_leak_time;
   const double trunk = std::clamp(s.trunk + dt * trunk_rate, -g.max_trunk, g.max_trunk);
   s.trunk_rate = (trunk - s.trunk) / dt;
   s.trunk = trunk;
+}
+
+double hip_trunk_accel(const CopFeedbackGains& g, double e, double trunk, double trunk_rate,
+                       double dt) {
+  const double T = std::max(g.hip_return_time, 1e-3);
+  const double a = g.max_trunk_accel;
+  double acc = g.hip_accel_gain * e - trunk / (T * T) - 2.0 * trunk_rate / T;
+  // Brake (bang-bang, Pratt et al. 2006) to stop at the bound: the rate towards it is kept
+  // to what full deceleration can still stop there, in this discrete time (x_{k+1} = x_k +
+  // dt v_{k+1}: v^2 / 2a + v dt / 2 <= the way left).
+  const auto stoppable = [&](double left) {
+    const double h = 0.5 * a * dt;
+    return -h + std::sqrt(h * h + 2.0 * a * std::max(left, 0.0));
+  };
+  acc = std::min(acc, (stoppable(g.max_trunk - trunk) - trunk_rate) / dt);
+  acc = std::max(acc, (-stoppable(g.max_trunk + trunk) - trunk_rate) / dt);
+  return std::clamp(acc, -a, a);
 }
 
 PostureOffsets posture_offsets(const PlanarModel& m) {
@@ -66,6 +103,7 @@ PostureOffsets posture_offsets(const PlanarModel& m) {
 void apply_posture_offsets(const PostureOffsets& o, const PostureOffsetValues& v, JointReference& r) {
   r.q += v.lean_left * o.lean_left + v.lean_right * o.lean_right + v.trunk * o.trunk;
   r.qd += v.lean_left_rate * o.lean_left + v.lean_right_rate * o.lean_right + v.trunk_rate * o.trunk;
+  r.qdd += v.trunk_accel * o.trunk;
 }
 
 }  // namespace coman

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analyze, logs, strict_json
+from . import analyze, logs, shove, strict_json
 from .cli_types import comma_choices, output_dir, positive_int
 from .daemon_proc import daemon_binary
 from .typed import registered_controllers
@@ -46,7 +46,7 @@ STEP = [-0.3, 0.3, -0.3, -0.3, 0.3, -0.3]
 PUSH_FORCES = [5.0, 10.0, 15.0, 20.0, 25.0]
 PUSH_DURATION = 0.2   # s, a hand push
 PUSH_SPEEDS = [0.2, 0.3, 0.4, 0.5, 0.6]   # m/s, initial CoM speeds of sec. 5.1
-SHOVE_DURATION = 0.1  # s
+SHOVE_DURATION = shove.DURATION  # s
 PUSH_START = 1.0      # s
 # Fig. 5 (below): the robot pushed several times in a row; three 15 N hand pushes 1 s apart.
 MULTI_PUSH_FORCE = 15.0
@@ -155,23 +155,8 @@ def run_step(out: Path, plants, jobs: int = 1, keep: str = "full", extra=()):
     return _parallel([lambda p=p: one(p) for p in plants], jobs, "step")
 
 
-def shove_force_per_speed() -> float:
-    """N per (m/s) of peak CoM speed for a SHOVE_DURATION rear shove on the standing robot:
-    one probe on the reduced plant under controller A (the response is linear in the force
-    there: the feet cannot tip)."""
-    from . import gains_io, load_models, sim
-    models = load_models()
-    plant = sim.make_plant("reduced")
-    plant.reset(q=[0.0] * 6)
-    probe = 50.0
-    plant.add_push(probe, [1.0, 0.0], 0.1, SHOVE_DURATION)
-    pol = sim.controller_policy(models.model("DS"), "A", gains_io.load()["DS"]["A"], np.zeros((1, 6)))
-    log = plant.simulate(pol, 0.1 + SHOVE_DURATION + 0.3)
-    return probe / float(np.abs(np.asarray(log["com_vel"])[:, 0]).max())
-
-
 def run_push(out: Path, jobs: int, keep: str = "full"):
-    def one(series, plant, F, dur, v0):
+    def one(series, plant, F, dur, v0, v0_sized=None):
         log = out / "logs" / f"push_{series}_{F:.3g}N_{dur:g}s_A_{plant}.lcmlog"
         starts = MULTI_PUSH_STARTS if series == "multiple" else [PUSH_START]
         pushes = [a for t0 in starts for a in ("--push", f"{F},{t0},{dur}")]
@@ -181,13 +166,16 @@ def run_push(out: Path, jobs: int, keep: str = "full"):
         return {"experiment": "push", "series": series, "controller": "A", "plant": plant,
                 "force_N": F, "push_start_s": starts[0], "push_duration_s": starts[-1] + dur - starts[0],
                 "push_starts_s": starts, "single_push_duration_s": dur,
-                "v0_target_m_s": v0, "log": str(log), "daemon": summary, "plant_fall": fall}
+                "v0_target_m_s": v0, "v0_sized_m_s": v0_sized, "log": str(log), "daemon": summary,
+                "plant_fall": fall}
     # The paper's forces as hand pushes; then shoves sized for the paper's initial CoM
-    # speeds (the same force on both plants): 5-25 N cannot give 0.6 m/s (docs/experiments.md).
+    # speeds, each plant's own force (coman.shove: the plant's CoM speed at the shove's end):
+    # 5-25 N cannot give 0.6 m/s (docs/experiments.md).
     todo = [("forces", "contact", F, PUSH_DURATION, None) for F in PUSH_FORCES]
-    k = shove_force_per_speed()
-    todo += [("speeds", p, round(k * v, 1), SHOVE_DURATION, v) for p in ("reduced", "contact")
-             for v in PUSH_SPEEDS]
+    for p in ("reduced", "contact"):
+        for v in PUSH_SPEEDS:
+            F, got = shove.shove_force(p, v, SHOVE_DURATION)
+            todo.append(("speeds", p, round(F, 1), SHOVE_DURATION, v, got))
     todo += [("multiple", p, MULTI_PUSH_FORCE, PUSH_DURATION, None) for p in ("reduced", "contact")]
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "push")
 

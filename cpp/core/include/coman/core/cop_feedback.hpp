@@ -26,6 +26,20 @@
 //     of p_d the polygon cannot take: the trunk pitches towards the excess,
 //         trunk' = hip_gain (p_d - p_c) - trunk / hip_leak_time,
 //     whose angular acceleration moves the centroidal moment pivot beyond the CoP.
+//  4. Standing, the hip strategy through angular momentum instead (hip_accel_gain > 0):
+//     the part of p_d the polygon cannot take is a centroidal moment pivot (CMP) offset
+//     (Hofmann, Popovic, Herr 2009, "Exploiting angular momentum to enhance bipedal
+//     center-of-mass control", ICRA: x_cmp = x_cop - tau_y / F_z), which the trunk makes with
+//     its angular acceleration, tau_y ~ I_trunk trunk'' (Stephens 2007's ankle-hip strategy;
+//     Pratt, Carff, Drakunov, Goswami 2006, "Capture point: a step toward humanoid push
+//     recovery", Humanoids: the flywheel accelerated and braked bang-bang within its angle
+//     bound, which shifts the capture point by at most I_trunk max_trunk / (m z)):
+//         trunk'' = hip_accel_gain e - trunk / T^2 - 2 trunk' / T,   |trunk''| <= max_trunk_accel,
+//     braking so as to stop at max_trunk, T = hip_return_time, e = p_d - p_c; and, since a
+//     rolled foot leaves the flat-foot DCM blind to the excess (the CoP then sits on the edge
+//     with p_d inside), e is at least hip_edge_excess towards an edge the measured CoP sits
+//     within hip_edge_band of.  The acceleration goes into the reference's q'' (the exact
+//     feed-forward then gives the hip torque instead of a tracking lag).
 // With a CoP on its command, no DCM error and no excess, nothing changes: zero offsets
 // give the joint references back unchanged.
 #pragma once
@@ -45,6 +59,12 @@ struct CopFeedbackGains {
   double hip_leak_time = 0.5;       // s
   double max_trunk = 0.3;           // rad
   double min_margin = 0.01;         // m, the CoP command never nearer the edge
+  // Part 4 (0: part 3's first-order hip law; the daemon sets it for standing only).
+  double hip_accel_gain = 0.0;      // rad/s^2 of trunk acceleration per m of CMP offset (~ m g / I_trunk)
+  double hip_return_time = 0.3;     // s, the trunk's critically damped return upright
+  double max_trunk_accel = 60.0;    // rad/s^2
+  double hip_edge_band = 0.005;     // m: the measured CoP this near an edge: the ankle saturated
+  double hip_edge_excess = 0.0;     // m of CMP offset wanted at least while it is
 };
 
 // eq. (27) turned into a distance: the CoP command keeps max(min_margin, t_s v_cop / alpha)
@@ -75,6 +95,7 @@ struct CopFeedbackInput {
 struct CopFeedbackState {
   double lean = 0.0, lean_rate = 0.0;     // rad, rad/s: legs in contact about their ankles
   double trunk = 0.0, trunk_rate = 0.0;   // rad, rad/s: trunk pitch (hip strategy)
+  double trunk_accel = 0.0;               // rad/s^2 (part 4; 0 with part 3)
   void reset() { *this = CopFeedbackState{}; }
 };
 
@@ -84,7 +105,11 @@ struct CopFeedbackOutput {
   double margin = 0.0;        // the eq. (27) margin used, m
 };
 
-// One control period dt: parts 1-3 above, the offsets bounded by max_lean / max_trunk.
+// The trunk acceleration of part 4 for a wanted CMP offset e over one period dt, bounded and
+// braking so that the trunk stops at +-max_trunk.
+double hip_trunk_accel(const CopFeedbackGains& g, double e, double trunk, double trunk_rate, double dt);
+
+// One control period dt: parts 1-4 above, the offsets bounded by max_lean / max_trunk.
 void cop_feedback_step(const CopFeedbackGains& g, const CopFeedbackInput& in, double dt,
                        CopFeedbackState& s, CopFeedbackOutput& out);
 
@@ -102,9 +127,11 @@ PostureOffsets posture_offsets(const PlanarModel& lss);
 struct PostureOffsetValues {
   double lean_left = 0.0, lean_right = 0.0, trunk = 0.0;               // rad
   double lean_left_rate = 0.0, lean_right_rate = 0.0, trunk_rate = 0.0;   // rad/s
+  double trunk_accel = 0.0;                                             // rad/s^2, into qdd
 };
 
-// r with the offsets added to q and their rates to qd (all zero: r unchanged).
+// r with the offsets added to q, their rates to qd and the trunk's acceleration to qdd (all
+// zero: r unchanged).
 void apply_posture_offsets(const PostureOffsets& o, const PostureOffsetValues& v, JointReference& r);
 
 }  // namespace coman

@@ -1,0 +1,62 @@
+"""Issue 11's pushes on the contact plant, standing (balance mode, CoP feedback layer on):
+shoves giving the CoM 0.2, 0.3 and 0.4 m/s at their end, with each controller; 0.5 and
+0.6 m/s reported as they come out (docs/experiments.md, "Pushes").  And the sizing: a
+shove's force is found on the plant it is for (coman.shove), since the same force gives the
+free-footed robot's CoM about 20 % more speed than the bolted one's."""
+import subprocess
+
+import numpy as np
+import pytest
+
+from coman import analyze, logs, shove
+from coman.daemon_proc import daemon_binary
+
+SPEEDS = (0.2, 0.3, 0.4, 0.5, 0.6)
+# (speed, controller) recovered; the rest are printed as they come out.
+RECOVERED = {(v, c) for v in (0.2, 0.3) for c in "ABC"}
+
+
+def shove_run(tmp_path, controller, force, *extra):
+    log = tmp_path / f"shove_{controller}_{force:.1f}.lcmlog"
+    subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "balance",
+                    "--controller", controller, "--duration", "4", "--push", f"{force},1.0,{shove.DURATION}",
+                    "--log", log, *map(str, extra)], check=True, capture_output=True, timeout=120)
+    lg = logs.read(log)
+    return lg, analyze.push_metrics(lg, 1.0, shove.DURATION)
+
+
+@pytest.fixture(scope="module")
+def forces():
+    return {v: shove.shove_force("contact", v) for v in SPEEDS}
+
+
+def test_a_shove_is_sized_on_its_own_plant(forces):
+    """The force found gives the target speed on the plant (its truth, at the shove's end);
+    on the contact plant that is about the free-body impulse m v / dt, on the bolted reduced
+    plant more (its ankles take part of the impulse), so one force for both plants (as
+    before) over-drives the contact robot."""
+    from coman import load_models
+    mass = load_models().model("DS").total_mass
+    for v, (f, got) in forces.items():
+        assert got == pytest.approx(v, rel=shove.TOLERANCE)
+        assert shove.shove_speed("contact", f) == pytest.approx(got, rel=1e-9)   # deterministic
+        assert f == pytest.approx(mass * v / shove.DURATION, rel=0.1)
+    f_reduced, v_reduced = shove.shove_force("reduced", 0.3)
+    assert v_reduced == pytest.approx(0.3, rel=shove.TOLERANCE)
+    assert f_reduced > 1.1 * forces[0.3][0]
+    print(f"0.3 m/s: {forces[0.3][0]:.1f} N on the contact plant, {f_reduced:.1f} N on the reduced; the "
+          f"reduced plant's force gives the contact robot {shove.shove_speed('contact', f_reduced):.3f} m/s")
+    assert shove.shove_speed("contact", f_reduced) > 0.33
+
+
+@pytest.mark.parametrize("controller", "ABC")
+def test_shoves_on_the_contact_plant(tmp_path, forces, controller):
+    for v in SPEEDS:
+        f, _ = forces[v]
+        lg, pm = shove_run(tmp_path, controller, f)
+        print(f"[{controller}] {v} m/s ({f:.1f} N, {shove.DURATION} s): "
+              + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))
+        assert np.abs(lg.volts).max() <= 24.0
+        if (v, controller) in RECOVERED:
+            assert not pm["fell"] and lg.mode[-1] == 2, f"{controller}, {v} m/s: fell"
+            assert pm["recovery_s"] < 3.0
