@@ -1,6 +1,7 @@
 #include "daemon_config.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iterator>
 #include <sstream>
@@ -127,7 +128,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.sensor_timeout = number(c, child(c, w, "watchdog", "sensor_timeout"), "watchdog.sensor_timeout");
   d.safe_damping = number(c, child(c, w, "watchdog", "safe_damping"), "watchdog.safe_damping");
   const YAML::Node rt = child(c, r, "", "realtime");
-  check_known(c, rt, "realtime", {"priority", "cpu", "io_cpu", "pacing", "require", "max_cpu_latency_us"});
+  check_known(c, rt, "realtime", {"priority", "cpu", "io_cpu", "pacing", "require", "max_cpu_latency_us",
+                                      "wakeup_spin_us"});
   d.rt_priority = static_cast<int>(number(c, child(c, rt, "realtime", "priority"), "realtime.priority"));
   d.rt_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "cpu"), "realtime.cpu"));
   d.io_cpu = static_cast<int>(number(c, child(c, rt, "realtime", "io_cpu"), "realtime.io_cpu"));
@@ -135,6 +137,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.require_rt = boolean(c, child(c, rt, "realtime", "require"), "realtime.require");
   if (rt["max_cpu_latency_us"])   // optional (default -1)
     d.max_cpu_latency_us = static_cast<int>(number(c, rt["max_cpu_latency_us"], "realtime.max_cpu_latency_us"));
+  if (rt["wakeup_spin_us"])   // optional (default 0)
+    d.wakeup_spin_us = static_cast<int>(number(c, rt["wakeup_spin_us"], "realtime.wakeup_spin_us"));
   const YAML::Node rh = child(c, r, "", "robot_hal");
   check_known(c, rh, "robot_hal", {"lockstep", "lockstep_timeout", "calibration"});
   d.lockstep = boolean(c, child(c, rh, "robot_hal", "lockstep"), "robot_hal.lockstep");
@@ -235,6 +239,13 @@ void validate(const DaemonConfig& d) {
   range("realtime.cpu", d.rt_cpu, -1, 1023, s);
   range("realtime.io_cpu", d.io_cpu, -1, 1023, s);
   range("realtime.max_cpu_latency_us", d.max_cpu_latency_us, -1, 100000, s);
+  range("realtime.wakeup_spin_us", d.wakeup_spin_us, 0, 1000, s);
+  if (d.wakeup_spin_us > 0 && d.wakeup_spin_us * d.rate_hz >= 0.5e6) {
+    char why[160];
+    std::snprintf(why, sizeof why, ": realtime.wakeup_spin_us: %d us must be under half the period (%g us at rate_hz %g)",
+                  d.wakeup_spin_us, 1e6 / d.rate_hz, d.rate_hz);
+    throw ConfigError(s + why);
+  }
   if (d.io_cpu >= 0 && d.io_cpu == d.rt_cpu)
     throw ConfigError(s + ": realtime.io_cpu: must differ from realtime.cpu (the I/O thread is kept off the loop's core)");
   choice("realtime.pacing", d.pacing, s);
@@ -358,6 +369,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  sensor_timeout: " << d.sensor_timeout << "\n  safe_damping: " << d.safe_damping << "\n"
     << "realtime:\n  priority: " << d.rt_priority << "\n  cpu: " << d.rt_cpu << "\n  io_cpu: " << d.io_cpu
     << "\n  pacing: " << d.pacing.name() << "\n  max_cpu_latency_us: " << d.max_cpu_latency_us
+    << "\n  wakeup_spin_us: " << d.wakeup_spin_us
     << "\n  require: " << (d.require_rt ? "true" : "false") << "\n"
     << "robot_hal:\n  lockstep: " << (d.lockstep ? "true" : "false") << "\n  lockstep_timeout: " << d.lockstep_timeout
     << "\n  calibration:\n    link_offset: " << six_yaml(d.calibration.link_offset)

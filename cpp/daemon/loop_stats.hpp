@@ -36,6 +36,18 @@ class Histogram {
     if (overflow_ > 0 && acc + overflow_ >= target) return std::min(static_cast<double>(kBins + 1), max_);
     return max_;
   }
+  // Lower edge of that bin: the q-quantile of the samples rounded down to whole us, as
+  // cyclictest's histogram counts its latencies (bench/run_daemon_timing compares the two).
+  double quantile_floor(double q) const {
+    if (n_ == 0) return 0.0;
+    const std::int64_t target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n_)));
+    std::int64_t acc = 0;
+    for (int b = lo_; b <= hi_; ++b) {
+      acc += bins_[b];
+      if (acc >= target) return static_cast<double>(b);
+    }
+    return std::floor(max_);
+  }
   double max() const { return max_; }
   std::int64_t count() const { return n_; }
   // Zeroes only the bins between the lowest and highest used: a status interval's samples

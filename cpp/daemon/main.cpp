@@ -528,6 +528,16 @@ void print_summary(const DaemonConfig& cfg, const RunResult& rr, const ControlLo
                static_cast<long long>(io.published()), log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()));
+  // Paced on its own clock: how late each tick started after its deadline (whole us, rounded
+  // down as cyclictest counts them; bench/run_daemon_timing reads this line) and the loop
+  // thread's CPU time (realtime.wakeup_spin_us spends it spinning).
+  if (rr.wakeup.count() > 0)
+    std::fprintf(stderr,
+                 "coman_daemon: wake-up latency (tick start - deadline) over %lld ticks: p50 %.0f us, "
+                 "p99 %.0f us, p99.9 %.0f us, max %.0f us; wakeup_spin_us %d; loop thread CPU %.3f s\n",
+                 static_cast<long long>(rr.wakeup.count()), rr.wakeup.quantile_floor(0.5),
+                 rr.wakeup.quantile_floor(0.99), rr.wakeup.quantile_floor(0.999), std::floor(rr.wakeup.max()),
+                 cfg.wakeup_spin_us, 1e-9 * static_cast<double>(rr.loop_cpu_ns));
   // The driver's own account (hal.hpp DriverFault, DriverCounters).
   const hal::DriverCounters dc = hal.driver_counters();
   if (hal.driver_faults() != 0 || dc.unmatched || dc.duplicates || dc.refused || dc.resent)

@@ -8,6 +8,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <thread>
 #include <unistd.h>
 
@@ -25,7 +26,29 @@ timespec to_ts(std::int64_t ns) {
   ts.tv_nsec = static_cast<long>(ns % 1000000000LL);
   return ts;
 }
+std::int64_t thread_cpu_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield");
+#endif
+}
 }  // namespace
+
+std::int64_t monotonic_ns() { return mono_ns(); }
+
+void wait_until(std::int64_t deadline, std::int64_t spin_ns) {
+  const timespec ts = to_ts(deadline - spin_ns);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+  if (spin_ns > 0)
+    while (mono_ns() < deadline) cpu_relax();
+}
 
 bool lock_memory(std::string& why) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
@@ -71,6 +94,8 @@ RtSetup setup_thread(int priority, int cpu) {
     if (a == 0) r.affinity = true;
     else r.problems += "CPU affinity " + std::to_string(cpu) + ": " + std::strerror(a) + "\n";
   }
+  if (prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) == 0) r.slack = true;
+  else r.problems += std::string("timer slack 1 ns: ") + std::strerror(errno) + "\n";
   // Touch the stack the loop will use so its pages are resident before the first tick.
   volatile unsigned char stack[256 * 1024];
   for (std::size_t i = 0; i < sizeof(stack); i += 4096) stack[i] = 0;
@@ -107,8 +132,13 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
   // Robot-paced: a tick starts when the robot's next frame arrives, or half a period after
   // it was due (the tick then runs on the old frame and the staleness check counts on).
   const std::int64_t frame_wait_ns = period_ns + period_ns / 2;
+  const std::int64_t spin_ns = 1000LL * cfg.wakeup_spin_us;
   RunResult rr;
-  std::int64_t next = mono_ns() + period_ns;
+  const std::int64_t cpu0 = thread_cpu_ns();
+  // Tick 0 runs at once (its deadline is now), tick k is due k periods later.  (It was once
+  // set a period ahead, which made the first period two.)
+  std::int64_t next = mono_ns();
+  std::int64_t deadline = -1;   // the one the loop last slept to (-1: none, tick 0)
   std::int64_t prev_start = -1;
   bool shutdown = false;
   std::int64_t tick = 0;
@@ -130,34 +160,40 @@ RunResult run_loop(ControlLoop& loop, Queues& q, const DaemonConfig& cfg, bool p
       frames->robot_silent();
     }
     const std::int64_t t0 = mono_ns();
+    if (deadline >= 0) rr.wakeup.add(1e-3 * static_cast<double>(t0 - deadline));
     const std::int64_t now_us = paced ? t0 / 1000 : tick * period_ns / 1000;
     loop.tick(now_us);
     ++tick;
     const std::int64_t t1 = mono_ns();
-    std::int64_t missed = 0;
+    const double period_us = prev_start < 0 ? 1e6 / cfg.rate_hz : 1e-3 * static_cast<double>(t0 - prev_start);
+    prev_start = t0;
+    const double compute_us = 1e-3 * static_cast<double>(t1 - t0);
     if (pacing == Pacing::Frames) {
+      std::int64_t missed = 0;
       if (!frames->wait_for_frame(t0 + frame_wait_ns)) {
         missed = 1;   // the robot's frame was late by more than half a period
         rr.misses += 1;
       }
+      loop.record_timing(period_us, compute_us, missed);
     } else if (paced) {
       next += period_ns;
       const std::int64_t after = mono_ns();
+      std::int64_t missed = 0;
       if (after > next) {   // overrun: count and skip the deadlines already passed
-        const std::int64_t late = (after - next) / period_ns + 1;
-        rr.misses += late;
-        next += late * period_ns;
-        missed = late;
+        missed = (after - next) / period_ns + 1;
+        rr.misses += missed;
+        next += missed * period_ns;
       }
-      const timespec ts = to_ts(next);
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-      }
+      // Recorded before the wait, so that the wake-up runs straight into the next tick.
+      loop.record_timing(period_us, compute_us, missed);
+      wait_until(next, spin_ns);
+      deadline = next;
+    } else {
+      loop.record_timing(1e6 / cfg.rate_hz, compute_us, 0);
     }
-    const double period_us = prev_start < 0 ? 1e6 / cfg.rate_hz : 1e-3 * static_cast<double>(t0 - prev_start);
-    prev_start = t0;
-    loop.record_timing(paced ? period_us : 1e6 / cfg.rate_hz, 1e-3 * static_cast<double>(t1 - t0), missed);
   }
   rr.ticks = tick;
+  rr.loop_cpu_ns = thread_cpu_ns() - cpu0;
   return rr;
 }
 

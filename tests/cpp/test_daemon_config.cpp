@@ -3,6 +3,9 @@
 // naming none of them is reported by validate() as a ConfigError naming the file and key.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include "coman/core/errors.hpp"
 #include "coman/core/feedforward.hpp"
 #include "daemon_config.hpp"
@@ -103,4 +106,44 @@ TEST(DaemonConfig, LockstepAndCalibrationRefusalsAreConfigErrorsNamingTheKey) {
   d.calibration.motor_offset[3] = 0.0;
   d.calibration.ft_bias_left[0] = 1e9;
   EXPECT_NE(refusal(d).find(d.source + ": robot_hal.calibration.ft_bias_left[0]: "), std::string::npos);
+
+// realtime.wakeup_spin_us (rt_runner.cpp's hybrid wait): off by default; negative, above
+// 1000 us, or half the period or more at the run's rate, it is refused naming the key, and
+// so is a value that is not a number in the file.
+TEST(DaemonConfig, WakeupSpinIsBoundedByThePeriodAndABadOneNamesItsKey) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_EQ(d.wakeup_spin_us, 0);
+  EXPECT_EQ(refusal(d), "");
+  d.wakeup_spin_us = -1;
+  EXPECT_NE(refusal(d).find(": realtime.wakeup_spin_us: expected a value in [0"), std::string::npos) << refusal(d);
+  d.wakeup_spin_us = 1001;
+  EXPECT_NE(refusal(d).find(": realtime.wakeup_spin_us: expected a value in [0"), std::string::npos) << refusal(d);
+  d.rate_hz = 5000;   // as --rate 5000: a 200 us period
+  d.wakeup_spin_us = 100;
+  EXPECT_EQ(refusal(d), d.source + ": realtime.wakeup_spin_us: 100 us must be under half the period (200 us at rate_hz 5000)");
+  d.wakeup_spin_us = 99;
+  EXPECT_EQ(refusal(d), "");
+  // In the file: the key is read, and a text is refused naming it.
+  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
+  const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "wakeup_spin_us: 0 ";
+  ASSERT_NE(stock.find(key), std::string::npos);
+  auto with_spin = [&](const std::string& value, const std::string& name) {
+    std::string text = stock;
+    text.replace(text.find(key), key.size(), "wakeup_spin_us: " + value + " ");
+    for (const std::string k : {"robot_config: ", "gains: "})   // the stock relative paths, made absolute
+      text.replace(text.find("\n" + k) + 1, k.size(), k + coman::test::source_path("config") + "/");
+    const std::string path = coman::test::scratch_path(name);
+    std::ofstream(path) << text;
+    return path;
+  };
+  EXPECT_EQ(load_daemon_config(with_spin("40", "spin_good.yaml")).wakeup_spin_us, 40);
+  const std::string bad = with_spin("soon", "spin_bad.yaml");
+  try {
+    load_daemon_config(bad);
+    ADD_FAILURE() << "a text for realtime.wakeup_spin_us was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("realtime.wakeup_spin_us"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+  }
 }
