@@ -71,9 +71,10 @@ realtime:
                                   # (/dev/cpu_dma_latency; 0: no deep idle, as cyclictest does; -1:
                                   # none). 0 on a dedicated robot PC; on a shared VM it costs
                                   # deadline misses (docs/performance.md)
-  wakeup_spin_us: 0               # paced on the loop's clock: spin (instead of sleeping) the last
+  wakeup_spin_us: 90              # paced on the loop's clock: spin (instead of sleeping) the last
                                   # N us before each deadline, so the core is busy, not idle, when
-                                  # it comes; costs N us of CPU per period (0: sleep to it)
+                                  # it comes; costs up to N us of CPU per period (0: sleep to it;
+                                  # under half the period: at most 99 at 5 kHz; docs/performance.md)
   pacing: frames                  # robot HAL: frames (each tick starts on the robot's sensor frame,
                                   # the command goes out at once) | clock (the loop's own 1 kHz)
   require: false                  # --require-rt: refuse to start without SCHED_FIFO/mlockall

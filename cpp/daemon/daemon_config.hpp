@@ -65,8 +65,9 @@ struct DaemonConfig {
   int max_cpu_latency_us = -1;
   // Paced runs on the loop's own clock: the last wakeup_spin_us before each deadline are spent
   // spinning on CLOCK_MONOTONIC instead of sleeping, so the core is busy, not idle, when the
-  // deadline comes (0: clock_nanosleep to the deadline itself).  Costs that share of a core.
-  int wakeup_spin_us = 0;
+  // deadline comes (0: clock_nanosleep to the deadline itself).  Costs up to that share of a
+  // core; 90 us brings the wake-up p99 to cyclictest's on a VM (docs/performance.md).
+  int wakeup_spin_us = 90;
   Choice<RobotPacing> pacing = RobotPacing::Frames;   // robot HAL: frames (tick on each sensor frame) | clock
   // The robot HAL (robot_hal:, docs/robot_contract.md).  lockstep: wait for each sensor frame
   // and answer it once, on simulated time (an outside simulator is the robot; --lockstep);

@@ -107,12 +107,12 @@ TEST(DaemonConfig, LockstepAndCalibrationRefusalsAreConfigErrorsNamingTheKey) {
   d.calibration.ft_bias_left[0] = 1e9;
   EXPECT_NE(refusal(d).find(d.source + ": robot_hal.calibration.ft_bias_left[0]: "), std::string::npos);
 
-// realtime.wakeup_spin_us (rt_runner.cpp's hybrid wait): off by default; negative, above
+// realtime.wakeup_spin_us (rt_runner.cpp's hybrid wait): 90 us by default; negative, above
 // 1000 us, or half the period or more at the run's rate, it is refused naming the key, and
 // so is a value that is not a number in the file.
 TEST(DaemonConfig, WakeupSpinIsBoundedByThePeriodAndABadOneNamesItsKey) {
   DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
-  EXPECT_EQ(d.wakeup_spin_us, 0);
+  EXPECT_EQ(d.wakeup_spin_us, 90);
   EXPECT_EQ(refusal(d), "");
   d.wakeup_spin_us = -1;
   EXPECT_NE(refusal(d).find(": realtime.wakeup_spin_us: expected a value in [0"), std::string::npos) << refusal(d);
@@ -126,7 +126,7 @@ TEST(DaemonConfig, WakeupSpinIsBoundedByThePeriodAndABadOneNamesItsKey) {
   // In the file: the key is read, and a text is refused naming it.
   std::ifstream in(coman::test::source_path("config/daemon.yaml"));
   const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string key = "wakeup_spin_us: 0 ";
+  const std::string key = "wakeup_spin_us: 90 ";
   ASSERT_NE(stock.find(key), std::string::npos);
   auto with_spin = [&](const std::string& value, const std::string& name) {
     std::string text = stock;
