@@ -106,6 +106,7 @@ TEST(DaemonConfig, LockstepAndCalibrationRefusalsAreConfigErrorsNamingTheKey) {
   d.calibration.motor_offset[3] = 0.0;
   d.calibration.ft_bias_left[0] = 1e9;
   EXPECT_NE(refusal(d).find(d.source + ": robot_hal.calibration.ft_bias_left[0]: "), std::string::npos);
+}
 
 // realtime.wakeup_spin_us (rt_runner.cpp's hybrid wait): 90 us by default; negative, above
 // 1000 us, or half the period or more at the run's rate, it is refused naming the key, and
