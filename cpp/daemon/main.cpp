@@ -8,6 +8,7 @@
 //                [--imperfections none|paper-like|FILE] [--imperfections-seed N]
 //                [--sensor-noise SEED] [--initial-offset A,A,A,A,A,A] [--walk-start S] [--log FILE] [--log-max-bytes N]
 //                [--lcm-url URL] [--run-id N] [--auth-key-file F] [--lockstep] [--require-rt] [--print-config]
+//                [--timing]
 //
 // Exit status: 0 after a clean shutdown (SIGINT/SIGTERM or --duration), 2 for a bad
 // configuration or argument, 3 when --require-rt is given and real-time set-up fails,
@@ -43,6 +44,7 @@
 #include "install_layout.hpp"
 #include "io_thread.hpp"
 #include "lcm_robot_bridge.hpp"
+#include "phase_timer.hpp"
 #include "rt_runner.hpp"
 #include "trajectory_file.hpp"
 
@@ -100,7 +102,9 @@ const char* kHelp =
     "  --lockstep           robot HAL: wait for each sensor frame and answer it once, on simulated\n"
     "                       time (robot_hal.lockstep; an outside simulator is the robot)\n"
     "  --require-rt         refuse to start without SCHED_FIFO and mlockall\n"
-    "  --print-config       print the effective configuration and exit\n";
+    "  --print-config       print the effective configuration and exit\n"
+    "  --timing             print the wall time of each phase (config, models, trajectory, plant and\n"
+    "                       loop set-up, run, log flush) at exit\n";
 
 // The balance set-point is refused here as the I/O thread refuses CMD_SET_SETPOINT over
 // LCM: every angle within the URDF limits of its joint (the LSS model is in drive order).
@@ -132,6 +136,7 @@ struct SimExperiment {                   // sim HAL only: experiments
 struct Args {
   bool help = false;
   bool print_config = false;
+  bool timing = false;                   // --timing: the phases' wall time at exit
   Vec6 setpoint = Vec6::Zero();
   double walk_start = 0.0;               // s into the trajectory where the walk begins
   SimExperiment sim;
@@ -299,6 +304,8 @@ bool run_option(ArgReader& r, Args& args) {
     x.imperfections_seed = static_cast<long long>(parse_seed(a, r.number(r.val())));
   } else if (a == "--print-config") {
     args.print_config = true;
+  } else if (a == "--timing") {
+    args.timing = true;
   } else {
     return false;
   }
@@ -339,15 +346,17 @@ struct Inputs {
 
 // Exits 2 when a file cannot be read or is refused (gains outside gain_bounds, a balance
 // set-point outside the joint limits).
-Inputs load_inputs(const DaemonConfig& cfg, const Args& args) {
+Inputs load_inputs(const DaemonConfig& cfg, const Args& args, PhaseTimer& timer) {
   Inputs in;
   try {
     in.models = load_coman_models(cfg.robot_config);
     in.gains = load_gains(cfg.gains);
     const std::string out_of_bounds = check_gain_bounds(in.gains, cfg);
     if (!out_of_bounds.empty()) throw ConfigError(cfg.gains + ": " + out_of_bounds);
+    timer.mark("models");
     if (!cfg.trajectory.empty())   // drive order
       in.trajectory = Trajectory::load(cfg.trajectory, in.models->lss.rigid.lower, in.models->lss.rigid.upper);
+    timer.mark("trajectory");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "coman_daemon: %s\n", e.what());
     std::exit(2);
@@ -550,6 +559,7 @@ void print_summary(const DaemonConfig& cfg, const RunResult& rr, const ControlLo
 }  // namespace
 
 int main(int argc, char** argv) {
+  PhaseTimer timer;
   DaemonConfig cfg = load_config(argc, argv);
   const Args args = parse_args(argc, argv, cfg);
   if (args.help) {
@@ -566,7 +576,8 @@ int main(int argc, char** argv) {
     std::fputs(to_yaml(cfg).c_str(), stdout);
     return 0;
   }
-  const Inputs in = load_inputs(cfg, args);
+  timer.mark("config");
+  const Inputs in = load_inputs(cfg, args, timer);
 
   // The HAL's lifecycle (hal.hpp): configured here, activated once the I/O thread runs,
   // deactivated after the loop has ramped to 0 V.
@@ -611,10 +622,14 @@ int main(int argc, char** argv) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
+  timer.mark("setup");   // plant, HAL, loop, I/O thread
   const LoopRun run = run_realtime(loop, *queues, cfg, hal, paced, locked, lock_why, in.trajectory, args.walk_start);
+  timer.mark("run");
   hal.deactivate();
   io.stop_and_flush();
+  timer.mark("flush");
   if (run.refused) return 3;
   print_summary(cfg, run.result, loop, hal, *queues, io, paced);
+  if (args.timing) std::fprintf(stderr, "coman_daemon: timing: %s\n", timer.line().c_str());
   return loop.fatal_error() ? 1 : 0;
 }

@@ -173,3 +173,36 @@ def test_real_scheduler_two_workers_one_killed_mid_campaign(tmp_path):
             except ProcessLookupError:
                 pass
             p.wait(timeout=30)
+
+
+def test_trajectory_is_shipped_by_content_and_equals_the_cli_file(tmp_path):
+    """The driver plans a preset in process (campaign_trial.trajectory_text); a worker keeps
+    one file per distinct text (named by its SHA-1): the text is what `coman trajectory`
+    writes, so a trial reads the same reference wherever it runs."""
+    from coman import campaign_trial
+    cli = tmp_path / "short.csv"
+    r = subprocess.run([sys.executable, "-m", "coman.cli", "trajectory", "--preset", "short", "--output", str(cli)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    text = campaign_trial.trajectory_text("short")
+    assert text == cli.read_text()
+    f1, f2 = campaign_trial.trajectory_file(text), campaign_trial.trajectory_file(text)
+    assert f1 == f2 and Path(f1).read_text() == text
+    other = campaign_trial.trajectory_file(text + "# another\n")
+    assert other != f1 and Path(f1).read_text() == text
+
+
+def test_a_trial_reports_where_its_time_went(tmp_path):
+    """run_cell's row["timing"]: the daemon's own phases (coman_daemon --timing), its process
+    and the analysis, which add up to no more than the trial."""
+    spec = campaign.load_spec(spec_file(tmp_path, SMALL.format(seeds=1).replace("duration: 1.5", "duration: 0.3")))
+    row = campaign.run_cell(campaign.cells(spec)[0])
+    assert row["status"] == "ok", row["error"]
+    t = row["timing"]
+    for k in ("trajectory", "daemon_config", "daemon_models", "daemon_trajectory", "daemon_setup", "daemon_run",
+              "daemon_flush", "daemon_process", "analysis", "trial"):
+        assert k in t and t[k] >= 0.0, (k, t)
+    assert sum(v for k, v in t.items() if k != "trial") <= t["trial"] + 1e-6
+    from coman import campaign_trial
+    p = campaign_trial.daemon_phases("x\ncoman_daemon: timing: config 1.500 ms, run 2000.000 ms\n")
+    assert p == {"config": 0.0015, "run": 2.0} and campaign_trial.daemon_phases("no timing\n") == {}

@@ -17,20 +17,18 @@ command again skips the cells already in the table (ok or fell; failed cells run
 DIR/campaign.md holds the analysis (campaign_analysis.py)."""
 from __future__ import annotations
 
-import functools
 import hashlib
 import itertools
 import json
 import os
-import socket
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import yaml
 
+from .campaign_trial import RESULT_COLUMNS, daemon_args, failure_row, run_cell, run_cells  # noqa: F401
 from .cli_types import output_dir, positive_int
 from .errors import InputError
 from .typed import registered_controllers
@@ -43,10 +41,6 @@ PRESETS = ("none", "paper-like")
 TRAJECTORIES = ("paper", "short", "long")
 SPEC_KEYS = {"campaign", "design", "plants", "controllers", "imperfections", "seeds", "base_seed", "draws",
              "trajectories", "pushes", "feedforward", "duration", "daemon_options"}
-# The columns that are the trial's result: equal for the same cell on any worker.
-RESULT_COLUMNS = ("status", "fall_time_s", "fall_reason", "fall_step", "time_walked_s", "distance_walked_m",
-                  "ankle_rad", "knee_rad", "hip_rad", "xcom_mean_mm", "xcom_final_mm", "xcom_gradient_mm_s",
-                  "peak_V", "max_switch_jump_V", "switches")
 RESULTS = "results.parquet"
 
 
@@ -182,11 +176,15 @@ def load_spec(path: Path) -> dict:
             "feedforward": ff, "duration": duration, "daemon_options": [str(o) for o in opts]}
 
 
-def _cell(spec, plant, controller, imp, seed, trajectory, push) -> dict:
+def _cell(spec, plant, controller, imp, seed, trajectory, push, gains_text=None) -> dict:
+    """gains_text: a gains file's text for the daemon's --gains (coman tune --robust's
+    candidates; part of the key when given)."""
     params = {"plant": plant, "controller": controller, "imperfections": imp[0], "imperfections_block": imp[1],
               "seed": int(seed), "trajectory": trajectory, "push": push[0], "push_arg": push[1],
               "feedforward": spec["feedforward"], "duration": spec["duration"],
               "daemon_options": spec["daemon_options"]}
+    if gains_text is not None:
+        params["gains_text"] = gains_text
     key = hashlib.sha1(json.dumps(params, sort_keys=True).encode()).hexdigest()[:16]
     # The condition: everything but the controller (the pairs of a paired comparison).
     cond = {k: v for k, v in params.items() if k != "controller"}
@@ -217,70 +215,6 @@ def cells(spec: dict) -> list:
             for c in spec["controllers"]:
                 out.append(_cell(spec, plant, c, imp, seed, traj, push))
     return out
-
-
-# --- one trial (runs on a worker) ---------------------------------------------------------
-@functools.lru_cache(maxsize=None)
-def _trajectory_file(preset: str) -> str:
-    """This worker process's copy of a trajectory preset (generated once: deterministic)."""
-    d = Path(tempfile.mkdtemp(prefix="coman-campaign-traj-"))
-    path = d / f"{preset}.csv"
-    r = subprocess.run([sys.executable, "-m", "coman.cli", "trajectory", "--preset", preset, "--output", str(path)],
-                       capture_output=True, text=True, timeout=600)
-    if r.returncode != 0:
-        raise RuntimeError(f"coman trajectory --preset {preset}: {r.stderr.strip()}")
-    return str(path)
-
-
-def daemon_args(cell: dict, traj: str, imperfections_file: str | None) -> list:
-    args = ["--plant", cell["plant"], "--controller", cell["controller"], "--mode", "walk", "--trajectory", traj,
-            "--sensor-noise", cell["seed"], "--imperfections", imperfections_file or cell["imperfections"],
-            "--imperfections-seed", cell["seed"], "--feedforward", cell["feedforward"]]
-    if cell["push_arg"]:
-        args += ["--push", cell["push_arg"]]
-    if cell["duration"]:
-        args += ["--duration", cell["duration"]]
-    return args + list(cell["daemon_options"])
-
-
-def run_cell(cell: dict) -> dict:
-    """One trial: the daemon's walk, its log analysed and deleted; a row.  Never raises: a
-    failure is a row with status "failed" and the error."""
-    from . import analyze, experiment, logs
-    t0 = time.perf_counter()
-    row = {k: cell[k] for k in ("key", "condition", "plant", "controller", "imperfections", "seed", "trajectory",
-                                "push", "feedforward")}
-    row.update({c: None for c in RESULT_COLUMNS})
-    row["error"] = None
-    try:
-        traj = _trajectory_file(cell["trajectory"])
-        with tempfile.TemporaryDirectory(prefix="coman-trial-") as d:
-            imp_file = None
-            if cell["imperfections_block"] is not None:
-                imp_file = str(Path(d) / "imperfections.yaml")
-                Path(imp_file).write_text(yaml.safe_dump({"imperfections": cell["imperfections_block"]}))
-            log = Path(d) / "trial.lcmlog"
-            _, log, plant_fall = experiment._daemon(daemon_args(cell, traj, imp_file), log)
-            m = analyze.metrics(logs.read(log))
-        f = m.get("fall")
-        row.update({"status": "fell" if f else "ok",
-                    "fall_time_s": f["walk_time_s"] if f else None,
-                    "fall_reason": (f"{f['cause']}: {f['cause_text']}" if f else None),
-                    "fall_step": (str(f["step"]) if f else None),
-                    "time_walked_s": m.get("time_walked_s"), "distance_walked_m": m.get("distance_walked_m"),
-                    "ankle_rad": m["joint_error_rad"]["ankle"], "knee_rad": m["joint_error_rad"]["knee"],
-                    "hip_rad": m["joint_error_rad"]["hip"], "xcom_mean_mm": m["xcom_error_mm"]["mean"],
-                    "xcom_final_mm": m["xcom_error_mm"]["final"],
-                    "xcom_gradient_mm_s": m["xcom_error_mm"]["gradient_mm_per_s"],
-                    "peak_V": m["voltage"]["peak_V"], "max_switch_jump_V": m["switches"]["max_voltage_jump_V"],
-                    "switches": m["switches"]["count"]})
-        if plant_fall and not f:   # the plant fell but the log did not show it: keep the plant's word
-            row.update({"status": "fell", "fall_reason": plant_fall["reason"]})
-    except Exception as e:   # a row, never a lost trial
-        row.update({"status": "failed", "error": f"{type(e).__name__}: {str(e).strip()[:2000]}"})
-    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
-    row["wall_s"] = time.perf_counter() - t0
-    return row
 
 
 # --- the table ----------------------------------------------------------------------------
@@ -408,20 +342,46 @@ class Progress:
             print(line, file=sys.stderr, flush=True)
 
 
-def _client(scheduler, workers):
+def start_client(scheduler=None, workers=None):
+    """(client, cluster or None): a client of the scheduler at that address, or of a new
+    LocalCluster of `workers` single-threaded worker processes (default: one per core).  Each
+    worker imports what a trial needs now (campaign_trial.warm), so that its first trial
+    costs what the others do.  Close both when done, or pass the client to several
+    run_campaign calls to keep the workers warm between campaigns."""
     from distributed import Client, LocalCluster
+    from . import campaign_trial
     if scheduler:
-        return Client(scheduler, timeout="30s"), None
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None, silence_logs=40)
-    return Client(cluster), cluster
+        client, cluster = Client(scheduler, timeout="30s"), None
+    else:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    client.run(campaign_trial.warm)
+    return client, cluster
+
+
+def batches(todo: list, batch=None) -> list:
+    """The cells split into tasks of `batch` trials (default 1: a trial is a daemon run of a
+    second or more, against milliseconds of scheduling per task, and a task lost with its
+    worker re-runs all its trials)."""
+    k = max(1, int(batch or 1))
+    return [todo[i:i + k] for i in range(0, len(todo), k)]
 
 
 def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=True, flush_rows=10,
-                 flush_seconds=15.0) -> dict:
+                 flush_seconds=15.0, client=None, batch=None, profile=None) -> dict:
     """Runs the cells not yet in out's table; returns counts.  Rows are flushed every
-    flush_rows rows or flush_seconds, and merged into results.parquet at the end."""
+    flush_rows rows or flush_seconds, and merged into results.parquet at the end.  client:
+    an open Dask client to use (kept open; see start_client), else one is started and closed
+    here.  The trajectories the cells need are planned here, once, and shipped with the
+    tasks.  profile: a dict that receives where the time went: "trials" (each trial's
+    row["timing"]), "setup_s" (the table read, the git revision), "trajectory_s" (planning),
+    "finish_s" (the last flush and the merge)."""
     from distributed import as_completed
+    from . import campaign_trial
+    prof = profile if profile is not None else {}
+    prof.setdefault("trials", [])
+    t_setup = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     table = ResultsTable(out)
@@ -436,45 +396,48 @@ def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=T
     if not todo:
         table.merge({k: str(v) for k, v in meta.items()})
         return counts
-    client, cluster = _client(scheduler, workers)
+    prof["setup_s"] = time.perf_counter() - t_setup
+    t0 = time.perf_counter()
+    trajectories = {p: campaign_trial.trajectory_text(p) for p in sorted({c["trajectory"] for c in todo})}
+    prof["trajectory_s"] = time.perf_counter() - t0
+    own = client is None
+    if own:
+        client, cluster = start_client(scheduler, workers)
     pending, last = [], time.time()
     try:
         stamp = f"{time.time():.6f}"
-        futs = client.map(run_cell, todo, key=[f"coman-trial-{c['key']}-{stamp}" for c in todo], pure=False,
-                          retries=1)
-        by_future = dict(zip(futs, todo))
+        tasks = batches(todo, batch)
+        [traj_future] = client.scatter([trajectories], broadcast=True, hash=False)
+        futs = [client.submit(campaign_trial.run_cells, t, traj_future, key=f"coman-trial-{t[0]['key']}-{stamp}",
+                              pure=False, retries=1) for t in tasks]
+        by_future = dict(zip(futs, tasks))
         for fut in as_completed(futs):
-            cell = by_future[fut]
             try:
-                row = fut.result()
-            except Exception as e:   # the task itself could not run (e.g. killed its workers): a row
-                row = run_cell_failure(cell, e)
-            row.update({"campaign": spec["name"], "spec_sha": spec_sha, "git_revision": meta["git_revision"],
-                        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
-            pending.append(row)
-            bar.update(row)
-            counts["ran"] += 1
-            counts["fell"] += row["status"] == "fell"
-            counts["failed"] += row["status"] == "failed"
+                rows = fut.result()
+            except Exception as e:   # the task itself could not run (e.g. killed its workers): rows
+                rows = [failure_row(c, e) for c in by_future[fut]]
+            for row in rows:
+                prof["trials"].append(row.pop("timing", {}))
+                row.update({"campaign": spec["name"], "spec_sha": spec_sha, "git_revision": meta["git_revision"],
+                            "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+                pending.append(row)
+                bar.update(row)
+                counts["ran"] += 1
+                counts["fell"] += row["status"] == "fell"
+                counts["failed"] += row["status"] == "failed"
             if len(pending) >= flush_rows or time.time() - last > flush_seconds:
                 table.append(pending, {k: str(v) for k, v in meta.items()})
                 pending, last = [], time.time()
     finally:
+        t0 = time.perf_counter()
         table.append(pending, {k: str(v) for k, v in meta.items()})
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        if own:
+            client.close()
+            if cluster is not None:
+                cluster.close()
     table.merge({k: str(v) for k, v in meta.items()})
+    prof["finish_s"] = time.perf_counter() - t0
     return counts
-
-
-def run_cell_failure(cell: dict, e: BaseException) -> dict:
-    row = {k: cell[k] for k in ("key", "condition", "plant", "controller", "imperfections", "seed", "trajectory",
-                                "push", "feedforward")}
-    row.update({c: None for c in RESULT_COLUMNS})
-    row.update({"status": "failed", "error": f"{type(e).__name__}: {str(e).strip()[:2000]}", "worker": None,
-                "wall_s": None})
-    return row
 
 
 def run(args) -> int:

@@ -55,6 +55,8 @@ def add_arguments(p):
                    help="fit per-joint Q_q weights towards Table 7 within the voltage limit (prints them and "
                         "the joints the limit caps)")
     p.add_argument("--json", action="store_true")
+    from . import tune_robust
+    tune_robust.add_arguments(p)
 
 
 def _points(args, model):
@@ -88,6 +90,9 @@ def _points(args, model):
 
 
 def run(args) -> int:
+    if getattr(args, "robust", False):
+        from . import tune_robust
+        return tune_robust.run(args)
     if args.controller in ("A", "C"):
         from . import routh_tune
         return routh_tune.run(args)
