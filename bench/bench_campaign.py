@@ -1,26 +1,27 @@
 """The campaign runner's throughput and its overhead against a bare run of the same trials,
-measured in one run, with where the time goes (docs/performance.md "Campaigns").
+measured in one run, with where a trial's time goes (docs/performance.md "Campaigns").
 
-The same N cells (same spec, same seeds) are run three times, each into its own table:
+"Bare" is the same trial in this process, no Dask: campaign_trial.run_cell, i.e. the daemon
+walk (a coman_daemon process on simulated time: config, models, trajectory parsing, plant and
+loop set-up, the run, the log flush, from its --timing line), the log read and analysed, the
+row.  The trajectory a trial needs is planned once per campaign, on both sides.
 
-  bare       in this process, one after another, no Dask: the trajectory planned once
-             (campaign_trial.trajectory_text, as the runner's driver does), then
-             campaign_trial.run_cell for each cell: the daemon walk (its own phases from
-             coman_daemon --timing), the log read and analysed, the row;
-  1 worker   campaign.run_campaign on a one-worker LocalCluster started beforehand
-             (start_client: cluster start and the workers' imports are timed apart);
-             the trajectory cache cleared first, so the runner plans it again, as bare did;
-  2 workers  the same on two workers.
+1. Per trial, interleaved (the machine is shared: bare and runner alternate in rounds so
+   that load from elsewhere falls on both): a LocalCluster of W workers is started once
+   (start_client, timed apart); in each of --rounds rounds, --per-round new cells are run
+   bare, one after another, and through campaign.run_campaign on that cluster (its table
+   read, the Dask tasks, the parts written, the merge), in alternating order.  The
+   runner's time is run_campaign's "trials_s" (first task submitted to last row received)
+   and, separately, its whole call (with the table and git-revision work of each
+   campaign).  Overhead = runner / bare - 1, summed over the rounds.  The rows must equal.
+2. The whole campaign, as `coman campaign` runs it: --trials cells bare (planning
+   included) and through run_campaign starting and closing its own cluster (planning
+   overlapped with the cluster start), for 1 and 2 workers.
 
-The rows of the three runs must be equal (RESULT_COLUMNS): the same cell gives the same row
-in this process and on any worker.  Printed: trials/s of each; the runner's overhead
-(t_runner - t_bare) / t_bare, with the cluster start excluded (the per-trial overhead: what
-each further trial costs beyond its bare run) and included (this campaign's whole cost); the
-phases of a trial, bare and on the worker; the runner's own time (driver, Dask scheduling and
-serialisation: the 1-worker wall time minus its trials' time on the worker).  Not a test:
-nothing about speed is asserted.
+Not a test: nothing about speed is asserted.
 
-    .venv/bin/python bench/bench_campaign.py [--trials N] [--plant reduced] [--trajectory short]
+    .venv/bin/python bench/bench_campaign.py [--rounds 3] [--per-round 8] [--trials 16]
+        [--plant reduced] [--trajectory short]
 """
 import argparse
 import tempfile
@@ -30,12 +31,30 @@ from pathlib import Path
 from coman import campaign, campaign_trial
 
 
-def spec(tmp: Path, n: int, plant: str, trajectory: str, duration) -> dict:
-    p = tmp / "bench.yaml"
+def spec(tmp: Path, n: int, plant: str, trajectory: str, duration, base: int) -> dict:
+    p = tmp / f"bench-{base}.yaml"
     p.write_text(f"campaign: bench\nplants: [{plant}]\ncontrollers: [A]\nimperfections: [paper-like]\n"
-                 f"seeds: {n}\nbase_seed: 1000\ntrajectories: [{trajectory}]\n"
+                 f"seeds: {n}\nbase_seed: {base}\ntrajectories: [{trajectory}]\n"
                  + (f"duration: {duration}\n" if duration else ""))
     return campaign.load_spec(p)
+
+
+def result(r):
+    return tuple(r[k] for k in campaign.RESULT_COLUMNS)
+
+
+def bare_run(cells, trajectories):
+    t0 = time.perf_counter()
+    rows = [campaign_trial.run_cell(c, trajectories) for c in cells]
+    assert all(r["status"] != "failed" for r in rows), [r["error"] for r in rows]
+    return time.perf_counter() - t0, rows
+
+
+def check_rows(out: Path, bare_rows):
+    ref = {r["key"]: result(r) for r in bare_rows}
+    rows = campaign.ResultsTable(out).rows()
+    assert len(rows) == len(ref) and all(result(r) == ref[r["key"]] for r in rows), \
+        "a cell gave another row on the cluster than in this process"
 
 
 def phases(timings: list) -> dict:
@@ -47,74 +66,106 @@ def phases(timings: list) -> dict:
     return out
 
 
+def interleaved(a, tmp: Path, w: int, traj: dict) -> dict:
+    t0 = time.perf_counter()
+    client, cluster = campaign.start_client(workers=w)
+    out = {"start": time.perf_counter() - t0, "bare": 0.0, "trials": 0.0, "calls": 0.0, "n": 0,
+           "bare_timing": [], "timing": [], "spans": []}
+    try:
+        for r in range(a.rounds):
+            s = spec(tmp, a.per_round, a.plant, a.trajectory, a.duration, 10000 * w + 100 * r)
+            cells = campaign.cells(s)
+            order = ("bare", "runner") if r % 2 == 0 else ("runner", "bare")
+            for side in order:
+                if side == "bare":
+                    t, rows = bare_run(cells, traj)
+                    out["bare"] += t
+                    out["bare_timing"] += [x["timing"] for x in rows]
+                else:
+                    prof = {}
+                    t0 = time.perf_counter()
+                    c = campaign.run_campaign(s, tmp / f"il{w}-{r}", client=client, progress=False, profile=prof,
+                                              batch=a.batch)
+                    out["calls"] += time.perf_counter() - t0
+                    assert c["ran"] == len(cells) and c["failed"] == 0, c
+                    out["trials"] += prof["trials_s"]
+                    out["timing"] += prof["trials"]
+                    sp = sorted(prof["spans"])
+                    out["spans"].append((prof["submitted"], sp))
+            check_rows(tmp / f"il{w}-{r}", rows)
+            out["n"] += len(cells)
+    finally:
+        client.close()
+        cluster.close()
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--trials", type=int, default=8)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--per-round", type=int, default=8)
+    ap.add_argument("--trials", type=int, default=16, help="trials of the whole-campaign measurement")
     ap.add_argument("--plant", default="reduced", choices=campaign.PLANTS)
     ap.add_argument("--trajectory", default="short", choices=campaign.TRAJECTORIES)
     ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--batch", type=int, default=None, help="trials per Dask task (default: run_campaign's)")
     a = ap.parse_args()
-    n = a.trials
     campaign_trial.warm()   # this process imports what a trial needs, as each worker does at start
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        s = spec(tmp, n, a.plant, a.trajectory, a.duration)
-        cells = campaign.cells(s)
-
+        # 2. the whole campaign (first: the trajectory is planned from cold on both sides)
+        n = a.trials
+        s = spec(tmp, n, a.plant, a.trajectory, a.duration, 1000)
         campaign_trial.trajectory_text.cache_clear()
         t0 = time.perf_counter()
         text = campaign_trial.trajectory_text(a.trajectory)
         t_traj = time.perf_counter() - t0
-        bare_rows = [campaign_trial.run_cell(c, {a.trajectory: text}) for c in cells]
+        _, bare_rows = bare_run(campaign.cells(s), {a.trajectory: text})
         bare = time.perf_counter() - t0
-        assert all(r["status"] != "failed" for r in bare_rows), [r["error"] for r in bare_rows]
-        ref = {r["key"]: tuple(r[k] for k in campaign.RESULT_COLUMNS) for r in bare_rows}
-
-        res = {}
+        whole = {}
         for w in (1, 2):
-            t0 = time.perf_counter()
-            client, cluster = campaign.start_client(workers=w)
-            start = time.perf_counter() - t0
             campaign_trial.trajectory_text.cache_clear()   # the runner plans the trajectory, as bare did
             prof = {}
-            try:
-                t0 = time.perf_counter()
-                c = campaign.run_campaign(s, tmp / f"out{w}", client=client, progress=False, profile=prof)
-                run = time.perf_counter() - t0
-            finally:
-                client.close()
-                cluster.close()
+            t0 = time.perf_counter()
+            c = campaign.run_campaign(s, tmp / f"out{w}", workers=w, progress=False, profile=prof, batch=a.batch)
+            whole[w] = {"total": time.perf_counter() - t0, "prof": prof}
             assert c["failed"] == 0 and c["ran"] == n, c
-            rows = campaign.ResultsTable(tmp / f"out{w}").rows()
-            same = all(tuple(r[k] for k in campaign.RESULT_COLUMNS) == ref[r["key"]] for r in rows)
-            assert same and len(rows) == n, "a cell gave another row on the cluster than in this process"
-            res[w] = {"start": start, "run": run, "timings": prof["trials"], "prof": prof}
+            check_rows(tmp / f"out{w}", bare_rows)
+        # 1. per trial, interleaved
+        traj = {a.trajectory: campaign_trial.trajectory_text(a.trajectory)}
+        il = {w: interleaved(a, tmp, w, traj) for w in (1, 2)}
 
-    print(f"{n} trials ({a.plant} plant, {a.trajectory} trajectory"
-          + (f" cut to {a.duration:g} s" if a.duration else "")
-          + ", paper-like imperfections, controller A); rows equal in all three runs")
-    print(f"  bare, in process : {bare:7.2f} s  {n / bare:6.3f} trials/s  (trajectory planned once: "
-          f"{t_traj:.2f} s)")
+    walk = f"{a.plant} plant, {a.trajectory} walk" + (f" cut to {a.duration:g} s" if a.duration else "")
+    print(f"Per trial ({walk}, paper-like imperfections, controller A), {a.rounds} rounds of {a.per_round} "
+          "trials, bare and runner alternating; rows equal:")
     for w in (1, 2):
-        r = res[w]
-        print(f"  runner, {w} worker{'s' if w > 1 else ' '}: {r['run']:7.2f} s  {n / r['run']:6.3f} trials/s  "
-              f"(+ cluster start {r['start']:.2f} s: {n / (r['run'] + r['start']):6.3f} trials/s)")
-    r1 = res[1]
-    print(f"runner overhead, 1 worker vs bare: {100 * (r1['run'] - bare) / bare:+.1f} % per trial (cluster "
-          f"started), {100 * (r1['run'] + r1['start'] - bare) / bare:+.1f} % with the cluster start   "
-          "(target <= 10 % per trial)")
-    print(f"speed-up 2 workers / 1 worker: {r1['run'] / res[2]['run']:.2f}x")
-    pb, pw = phases([r["timing"] for r in bare_rows]), phases(r1["timings"])
-    print("per trial, mean s      bare    1 worker")
+        x = il[w]
+        print(f"  {w} worker{'s' if w > 1 else ' '}: bare {x['n'] / x['bare']:6.3f} trials/s, runner "
+              f"{x['n'] / x['trials']:6.3f} trials/s (run_campaign calls: {x['n'] / x['calls']:6.3f}); "
+              f"time ratio runner / bare {x['trials'] / x['bare']:.3f}, calls / bare {x['calls'] / x['bare']:.3f}; "
+              f"cluster start {x['start']:.2f} s")
+    x1 = il[1]
+    print(f"runner overhead per trial, 1 worker vs bare: {100 * (x1['trials'] / x1['bare'] - 1):+.1f} % "
+          f"(run_campaign's whole calls of {a.per_round}: {100 * (x1['calls'] / x1['bare'] - 1):+.1f} %)   "
+          "(target <= 10 %)")
+    print(f"throughput 2 workers / 1 worker: {x1['trials'] / il[2]['trials']:.2f}x")
+    firsts = [sp[0][0] - sub for sub, sp in x1["spans"]]
+    gaps = [b[0] - a_[1] for _, sp in x1["spans"] for a_, b in zip(sp, sp[1:])]
+    print(f"  1 worker: first trial of a campaign started {sum(firsts) / len(firsts):.3f} s after submission "
+          f"(mean); between trials on the worker {sum(gaps) / len(gaps):.4f} s mean, {max(gaps):.4f} s max")
+    pb, pw = phases(x1["bare_timing"]), phases(x1["timing"])
+    print("  per trial, mean s      bare    1 worker")
     for k in sorted(set(pb) | set(pw), key=lambda k: (k == "trial", k)):
-        print(f"  {k:<18} {pb.get(k, 0.0):7.4f}  {pw.get(k, 0.0):7.4f}")
-    in_tasks = sum(t["trial"] for t in r1["timings"])
-    p1 = r1["prof"]
-    dask = r1["run"] - in_tasks - p1["setup_s"] - p1["trajectory_s"] - p1["finish_s"]
-    print(f"once per campaign: trajectory planning bare {t_traj:.3f} s, runner {p1['trajectory_s']:.3f} s; "
-          f"runner's table read and git revision {p1['setup_s']:.3f} s, last flush and merge {p1['finish_s']:.3f} s")
-    print(f"runner's Dask scheduling and serialisation (1 worker: wall - trials on the worker - the above): "
-          f"{dask:.3f} s, {dask / n:.4f} s per trial")
+        print(f"    {k:<18} {pb.get(k, 0.0):7.4f}  {pw.get(k, 0.0):7.4f}")
+
+    print(f"Whole campaign of {n} trials, as `coman campaign` runs it (cluster start and close included):")
+    print(f"  bare, in process : {bare:7.2f} s  {n / bare:6.3f} trials/s  (planning the trajectory {t_traj:.2f} s)")
+    for w in (1, 2):
+        r, p = whole[w], whole[w]["prof"]
+        print(f"  runner, {w} worker{'s' if w > 1 else ' '}: {r['total']:7.2f} s  {n / r['total']:6.3f} trials/s  "
+              f"(planning with the cluster starting {p['start_s']:.2f} s, trials {p['trials_s']:.2f} s, "
+              f"closing and merging {p['finish_s']:.2f} s, table and git revision {p['setup_s']:.2f} s)")
+    print(f"  whole-campaign overhead, 1 worker vs bare: {100 * (whole[1]['total'] / bare - 1):+.1f} %")
 
 
 if __name__ == "__main__":

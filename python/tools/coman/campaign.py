@@ -353,18 +353,33 @@ def start_client(scheduler=None, workers=None):
     if scheduler:
         client, cluster = Client(scheduler, timeout="30s"), None
     else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+        import dask
+        # The worker's statistical profiler and GIL monitor sample the task's thread every
+        # 10 ms / 1 ms: a trial is Python (log analysis) between daemon runs, so they cost it.
+        # The nanny's MALLOC_TRIM_THRESHOLD_=65536 (inherited by the daemon too) made the log
+        # analysis 20-50 % slower than in a plain process (bench/bench_campaign.py): left out;
+        # one BLAS thread per worker kept.
+        env = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+        with dask.config.set({"distributed.worker.profile.enabled": False,
+                              "distributed.admin.system-monitor.gil.enabled": False,
+                              "distributed.nanny.pre-spawn-environ": env}):
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, host="127.0.0.1", dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     client.run(campaign_trial.warm)
     return client, cluster
 
 
-def batches(todo: list, batch=None) -> list:
-    """The cells split into tasks of `batch` trials (default 1: a trial is a daemon run of a
-    second or more, against milliseconds of scheduling per task, and a task lost with its
-    worker re-runs all its trials)."""
-    k = max(1, int(batch or 1))
+MAX_BATCH = 8
+
+
+def batches(todo: list, n_workers: int, batch=None) -> list:
+    """The cells split into tasks of `batch` trials.  Default: about four tasks per worker,
+    at most MAX_BATCH trials each (a task costs the scheduler milliseconds, against a trial's
+    few tenths of a second; a task lost with its worker re-runs all its trials, and the
+    progress bar moves per task)."""
+    k = batch or min(MAX_BATCH, max(1, len(todo) // (4 * max(1, n_workers))))
     return [todo[i:i + k] for i in range(0, len(todo), k)]
 
 
@@ -376,7 +391,9 @@ def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=T
     here.  The trajectories the cells need are planned here, once, and shipped with the
     tasks.  profile: a dict that receives where the time went: "trials" (each trial's
     row["timing"]), "setup_s" (the table read, the git revision), "trajectory_s" (planning),
-    "finish_s" (the last flush and the merge)."""
+    "spans" (each trial's wall-clock start and end), "submitted" (the wall-clock time the tasks
+    were submitted), "trials_s" (from the first task submitted to the last row received), "flush_s" (the parts
+    written meanwhile), "finish_s" (the last flush, closing the cluster, the merge)."""
     from distributed import as_completed
     from . import campaign_trial
     prof = profile if profile is not None else {}
@@ -398,15 +415,28 @@ def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=T
         return counts
     prof["setup_s"] = time.perf_counter() - t_setup
     t0 = time.perf_counter()
-    trajectories = {p: campaign_trial.trajectory_text(p) for p in sorted({c["trajectory"] for c in todo})}
-    prof["trajectory_s"] = time.perf_counter() - t0
     own = client is None
-    if own:
-        client, cluster = start_client(scheduler, workers)
+    if own:   # the workers start while this process plans the trajectories
+        import concurrent.futures as cf
+        with cf.ThreadPoolExecutor(1) as ex:
+            starting = ex.submit(start_client, scheduler, workers)
+            try:
+                trajectories = _plan(todo, prof, t0)
+            finally:
+                client, cluster = starting.result()
+                if "trajectory_s" not in prof:
+                    client.close()
+                    if cluster is not None:
+                        cluster.close()
+        prof["start_s"] = time.perf_counter() - t0   # planning and cluster start, overlapped
+    else:
+        trajectories = _plan(todo, prof, t0)
     pending, last = [], time.time()
+    t0 = time.perf_counter()
     try:
         stamp = f"{time.time():.6f}"
-        tasks = batches(todo, batch)
+        prof["submitted"] = time.time()
+        tasks = batches(todo, len(client.scheduler_info().get("workers", {})), batch)
         [traj_future] = client.scatter([trajectories], broadcast=True, hash=False)
         futs = [client.submit(campaign_trial.run_cells, t, traj_future, key=f"coman-trial-{t[0]['key']}-{stamp}",
                               pure=False, retries=1) for t in tasks]
@@ -418,6 +448,7 @@ def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=T
                 rows = [failure_row(c, e) for c in by_future[fut]]
             for row in rows:
                 prof["trials"].append(row.pop("timing", {}))
+                prof.setdefault("spans", []).append(row.pop("span", None))
                 row.update({"campaign": spec["name"], "spec_sha": spec_sha, "git_revision": meta["git_revision"],
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
                 pending.append(row)
@@ -426,9 +457,12 @@ def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=T
                 counts["fell"] += row["status"] == "fell"
                 counts["failed"] += row["status"] == "failed"
             if len(pending) >= flush_rows or time.time() - last > flush_seconds:
+                tf = time.perf_counter()
                 table.append(pending, {k: str(v) for k, v in meta.items()})
+                prof["flush_s"] = prof.get("flush_s", 0.0) + time.perf_counter() - tf
                 pending, last = [], time.time()
     finally:
+        prof["trials_s"] = time.perf_counter() - t0   # from the first task submitted to the last row
         t0 = time.perf_counter()
         table.append(pending, {k: str(v) for k, v in meta.items()})
         if own:
@@ -438,6 +472,14 @@ def run_campaign(spec: dict, out: Path, scheduler=None, workers=None, progress=T
     table.merge({k: str(v) for k, v in meta.items()})
     prof["finish_s"] = time.perf_counter() - t0
     return counts
+
+
+def _plan(todo, prof, t0) -> dict:
+    """{preset: CSV text} of the trajectories the cells need, planned here once."""
+    from . import campaign_trial
+    out = {p: campaign_trial.trajectory_text(p) for p in sorted({c["trajectory"] for c in todo})}
+    prof["trajectory_s"] = time.perf_counter() - t0
+    return out
 
 
 def run(args) -> int:

@@ -121,6 +121,7 @@ def run_cell(cell: dict, trajectories: dict | None = None) -> dict:
     from . import analyze, logs
     t0 = time.perf_counter()
     timing = {}
+    started = time.time()
     row = {k: cell[k] for k in CELL_COLUMNS}
     row.update({c: None for c in RESULT_COLUMNS})
     row["error"] = None
@@ -165,6 +166,7 @@ def run_cell(cell: dict, trajectories: dict | None = None) -> dict:
     row["wall_s"] = time.perf_counter() - t0
     timing["trial"] = row["wall_s"]
     row["timing"] = timing
+    row["span"] = (started, time.time())   # wall clock: when it ran (the bench's gaps between trials)
     return row
 
 
@@ -177,5 +179,5 @@ def failure_row(cell: dict, e: BaseException) -> dict:
     row = {k: cell[k] for k in CELL_COLUMNS}
     row.update({c: None for c in RESULT_COLUMNS})
     row.update({"status": "failed", "error": f"{type(e).__name__}: {str(e).strip()[:2000]}", "worker": None,
-                "wall_s": None, "timing": {}})
+                "wall_s": None, "timing": {}, "span": None})
     return row
