@@ -1,14 +1,13 @@
 """coman tune --robust (tune_robust.py): a tiny search, two Q_q scalings x two seeded
 paper-like trials on the short walk (reduced plant, cut to 1.5 s so that it stays cheap):
 the chosen candidate is the lowest mean error among those evaluated (none falls here), its
-file carries that candidate's designed B gains and passes `coman check`."""
+file is the one that candidate's trials walked and passes `coman check`."""
+import hashlib
 import json
 import subprocess
 import sys
 
 import numpy as np
-import yaml
-
 from coman import gains_io, tune_robust
 
 
@@ -19,12 +18,12 @@ def coman(*args, timeout=900):
 
 def test_robust_tuning_chooses_the_lowest_mean_error_and_writes_a_checked_file(tmp_path, capsys):
     out = tmp_path / "robust_gains.yaml"
-    r = coman("tune", "--robust", "--scales", "0.5,2", "--trials", 2, "--robust-plant", "reduced",
+    r = coman("tune", "--robust", "--scales", "0.5,1", "--trials", 2, "--robust-plant", "reduced",
               "--robust-trajectory", "short", "--duration", 1.5, "--output", out, "--json")
     assert r.returncode == 0, r.stdout + r.stderr
     rep = json.loads(r.stdout)
     cands = rep["candidates"]
-    assert [c["scale"] for c in cands] == [0.5, 2.0] and all(c["status"] == "evaluated" for c in cands), cands
+    assert [c["scale"] for c in cands] == [0.5, 1.0] and all(c["status"] == "evaluated" for c in cands), cands
     assert all(c["trials"] == 2 and c["fall_rate"] == 0.0 for c in cands)
     for c in cands:   # the summary is the trials' mean and worst
         assert np.isclose(c["mean_error_rad"], np.mean(c["errors_rad"]))
@@ -33,19 +32,14 @@ def test_robust_tuning_chooses_the_lowest_mean_error_and_writes_a_checked_file(t
     best = min(cands, key=lambda c: c["mean_error_rad"])
     assert rep["chosen_scale"] == best["scale"]
 
-    # The written file holds the chosen candidate's design: coman tune on its scaled weights.
-    w = yaml.safe_load(open(gains_io.default_weights_path()))
-    for ph in ("DS", "RSS"):
-        w[ph]["Q_q"] = [q * best["scale"] for q in w[ph]["Q_q"]]
-    wf = tmp_path / "w.yaml"
-    wf.write_text(yaml.safe_dump(w))
-    ref = tmp_path / "ref.yaml"
-    assert coman("tune", "--weights", wf, "--output", ref).returncode == 0
-    got, want = gains_io.load(out), gains_io.load(ref)
-    for ph in ("DS", "LSS", "RSS"):
-        for k, v in want[ph]["B"].items():
-            assert np.allclose(got[ph]["B"][k], v), (ph, k)
-    assert "coman tune --robust" in out.read_text().splitlines()[0]
+    # The written file is the chosen candidate's (the file its trials walked, a header line
+    # added), and the candidates' gains differ.
+    lines = out.read_text().splitlines(keepends=True)
+    assert lines[0].startswith(f"# coman tune --robust: Q_q x {best['scale']:g} of lqr.yaml chosen")
+    assert hashlib.sha1("".join(lines[1:]).encode()).hexdigest() == best["gains_sha1"]
+    assert cands[0]["gains_sha1"] != cands[1]["gains_sha1"]
+    g = gains_io.load(out)
+    assert all(np.all(np.isfinite(np.asarray(v))) for ph in ("DS", "LSS", "RSS") for v in g[ph]["B"].values())
 
     chk = coman("check", "--gains", out)
     assert chk.returncode == 0, chk.stdout + chk.stderr

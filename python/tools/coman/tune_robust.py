@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import hashlib
 import io
 import sys
 import tempfile
@@ -48,8 +49,8 @@ def add_arguments(p):
                    help="choose B's LQR weights over the plant imperfections: each --scales factor of Q_q "
                         "designed, verified and walked in --trials seeded trials; the lowest fall rate, then "
                         "mean tracking error, wins (--output: its gains file)")
-    g.add_argument("--scales", type=scales_list, default=[0.5, 1.0, 2.0],
-                   help="--robust: factors of every phase's Q_q (default 0.5,1,2)")
+    g.add_argument("--scales", type=scales_list, default=[0.25, 0.5, 1.0],
+                   help="--robust: factors of every phase's Q_q (default 0.25,0.5,1: the shipped weights already reach the 24 V verification limit, so larger factors are refused)")
     g.add_argument("--trials", type=positive_int, default=10, help="--robust: seeded trials per candidate (default 10)")
     g.add_argument("--base-seed", type=nonnegative_int, default=1, help="--robust: the first trial's seed (default 1)")
     g.add_argument("--robust-plant", choices=campaign.PLANTS, default="contact",
@@ -89,6 +90,7 @@ def design(args, s: float, folder: Path) -> tuple:
     gf = folder / f"gains_x{s:g}.yaml"
     sub = copy.copy(args)
     sub.weights, sub.output, sub.json, sub.fit_table7, sub.controller = str(wf), str(gf), False, False, "B"
+    sub.robust = False
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
         rc = tune.run(sub)
@@ -163,7 +165,9 @@ def run(args) -> int:
         rows = evaluate([c for cs in todo.values() for c in cs], args.workers)
         by_key = {r["key"]: r for r in rows}
         for s in files:
-            results.append(summarise(s, [by_key[c["key"]] for c in todo[s]]))
+            r = summarise(s, [by_key[c["key"]] for c in todo[s]])
+            r["gains_sha1"] = hashlib.sha1(files[s].read_bytes()).hexdigest()   # the file walked
+            results.append(r)
         results.sort(key=lambda r: args.scales.index(r["scale"]))
         best = choose(results)
         report = {"plant": args.robust_plant, "trajectory": args.robust_trajectory,
