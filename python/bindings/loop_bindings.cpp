@@ -18,6 +18,7 @@
 #include "gain_bounds.hpp"
 #include "hal_limits.hpp"
 #include "py_model.hpp"
+#include "sensor_frame_dict.hpp"
 #include "trajectory_file.hpp"
 
 namespace py = pybind11;
@@ -318,19 +319,7 @@ void bind_loop(py::module_& root) {
       .def(py::init<>())
       .def(py::init(&frame_from), py::arg("fields"), "from a dict of the fields (Plant.sensors())")
       .def_static("from_dict", &frame_from, py::arg("fields"), "from a dict of the fields (Plant.sensors())")
-      .def("to_dict", [](const SensorFrame& f) {
-        py::dict d;   // the keys frame_from reads
-        d["utime"] = f.utime;
-        d["seq"] = f.seq;
-        d["q"] = Vec(f.q);
-        d["qdot"] = Vec(f.qdot);
-        d["theta"] = Vec(f.theta);
-        d["theta_dot"] = Vec(f.theta_dot);
-        d["tau"] = Vec(f.tau);
-        d["ft_left"] = Vec(f.ft_left);
-        d["ft_right"] = Vec(f.ft_right);
-        return d;
-      }, "the fields as a dict (what from_dict and Plant.sensors() take and give)")
+      .def("to_dict", &coman::py_bind::sensors_dict, "the fields as a dict (what from_dict and Plant.sensors() take and give)")
       .def_readwrite("utime", &SensorFrame::utime)
       .def_readwrite("seq", &SensorFrame::seq)
       .def_property("q", [](SensorFrame& f) -> Vec6& { return f.q; }, [](SensorFrame& f, const py::handle& v) { f.q = vec6(v, "q"); },

@@ -21,10 +21,12 @@
 #include "coman/sim/controller_policy.hpp"
 #include "coman/sim/simulate.hpp"
 #include "py_model.hpp"
+#include "sensor_frame_dict.hpp"
 
 namespace py = pybind11;
 using namespace coman;
 using namespace coman::sim;
+using coman::py_bind::sensors_dict;
 using coman::py_bind::to6;
 using coman::py_bind::Vec;
 using coman::py_bind::VecRef;
@@ -245,20 +247,6 @@ py::dict options_dict(PlantOptions o) {
 }
 
 // --- frames, truth, logs ------------------------------------------------------------------
-py::dict sensors_dict(const SensorFrame& s) {
-  py::dict d;
-  d["utime"] = s.utime;
-  d["seq"] = s.seq;
-  d["q"] = Vec(s.q);
-  d["qdot"] = Vec(s.qdot);
-  d["theta"] = Vec(s.theta);
-  d["theta_dot"] = Vec(s.theta_dot);
-  d["tau"] = Vec(s.tau);
-  d["ft_left"] = Vec(s.ft_left);
-  d["ft_right"] = Vec(s.ft_right);
-  return d;
-}
-
 py::dict foot_dict(const FootTruth& f) {
   py::dict d;
   d["contact"] = f.contact;

@@ -269,22 +269,23 @@ std::string standing_walk_file(double zmp_x = 0.0) {
   return path;
 }
 
+// Starts a walk of `traj` on the rig and counts what 1.2 s of the runner's ticks allocate.
+long walk_allocations(coman::test::Rig& r, const Trajectory& traj) {
+  r.loop->set_trajectory(&traj);
+  r.run(0.05);
+  coman::test::AllocCounter c;
+  r.loop->set_mode_local(Mode::Walk, r.now);
+  r.run_as_the_runner(1200);
+  return c.count();
+}
+
 // Walk mode with phase switches (FSM, bumpless transfer, the SS controllers, the plant's
 // model switch) allocates nothing either.
 TEST(DaemonLoop, WalkWithPhaseSwitchesDoesNotAllocate) {
   const Trajectory traj = Trajectory::load(standing_walk_file());
   ASSERT_EQ(traj.switches().size(), 2u);
   Rig r("A");
-  r.loop->set_trajectory(&traj);
-  r.run(0.05);
-  long n = 0;
-  {
-    coman::test::AllocCounter c;
-    r.loop->set_mode_local(Mode::Walk, r.now);
-    r.run_as_the_runner(1200);
-    n = c.count();
-  }
-  EXPECT_EQ(n, 0);
+  EXPECT_EQ(walk_allocations(r, traj), 0);
   EXPECT_EQ(r.loop->switch_count(), 2);   // DS -> LSS -> DS happened
   EXPECT_TRUE(r.loop->walk_finished() || r.loop->mode() == Mode::Hold);
 }
@@ -299,16 +300,7 @@ TEST(DaemonLoop, LeastJumpSwitchingDoesNotAllocate) {
     c.switch_jump_target = 0.0;
     c.switch_on = "schedule";
   });
-  r.loop->set_trajectory(&traj);
-  r.run(0.05);
-  long n = 0;
-  {
-    coman::test::AllocCounter c;
-    r.loop->set_mode_local(Mode::Walk, r.now);
-    r.run_as_the_runner(1200);
-    n = c.count();
-  }
-  EXPECT_EQ(n, 0);
+  EXPECT_EQ(walk_allocations(r, traj), 0);
   EXPECT_EQ(r.loop->switch_count(), 2);
 }
 
