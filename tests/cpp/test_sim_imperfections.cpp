@@ -13,7 +13,7 @@ using coman::test::stock_models;
 
 namespace {
 
-const char* const kKinds[] = {"reduced", "contact"};
+const char* const kKinds[] = {"reduced", "contact", "mujoco"};   // every registered plant
 
 std::string message_of(const Imperfections& i) {
   try {

@@ -58,6 +58,44 @@ TEST(MujocoPlant, StandingCarriesTheWeightAndTheFtSensorsGiveTheCop) {
   EXPECT_TRUE(t.cop_in_support);
 }
 
+// Link-model errors (--plant-model-error, the imperfections' mass / CoM / inertia draws) reach
+// the MJCF's bodies: standing, the ground carries the perturbed robot's weight (MuJoCo's own
+// contact forces) and the CoM (MuJoCo's subtree CoM) sits where the contact plant, which
+// integrates the perturbed coman_core models, has it; neither is the nominal robot's.
+TEST(MujocoPlant, LinkModelErrorsMoveItsMassesAndCoMsAsTheContactPlants) {
+  auto models = stock_models();
+  auto stand = [&](const std::string& kind, const Imperfections& imp) {
+    PlantOptions o;
+    o.imperfections = imp;
+    auto p = make_plant(kind, models, o);
+    BaselineMotorPd pd(models);
+    pd.add_setpoint(0.0, Vec6::Zero());
+    simulate(*p, pd, 1.0);
+    EXPECT_FALSE(p->fallen()) << kind;
+    const PlantTruth& t = p->truth();
+    return std::pair<double, double>(t.left.force[1] + t.right.force[1], t.com[0]);
+  };
+  Imperfections none, sys, drawn = paper_like(3);
+  sys.mass_bias = 0.1;
+  sys.com_bias = 0.01;
+  const double g = models->config.robot.gravity, m0 = models->ds.rigid.total_mass;
+  const auto [fz0, x0] = stand("mujoco", none);
+  for (const Imperfections& imp : {sys, drawn}) {
+    const auto [fzm, xm] = stand("mujoco", imp);
+    const auto [fzc, xc] = stand("contact", imp);
+    const double m = perturbed_models(models, imp)->ds.rigid.total_mass;
+    std::printf("standing 1 s, mass_bias %.2f com_bias %.3f mass_std %.2f: sum F_z MuJoCo %.3f N, contact %.3f N, "
+                "weight %.3f N (nominal %.3f); CoM x MuJoCo %.2f mm, contact %.2f mm (nominal %.2f)\n",
+                imp.mass_bias, imp.com_bias, imp.mass_std, fzm, fzc, m * g, m0 * g, 1e3 * xm, 1e3 * xc, 1e3 * x0);
+    EXPECT_NEAR(fzm, m * g, 1e-3 * m * g);
+    EXPECT_NEAR(fzm, fzc, 2e-3 * fzc);
+    EXPECT_NEAR(xm, xc, 0.5e-3);
+  }
+  const auto [fzs, xs] = stand("mujoco", sys);
+  EXPECT_GT(fzs, 1.09 * fz0);
+  EXPECT_GT(std::abs(xs - x0), 5e-3);   // the CoMs 10 mm forward move the whole CoM
+}
+
 TEST(MujocoPlant, Fig2StepAgreesWithTheContactPlant) {
   auto models = stock_models();
   ContactPlant c(models);
@@ -159,19 +197,6 @@ TEST(MujocoPlant, ModelAndJointMapErrorsNameWhatIsWrong) {
   o = PlantOptions{};
   o.integrator = Integrator::RK4;
   EXPECT_THROW(MujocoPlant(models, o), OptionsError);
-  // Link-model errors would be lost on the MJCF's links: refused (the drive's are applied).
-  o = PlantOptions{};
-  o.imperfections.mass_bias = 0.1;
-  try {
-    MujocoPlant p(models, o);
-    FAIL() << "link mass errors must be refused";
-  } catch (const OptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("PlantOptions.imperfections: link mass, CoM and inertia errors"),
-              std::string::npos) << e.what();
-  }
-  o.imperfections = paper_like(3);
-  o.imperfections.mass_std = o.imperfections.com_std = o.imperfections.inertia_std = 0.0;
-  EXPECT_NO_THROW(MujocoPlant(models, o));
   // A map naming the drives' own joints is the default model.
   o = PlantOptions{};
   o.mujoco.joint_map = "l_ankle_pitch=l_ankle_pitch,r_hip_pitch=r_hip_pitch";

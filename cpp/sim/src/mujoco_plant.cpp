@@ -64,7 +64,7 @@ std::unique_ptr<Plant> make_mujoco_plant(std::shared_ptr<const ComanModels> mode
 }
 
 MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o)
-    : Plant(std::move(models), o, "mujoco", 1e-3, Integrator::SemiImplicitEuler),
+    : Plant(models, o, "mujoco", 1e-3, Integrator::SemiImplicitEuler),
       path_(mujoco_model_path(*models_, opt_.mujoco)) {
   if (integrator_ != Integrator::SemiImplicitEuler)
     throw OptionsError(std::string("PlantOptions.integrator = ") + integrator_name(integrator_) +
@@ -73,15 +73,6 @@ MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantO
   if (opt_.contact.lock_joints || !opt_.contact.ground)
     throw OptionsError("PlantOptions.contact: lock_joints and ground = false are the contact plant's; the "
                        "MuJoCo plant's ground and joints are its model's");
-  // The link model is the MJCF's: the imperfections' mass, CoM and inertia errors (which the
-  // other plants apply to coman_core's models) would be silently lost.  Spring-stiffness
-  // errors, the drive and sensor imperfections apply (sea_drive.hpp, the sensor path).
-  const Imperfections& imp = opt_.imperfections;
-  if (imp.mass_bias != 0.0 || imp.com_bias != 0.0 || imp.mass_std != 0.0 || imp.com_std != 0.0 ||
-      imp.inertia_std != 0.0)
-    throw OptionsError("PlantOptions.imperfections: link mass, CoM and inertia errors (mass_bias, com_bias, "
-                       "mass_std, com_std, inertia_std; --plant-model-error) are not applied by the MuJoCo "
-                       "plant, whose links are its MJCF's; edit the model instead");
   if (!std::ifstream(path_).good())
     bad_model(path_, "cannot read the file (the generated model: python -m coman.mujoco_model)");
   char err[1000] = "";
@@ -159,6 +150,7 @@ MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantO
     state_buf_.assign(static_cast<std::size_t>(state_size_), 0.0);
     d_ = mj_makeData(m_);
     if (!d_) bad_model(path_, "mj_makeData failed");
+    apply_link_model_errors(*models, path_, m_, d_);
   } catch (...) {
     if (d_) mj_deleteData(d_);
     mj_deleteModel(m_);
@@ -166,6 +158,32 @@ MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantO
   }
   drive_ = SeaDrive::from(models_->config.sea);
   reset(InitialState{});
+}
+
+// The imperfections' link-model errors (mass, CoM, inertia: drawn once, into the plant's own
+// models_, by the Plant base) carried onto the MJCF's bodies, link by link, as the change
+// from the controller's model `nominal`: mass x (m'/m), the principal inertias x tr(I')/tr(I)
+// (the draw scales the whole tensor, and the trace does not depend on MuJoCo's principal
+// axes), the CoM moved by c' - c in the body frame, which is the URDF link's frame in the
+// generated model (and must be in a user's model with model errors).  mj_setConst then
+// recomputes what depends on them (subtree masses, the reference inertia).
+void MujocoPlant::apply_link_model_errors(const ComanModels& nominal, const std::string& path, mjModel* m,
+                                          mjData* d) const {
+  if (models_.get() == &nominal) return;   // no model errors: the same models
+  for (const LinkInfo& pert : models_->robot.links) {
+    const LinkInfo* nom = nominal.robot.find_link(pert.name);
+    if (!nom || !nom->has_inertial || nom->mass <= 0.0) continue;
+    const int b = mj_name2id(m, mjOBJ_BODY, pert.name.c_str());
+    if (b < 0)
+      throw OptionsError("PlantOptions.imperfections: link mass, CoM and inertia errors need a body '" + pert.name +
+                         "' (the URDF's link) in the MuJoCo model " + path);
+    m->body_mass[b] *= pert.mass / nom->mass;
+    const double tr = nom->inertia.trace();
+    if (tr > 0.0)
+      for (int k = 0; k < 3; ++k) m->body_inertia[3 * b + k] *= pert.inertia.trace() / tr;
+    for (int k = 0; k < 3; ++k) m->body_ipos[3 * b + k] += pert.com[k] - nom->com[k];
+  }
+  mj_setConst(m, d);
 }
 
 MujocoPlant::~MujocoPlant() {

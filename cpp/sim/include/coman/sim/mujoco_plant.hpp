@@ -76,6 +76,10 @@ class MujocoPlant final : public Plant {
   void read_state();   // st_.q, st_.v from qpos / qvel
   void set_root(double x, double z, double pitch, double vx, double vz, double wpitch);
   double body_pitch(int body) const;
+  // The imperfections' link mass, CoM and inertia errors (models_ against `nominal`) onto
+  // the MJCF's bodies of the same names; OptionsError naming a link the model lacks.
+  void apply_link_model_errors(const ComanModels& nominal, const std::string& path, mjModel_* m,
+                               mjData_* d) const;
 
   std::string path_;
   mjModel_* m_ = nullptr;
