@@ -27,9 +27,18 @@ Pieces pieces(const SwitchSide& c, const SensorFrame& s, const JointReference& r
 
 SwitchJumpTerms decompose_switch_jump(const SwitchSide& from, const SwitchSide& to, const SensorFrame& s,
                                       const JointReference& r, bool rates) {
+  SwitchJumpTerms t;
+  t.ds_legs = to.ds_legs - from.ds_legs;
+  t.total = (to.out->unsaturated + to.ds_legs) - (from.out->unsaturated + from.ds_legs);
+  // The split is the paper's law's: a controller whose output carries no motor reference of
+  // its model (a registered one, controller_registry.hpp) leaves only the total.
+  auto paper_law = [](const SwitchSide& c) { return c.out->motor.q_link.size() == c.model->S.cols(); };
+  if (!paper_law(from) || !paper_law(to)) {
+    t.decomposed = false;
+    return t;
+  }
   const Pieces a = pieces(from, s, r, rates), b = pieces(to, s, r, rates);
   const PhaseGains &ga = *from.gains, &gb = *to.gains;
-  SwitchJumpTerms t;
   t.feedforward = (to.out->motor.v_ff - from.out->motor.v_ff) +
                   gb.K_m1.cwiseProduct(b.deflection - a.deflection) +
                   gb.K_m2.cwiseProduct(b.deflection_rate - a.deflection_rate);
@@ -40,8 +49,6 @@ SwitchJumpTerms decompose_switch_jump(const SwitchSide& from, const SwitchSide& 
             (gb.K_m2 - ga.K_m2).cwiseProduct(from.out->motor.theta_dot - s.theta_dot) +
             (gb.K_j1 - ga.K_j1).cwiseProduct(a.link_ref - a.link) +
             (gb.K_j2 - ga.K_j2).cwiseProduct(a.link_rate - a.link_vel);
-  t.ds_legs = to.ds_legs - from.ds_legs;
-  t.total = (to.out->unsaturated + to.ds_legs) - (from.out->unsaturated + from.ds_legs);
   return t;
 }
 

@@ -22,6 +22,9 @@ namespace coman::daemon {
 struct SwitchJumpTerms {
   Vec6 feedforward = Vec6::Zero(), averaging = Vec6::Zero(), gains = Vec6::Zero(),
        ds_legs = Vec6::Zero(), total = Vec6::Zero();
+  // false when a side is not the paper's law (a registered controller that fills no motor
+  // reference of its model): then only ds_legs and total are set, the other parts are zero.
+  bool decomposed = true;
 };
 
 // One controller's side of a switch: its model, gains, output (motor reference) and the

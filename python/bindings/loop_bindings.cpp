@@ -223,6 +223,7 @@ class PyLoop {
     terms["gains"] = Vec(j.gains);
     terms["ds_legs"] = Vec(j.ds_legs);
     terms["total"] = Vec(j.total);
+    terms["decomposed"] = j.decomposed;   // false: a side is not the paper's law, only total is set
     d["last_switch_terms"] = terms;
     d["switch_deferred_ticks"] = l.switch_deferred_ticks();
     d["walk_finished"] = l.walk_finished();

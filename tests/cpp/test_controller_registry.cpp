@@ -170,6 +170,11 @@ TEST(ControllerRegistry, TheLoopRunsARegisteredControllerAndSwitchesToItBumpless
   // activate got the command A was giving (on this tick's frame: within a tick's change).
   EXPECT_LT((MotorPiController::last_activation - before).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_EQ(r.loop->controller().name, "PI");
+  // The switch's jump is not split into the paper law's parts for a law that has none (its
+  // output carries no motor reference; the split once multiplied S by an empty q_link).
+  EXPECT_FALSE(r.loop->last_switch_terms().decomposed);
+  EXPECT_TRUE(r.loop->last_switch_terms().total.allFinite());
+  EXPECT_EQ(r.loop->last_switch_terms().feedforward, Vec6::Zero());
   // Bumpless: the command continues from the last one (the integral took it over), well
   // inside the slew limit that would otherwise have been what bounded the step.
   EXPECT_LT((r.loop->last_volts() - before).cwiseAbs().maxCoeff(), 0.05);
@@ -191,5 +196,6 @@ TEST(ControllerRegistry, TheLoopRunsARegisteredControllerAndSwitchesToItBumpless
   r.send(m);
   r.run(0.001);
   EXPECT_EQ(r.loop->controller().name, "B");
+  EXPECT_FALSE(r.loop->last_switch_terms().decomposed);   // from PI: still not the paper's law
   EXPECT_LT((r.loop->last_volts() - pi_volts).cwiseAbs().maxCoeff(), 0.05);
 }
