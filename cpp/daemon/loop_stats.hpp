@@ -27,26 +27,15 @@ class Histogram {
   // Upper edge of the bin holding the q-quantile (us); 0 when empty.
   double quantile(double q) const {
     if (n_ == 0) return 0.0;
-    const std::int64_t target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n_)));
-    std::int64_t acc = 0;
-    for (int b = lo_; b <= hi_; ++b) {
-      acc += bins_[b];
-      if (acc >= target) return std::min(static_cast<double>(b + 1), max_);
-    }
-    if (overflow_ > 0 && acc + overflow_ >= target) return std::min(static_cast<double>(kBins + 1), max_);
-    return max_;
+    const int b = quantile_bin(q);
+    return b <= kBins ? std::min(static_cast<double>(b + 1), max_) : max_;
   }
   // Lower edge of that bin: the q-quantile of the samples rounded down to whole us, as
   // cyclictest's histogram counts its latencies (bench/run_daemon_timing compares the two).
   double quantile_floor(double q) const {
     if (n_ == 0) return 0.0;
-    const std::int64_t target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n_)));
-    std::int64_t acc = 0;
-    for (int b = lo_; b <= hi_; ++b) {
-      acc += bins_[b];
-      if (acc >= target) return static_cast<double>(b);
-    }
-    return std::floor(max_);
+    const int b = quantile_bin(q);
+    return b < kBins ? static_cast<double>(b) : std::floor(max_);
   }
   double max() const { return max_; }
   std::int64_t count() const { return n_; }
@@ -63,6 +52,18 @@ class Histogram {
   }
 
  private:
+  // The bin holding the q-quantile: a regular bin, kBins when it falls in the overflow,
+  // kBins + 1 when the counts do not reach it (the largest sample then stands for it).
+  int quantile_bin(double q) const {
+    const std::int64_t target = static_cast<std::int64_t>(std::ceil(q * static_cast<double>(n_)));
+    std::int64_t acc = 0;
+    for (int b = lo_; b <= hi_; ++b) {
+      acc += bins_[b];
+      if (acc >= target) return b;
+    }
+    return overflow_ > 0 && acc + overflow_ >= target ? kBins : kBins + 1;
+  }
+
   std::array<std::int32_t, kBins> bins_{};
   std::int64_t n_ = 0, overflow_ = 0;
   double max_ = 0.0;
