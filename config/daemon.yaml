@@ -113,6 +113,14 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
                                   # controller jump is within switch_jump_target (the window's end
                                   # still forces it; --switch-instant; docs/controllers.md)
   switch_jump_target: 1.2         # V, least_jump's bound: the top of the paper's 0.8-1.2 V band
+  ds_law: auto                    # the double-support law's legs: paper (the lumped DS model,
+                                  # eqs. 11-12: both drives of a joint toward the legs' mean),
+                                  # per_leg (each leg toward its own reference), auto: per_leg with
+                                  # the CoP layer (cop_feedback.ds_legs), paper without (--ds-law)
+  ds_feedforward: paper           # the DS feed-forward's load split: paper (the DS model: half on
+                                  # each leg throughout), whole_body (the load moves from the old
+                                  # support foot to the new over the DS, so it meets the SS models'
+                                  # at both switches; --ds-feedforward; docs/controllers.md)
 
 cop_feedback:                     # CoP / ZMP feedback above the joint controllers (docs/daemon.md)
   enabled: auto                   # auto: on with free feet (contact plant, robot), off on the

@@ -17,6 +17,7 @@ add_library(coman_core
   src/cop.cpp
   src/cop_feedback.cpp
   src/ds_legs.cpp
+  src/ds_whole_body.cpp
 )
 add_library(coman::core ALIAS coman_core)
 target_include_directories(coman_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

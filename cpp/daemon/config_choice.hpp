@@ -26,6 +26,17 @@ enum class CopFeedback { Auto, On, Off };
 // the first tick the schedule / FT sensors and eq. (27) allow; least_jump: the first such tick
 // whose raw controller jump is within walk.switch_jump_target, docs/controllers.md).
 enum class SwitchInstant { First, LeastJump };
+// walk.ds_law: the double-support law's treatment of the two legs (docs/controllers.md,
+// "Switching jumps").  paper: the lumped DS model's law (eqs. 11-12), both drives of a joint
+// driven toward the mean of the legs; per_leg: each leg toward its own reference through its
+// own drives (ds_legs.hpp); auto: per_leg with the CoP layer (cop_feedback.ds_legs), paper
+// without it.
+enum class DsLaw { Auto, Paper, PerLeg };
+// walk.ds_feedforward: the double support's feed-forward (its load split).  paper: the DS
+// model's, the weight split equally between the legs throughout; whole_body: the whole-body
+// closed chain with the load moving from the old support foot to the new one over the double
+// support (ds_whole_body.hpp), so that it meets the SS model's at both switches.
+enum class DsFeedforward { Paper, WholeBody };
 
 template <class E>
 struct ChoiceNames;   // static constexpr struct {E value; const char* name;} list[]
@@ -54,6 +65,16 @@ template <>
 struct ChoiceNames<SwitchInstant> {
   static constexpr struct { SwitchInstant value; const char* name; } list[] = {
       {SwitchInstant::First, "first"}, {SwitchInstant::LeastJump, "least_jump"}};
+};
+template <>
+struct ChoiceNames<DsLaw> {
+  static constexpr struct { DsLaw value; const char* name; } list[] = {
+      {DsLaw::Auto, "auto"}, {DsLaw::Paper, "paper"}, {DsLaw::PerLeg, "per_leg"}};
+};
+template <>
+struct ChoiceNames<DsFeedforward> {
+  static constexpr struct { DsFeedforward value; const char* name; } list[] = {
+      {DsFeedforward::Paper, "paper"}, {DsFeedforward::WholeBody, "whole_body"}};
 };
 // initial_mode: the modes a run may start in.
 template <>

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "coman/core/ds_legs.hpp"
+#include "coman/core/ds_whole_body.hpp"
 #include "coman/core/errors.hpp"
 #include "coman/core/planar_dynamics.hpp"
 #include "loop_constants.hpp"
@@ -127,6 +128,31 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
     data_[static_cast<int>(p)] = std::make_unique<PlanarData>(models_->model(p).rigid);
   condition_.alpha_cop = cfg.alpha_cop;
   weight_ = models_->lss.rigid.total_mass * models_->lss.rigid.gravity;
+  ds_per_leg_ = daemon::ds_per_leg(cfg);
+  ds_whole_body_ = cfg.ds_feedforward == DsFeedforward::WholeBody;
+  // Size the whole-body references' link vectors now (the real-time path must not allocate).
+  motor_reference(models_->lss, JointReference{}, kFfGravityOnly, wb_ref_);
+  motor_reference(models_->rss, JointReference{}, kFfGravityOnly, wb_scratch_);
+}
+
+double ControlLoop::ds_right_share() const {
+  if (phase_ == Phase::LSS) return 0.0;   // in single support the support foot carries it
+  if (phase_ == Phase::RSS) return 1.0;
+  return coman::ds_right_share(share_from_, share_to_, share_t0_, share_t1_, now_s_);
+}
+
+void ControlLoop::plan_ds_share(std::size_t next) {
+  share_t0_ = now_s_;
+  share_to_ = 0.5;
+  share_t1_ = now_s_ + loop_constants::kDsShareSettleTime;
+  if (!traj_) return;
+  const auto& sws = traj_->switches();
+  for (std::size_t i = next; i < sws.size(); ++i)
+    if (sws[i].from == Phase::DS) {
+      share_to_ = sws[i].to == Phase::RSS ? 1.0 : 0.0;
+      share_t1_ = std::max(now_s_, 1e-6 * static_cast<double>(walk_t0_us_) + sws[i].t_d - cfg_.early_window);
+      return;
+    }
 }
 
 void ControlLoop::estimate_cop() {
@@ -169,9 +195,13 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   if (cop_layer_.on()) cop_layer_.apply_current(rm);
   const Phase from = phase_;
   const int from_slot = active_;
-  Vec6 legs_from, legs_to;
-  const Vec6 before = volts_of(from, from_slot, rm, from_out_, legs_from);
+  LawShift legs_from, legs_to, wb_from, wb_to;
+  const Vec6 before = volts_of(from, from_slot, rm, from_out_, legs_from, wb_from);
   if (to != phase_) {
+    if (to == Phase::DS) {   // the load starts on the foot it was on (switch_phase plans its move)
+      share_from_ = share_to_ = from == Phase::RSS ? 1.0 : 0.0;
+      share_t0_ = share_t1_ = now_s_;
+    }
     phase_ = to;
     hal_.on_phase(to);
     cop_layer_.set_phase(to);
@@ -181,10 +211,10 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   // with state from its activate, the rest through the offset, which decays with a 50 ms
   // time constant, docs/daemon.md).
   active().activate(before + bump_);
-  const Vec6 after = volts_of(phase_, active_, rm, to_out_, legs_to);
+  const Vec6 after = volts_of(phase_, active_, rm, to_out_, legs_to, wb_to);
   terms_ = decompose_switch_jump(
-      {&models_->model(from), &controllers_[static_cast<int>(from)][from_slot]->gains(), &from_out_, legs_from},
-      {&models_->model(phase_), &active().gains(), &to_out_, legs_to}, frame_, rm, rates_);
+      {&models_->model(from), &controllers_[static_cast<int>(from)][from_slot]->gains(), &from_out_, legs_from, wb_from},
+      {&models_->model(phase_), &active().gains(), &to_out_, legs_to, wb_to}, frame_, rm, rates_);
   // Off (walk.bumpless_transfer): the raw jump reaches the motors.
   if (cfg_.bumpless_transfer) bump_ += before - after;
   return (after - before).cwiseAbs().maxCoeff();
@@ -193,15 +223,18 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
 double ControlLoop::candidate_jump(Phase to, const JointReference& r) {
   JointReference rm = r;
   if (cop_layer_.on()) cop_layer_.apply_current(rm);
-  Vec6 legs_from, legs_to;
-  const Vec6 before = volts_of(phase_, active_, rm, from_out_, legs_from);
-  const Vec6 after = volts_of(to, active_, rm, to_out_, legs_to);
+  LawShift legs_from, legs_to, wb_from, wb_to;
+  const Vec6 before = volts_of(phase_, active_, rm, from_out_, legs_from, wb_from);
+  const Vec6 after = volts_of(to, active_, rm, to_out_, legs_to, wb_to);
   return (after - before).cwiseAbs().maxCoeff();
 }
 
 void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointReference& r,
                                bool scheduled) {
+  const Phase from = phase_;
   last_jump_ = transfer(to, active_, r);
+  if (to == Phase::DS && from != Phase::DS)   // the load's move: to the next switch's support foot
+    plan_ds_share(scheduled ? pending_switch_ + 1 : static_cast<std::size_t>(-1));
   jump_this_tick_ = last_jump_;
   max_jump_ = std::max(max_jump_, last_jump_);
   ++switch_count_;
@@ -278,18 +311,26 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
   return s.ref;
 }
 
-Vec6 ControlLoop::volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, Vec6& legs) {
+Vec6 ControlLoop::volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, LawShift& legs,
+                          LawShift& wb) {
   JointController& c = *controllers_[static_cast<int>(p)][slot];
   c.compute(frame_, r, o);
-  legs.setZero();
-  if (cop_layer_.ds_legs() && p == Phase::DS && o.fault == kFaultNone)
-    legs = ds_leg_correction(models_->ds, c.gains(), tracking_, r, frame_);
-  return o.unsaturated + legs;
+  legs = LawShift{};
+  wb = LawShift{};
+  if (p != Phase::DS || o.fault != kFaultNone) return o.unsaturated;
+  if (ds_per_leg_) legs = ds_leg_shift(models_->ds, tracking_, r, frame_);
+  // The whole-body feed-forward replaces the DS model's motor reference's load part: only
+  // for the paper's law (a registered controller without a motor reference has none).
+  if (ds_whole_body_ && o.motor.q_link.size() == models_->ds.S.cols()) {
+    whole_body_ds_reference(models_->lss, models_->rss, ds_right_share(), r, c.feedforward(), wb_scratch_, wb_ref_);
+    wb = ds_whole_body_shift(models_->ds, c.feedforward(), o.motor, wb_ref_, r);
+  }
+  return o.unsaturated + legs.volts(c.gains()) + wb.volts(c.gains());
 }
 
 Vec6 ControlLoop::phase_volts(const JointReference& r, ControlOutput& o) {
-  Vec6 legs;
-  return volts_of(phase_, active_, r, o, legs);
+  LawShift legs, wb;
+  return volts_of(phase_, active_, r, o, legs, wb);
 }
 
 Vec6 ControlLoop::hold_posture() const {
@@ -310,6 +351,10 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
     walk_t0_us_ = now_us;
     walk_done_ = false;
     pending_switch_ = 0;
+    if (phase_ == Phase::DS) {   // the load's move towards the first support foot
+      share_from_ = ds_right_share();
+      plan_ds_share(0);
+    }
     if (traj_) remote = false;   // playing a local file: the playback is the reference stream
   }
   mode_ = m;
@@ -494,6 +539,7 @@ void ControlLoop::end_of_walk(std::int64_t now_us) {
 
 void ControlLoop::tick(std::int64_t now_us) {
   ++tick_;
+  now_s_ = 1e-6 * static_cast<double>(now_us);
   jump_this_tick_ = 0.0;
   const std::uint8_t rs = hal_.read(frame_, now_us);
   // Operator inbox: a bounded number of messages per tick.

@@ -88,6 +88,12 @@ class ControlLoop {
   std::int64_t switch_deferred_ticks() const { return deferred_ticks_; }
   bool walk_finished() const { return walk_done_; }
   const CopLayer& cop_layer() const { return cop_layer_; }
+  // The double-support law in force (walk.ds_law, walk.ds_feedforward).
+  bool ds_per_leg() const { return ds_per_leg_; }
+  bool ds_whole_body() const { return ds_whole_body_; }
+  // The right foot's share of the load the whole-body DS feed-forward uses now (0: the left
+  // foot carries all, as the LSS model has it; 1: the right; ds_whole_body.hpp).
+  double ds_right_share() const;
 
  private:
   void handle(const InboundMsg& m, std::int64_t now_us);
@@ -111,8 +117,13 @@ class ControlLoop {
   // The active controller's output on r (unsaturated in o), with the per-leg DS term when
   // the feet may be apart (ds_legs.hpp).
   Vec6 phase_volts(const JointReference& r, ControlOutput& o);
-  // Controller `slot` of phase p on r (unsaturated, in o), with its per-leg DS term (legs).
-  Vec6 volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, Vec6& legs);
+  // Controller `slot` of phase p on r (unsaturated, in o), with its per-leg DS term (legs)
+  // and its whole-body DS feed-forward term (wb).
+  Vec6 volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, LawShift& legs, LawShift& wb);
+  // The load's move over a double support just entered (whole-body DS feed-forward): from the
+  // foot it was on towards the support foot of the next trajectory switch at index `next`
+  // that leaves DS, reached by its t_d - early_window; none: to half on each foot.
+  void plan_ds_share(std::size_t next);
   // The raw jump a switch to phase `to` would cause on this tick's frame and reference r:
   // the incoming controller evaluated, not applied (walk.switch_instant least_jump).
   double candidate_jump(Phase to, const JointReference& r);
@@ -189,6 +200,11 @@ class ControlLoop {
   std::size_t pending_switch_ = 0;   // index of the next trajectory switch
   Vec6 bump_ = Vec6::Zero();         // bumpless-transfer offset, decays after a switch
   double support_sole_x_ = 0.0, com_x_d_ = 0.0, jump_this_tick_ = 0.0;
+  // The double-support law (walk.ds_law, walk.ds_feedforward) and the whole-body DS
+  // feed-forward's load share schedule (loop time, s); its references are sized here.
+  bool ds_per_leg_ = false, ds_whole_body_ = false;
+  MotorReference wb_ref_, wb_scratch_;
+  double now_s_ = 0.0, share_from_ = 0.5, share_to_ = 0.5, share_t0_ = 0.0, share_t1_ = 0.0;
 };
 
 }  // namespace coman::daemon

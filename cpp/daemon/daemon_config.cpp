@@ -158,7 +158,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
                               "max_switch_delay", "alpha_cop", "bumpless_transfer", "switch_instant",
-                              "switch_jump_target"});
+                              "switch_jump_target", "ds_law", "ds_feedforward"});
   d.switch_on = text(c, child(c, wk, "walk", "switch_on"), "walk.switch_on");
   d.unload_fraction = number(c, child(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
   d.load_fraction = number(c, child(c, wk, "walk", "load_fraction"), "walk.load_fraction");
@@ -168,6 +168,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.bumpless_transfer = boolean(c, child(c, wk, "walk", "bumpless_transfer"), "walk.bumpless_transfer");
   d.switch_instant = text(c, child(c, wk, "walk", "switch_instant"), "walk.switch_instant");
   d.switch_jump_target = number(c, child(c, wk, "walk", "switch_jump_target"), "walk.switch_jump_target");
+  if (wk["ds_law"]) d.ds_law = text(c, wk["ds_law"], "walk.ds_law");   // optional (auto)
+  if (wk["ds_feedforward"]) d.ds_feedforward = text(c, wk["ds_feedforward"], "walk.ds_feedforward");   // optional (paper)
   const YAML::Node cf = child(c, r, "", "cop_feedback");
   check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
@@ -200,6 +202,11 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.log_max_bytes = number(c, child(c, lg, "log", "max_bytes"), "log.max_bytes");
   validate(d);
   return d;
+}
+
+bool ds_per_leg(const DaemonConfig& d) {
+  if (d.ds_law == DsLaw::Auto) return cop_feedback_on(d) && d.cop_ds_legs;
+  return d.ds_law == DsLaw::PerLeg;
 }
 
 unsigned feedforward_terms(const DaemonConfig& d) {
@@ -266,6 +273,8 @@ void validate(const DaemonConfig& d) {
   choice("walk.switch_on", d.switch_on, s);
   choice("walk.switch_instant", d.switch_instant, s);
   range("walk.switch_jump_target", d.switch_jump_target, 0.0, 48.0, s);
+  choice("walk.ds_law (--ds-law)", d.ds_law, s);
+  choice("walk.ds_feedforward (--ds-feedforward)", d.ds_feedforward, s);
   choice("cop_feedback.enabled", d.cop_feedback, s);
   range("cop_feedback.balance_cop_x", d.cop_balance_x, kSoleHeelX, kSoleToeX, s);   // inside the sole
   range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
@@ -394,7 +403,9 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop
     << "\n  bumpless_transfer: " << (d.bumpless_transfer ? "true" : "false")
-    << "\n  switch_instant: " << d.switch_instant.name() << "\n  switch_jump_target: " << d.switch_jump_target << "\n"
+    << "\n  switch_instant: " << d.switch_instant.name() << "\n  switch_jump_target: " << d.switch_jump_target
+    << "\n  ds_law: " << d.ds_law.name() << "   # " << (ds_per_leg(d) ? "per_leg" : "paper")
+    << "\n  ds_feedforward: " << d.ds_feedforward.name() << "\n"
     << "cop_feedback:\n  enabled: " << d.cop_feedback.name() << "   # " << (cop_feedback_on(d) ? "on" : "off")
     << "\n  ds_legs: " << (d.cop_ds_legs ? "true" : "false") << "\n  balance_cop_x: " << d.cop_balance_x
     << "\n  balance_ankle_admittance: " << d.cop_balance_admittance

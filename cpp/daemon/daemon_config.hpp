@@ -94,6 +94,10 @@ struct DaemonConfig {
   // of the paper's 0.8-1.2 V stiction band; the window's end forces it as before).
   Choice<SwitchInstant> switch_instant = SwitchInstant::First;
   double switch_jump_target = 1.2;
+  // The double-support law (config_choice.hpp): its treatment of the legs and its
+  // feed-forward's load split (optional keys: auto and paper when absent).
+  Choice<DsLaw> ds_law = DsLaw::Auto;
+  Choice<DsFeedforward> ds_feedforward = DsFeedforward::Paper;
   // Bumpless transfer: the controller-output jump at a switch carried as a decaying offset
   // (50 ms) so the motors see no step; off: the raw jump reaches the motors, as on the paper's
   // robot, which kept it inside the stiction band by its gains (section 5.2).
@@ -130,6 +134,9 @@ bool paced(const DaemonConfig& c);
 // The effective choices of the `auto` values (hal and sim.plant decide).
 bool switch_on_forces(const DaemonConfig& c);
 bool cop_feedback_on(const DaemonConfig& c);
+// walk.ds_law's effective choice: the per-leg DS law (per_leg, or auto with the CoP layer
+// and cop_feedback.ds_legs) or the paper's lumped one.
+bool ds_per_leg(const DaemonConfig& c);
 // YAML of the effective configuration (--print-config).
 std::string to_yaml(const DaemonConfig& c);
 

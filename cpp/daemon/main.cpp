@@ -87,6 +87,11 @@ const char* kHelp =
     "  --switch-instant first|least_jump   where in the switching window a phase switch happens\n"
     "                       (walk.switch_instant; least_jump: the first allowed tick whose raw\n"
     "                       controller jump is within --switch-jump-target V, default 1.2)\n"
+    "  --ds-law auto|paper|per_leg   the double-support law's legs (walk.ds_law; paper: the\n"
+    "                       lumped DS model's mean of the legs, per_leg: each leg its own)\n"
+    "  --ds-feedforward paper|whole_body   the double support's feed-forward load split\n"
+    "                       (walk.ds_feedforward; whole_body: the load moves between the feet,\n"
+    "                       continuous with the SS models' at the switches)\n"
     "  --initial-offset A,A,A,A,A,A  sim HAL: rad added to the plant's initial posture per drive\n"
     "                       (LA..RA, each within 0.05; a trial's posture error, docs/experiments.md)\n"
     "  --walk-start S       --mode walk: enter the trajectory S s in (0..1 s; a trial's start\n"
@@ -212,6 +217,10 @@ bool config_override(ArgReader& r, DaemonConfig& cfg, SimExperiment& x) {
     cfg.switch_on = r.val();
   } else if (a == "--switch-instant") {
     cfg.switch_instant = r.val();
+  } else if (a == "--ds-law") {
+    cfg.ds_law = r.val();
+  } else if (a == "--ds-feedforward") {
+    cfg.ds_feedforward = r.val();
   } else if (a == "--switch-jump-target") {
     cfg.switch_jump_target = r.number(r.val());
   } else if (a == "--cop-feedback") {

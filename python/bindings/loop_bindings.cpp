@@ -222,10 +222,14 @@ class PyLoop {
     terms["ds_averaging"] = Vec(j.averaging);
     terms["gains"] = Vec(j.gains);
     terms["ds_legs"] = Vec(j.ds_legs);
+    terms["ds_feedforward"] = Vec(j.ds_feedforward);
     terms["total"] = Vec(j.total);
     terms["decomposed"] = j.decomposed;   // false: a side is not the paper's law, only total is set
     d["last_switch_terms"] = terms;
     d["switch_deferred_ticks"] = l.switch_deferred_ticks();
+    d["ds_per_leg"] = l.ds_per_leg();
+    d["ds_whole_body"] = l.ds_whole_body();
+    d["ds_right_share"] = l.ds_right_share();
     d["walk_finished"] = l.walk_finished();
     d["finished"] = l.finished();
     return d;
@@ -259,12 +263,14 @@ class PyLoop {
     else if (k == "cop_feedback") cfg_.cop_feedback = s();
     else if (k == "switch_instant") cfg_.switch_instant = s();
     else if (k == "switch_jump_target") cfg_.switch_jump_target = v.cast<double>();
+    else if (k == "ds_law") cfg_.ds_law = s();
+    else if (k == "ds_feedforward") cfg_.ds_feedforward = s();
     else if (k == "bumpless_transfer") cfg_.bumpless_transfer = v.cast<bool>();
     else if (k == "rate_hz") cfg_.rate_hz = v.cast<double>();
     else if (k == "initial_phase") cfg_.initial_phase = s();
     else throw py::key_error("ControlLoop: unknown option '" + k + "' (controller, feedforward, gains, plant, hal, "
                              "trajectory, switch_on, cop_feedback, switch_instant, switch_jump_target, "
-                             "bumpless_transfer, rate_hz, initial_phase)");
+                             "ds_law, ds_feedforward, bumpless_transfer, rate_hz, initial_phase)");
   }
   InboundMsg op(std::int8_t cmd) const {
     InboundMsg m;

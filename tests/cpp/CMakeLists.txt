@@ -13,6 +13,7 @@ coman_test(test_model_errors test_model_errors.cpp)
 coman_test(test_no_alloc_dynamics test_no_alloc_dynamics.cpp)
 coman_test(test_controllers test_controllers.cpp)
 coman_test(test_cop_feedback test_cop_feedback.cpp)
+coman_test(test_ds_whole_body test_ds_whole_body.cpp)
 coman_test(test_feedforward_terms test_feedforward_terms.cpp)
 
 # coman_sim: the simulated plants.

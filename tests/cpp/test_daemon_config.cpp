@@ -148,3 +148,65 @@ TEST(DaemonConfig, WakeupSpinIsBoundedByThePeriodAndABadOneNamesItsKey) {
     EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
   }
 }
+
+// walk.ds_law and walk.ds_feedforward (issue 13): optional keys (a file without them is the
+// paper's law, per-leg with the CoP layer as before), enums whose bad text is refused naming
+// the key, and ds_law decides the per-leg DS law independently of the CoP layer.
+TEST(DaemonConfig, DsLawAndDsFeedforwardAreOptionalChoicesIndependentOfTheCopLayer) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_EQ(d.ds_law, DsLaw::Auto);
+  EXPECT_EQ(d.ds_feedforward, DsFeedforward::Paper);
+  d.cop_feedback = CopFeedback::Off;
+  EXPECT_FALSE(ds_per_leg(d));            // auto, no layer: the paper's lumped law
+  d.cop_feedback = CopFeedback::On;
+  EXPECT_TRUE(ds_per_leg(d));             // auto with the layer: cop_feedback.ds_legs
+  d.cop_ds_legs = false;
+  EXPECT_FALSE(ds_per_leg(d));
+  d.ds_law = "per_leg";                   // as --ds-law per_leg
+  d.cop_feedback = CopFeedback::Off;
+  EXPECT_TRUE(ds_per_leg(d));             // the per-leg law without the CoP layer
+  d.ds_law = "paper";
+  d.cop_feedback = CopFeedback::On;
+  d.cop_ds_legs = true;
+  EXPECT_FALSE(ds_per_leg(d));            // the paper's law with the layer on
+  EXPECT_EQ(refusal(d), "");
+  d.ds_law = "both";
+  EXPECT_EQ(refusal(d), d.source + ": walk.ds_law (--ds-law): expected one of auto, paper, per_leg, got 'both'");
+  d.ds_law = DsLaw::PerLeg;
+  d.ds_feedforward = "blend";
+  EXPECT_EQ(refusal(d), d.source + ": walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'blend'");
+  // In a file: the keys are optional, read when there, and a bad one names file and key.
+  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
+  const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string law = "  ds_law: auto ", ff = "  ds_feedforward: paper ";
+  ASSERT_NE(stock.find(law), std::string::npos);
+  ASSERT_NE(stock.find(ff), std::string::npos);
+  auto write = [&](std::string text, const std::string& name) {
+    for (const std::string k : {"robot_config: ", "gains: "})   // the stock relative paths, made absolute
+      text.replace(text.find("\n" + k) + 1, k.size(), k + coman::test::source_path("config") + "/");
+    const std::string path = coman::test::scratch_path(name);
+    std::ofstream(path) << text;
+    return path;
+  };
+  std::string without = stock;
+  without.replace(without.find(law), law.size(), "  # ");
+  without.replace(without.find(ff), ff.size(), "  # ");
+  const DaemonConfig w = load_daemon_config(write(without, "ds_law_absent.yaml"));
+  EXPECT_EQ(w.ds_law, DsLaw::Auto);
+  EXPECT_EQ(w.ds_feedforward, DsFeedforward::Paper);
+  std::string set = stock;
+  set.replace(set.find(law), law.size(), "  ds_law: per_leg ");
+  set.replace(set.find(ff), ff.size(), "  ds_feedforward: whole_body ");
+  const DaemonConfig s = load_daemon_config(write(set, "ds_law_set.yaml"));
+  EXPECT_EQ(s.ds_law, DsLaw::PerLeg);
+  EXPECT_EQ(s.ds_feedforward, DsFeedforward::WholeBody);
+  std::string bad = stock;
+  bad.replace(bad.find(ff), ff.size(), "  ds_feedforward: smooth ");
+  const std::string path = write(bad, "ds_ff_bad.yaml");
+  try {
+    load_daemon_config(path);
+    ADD_FAILURE() << "walk.ds_feedforward: smooth was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'smooth'");
+  }
+}

@@ -253,8 +253,10 @@ TEST(DaemonLoop, LoopBodyDoesNotAllocate) {
 
 // A 1 s trajectory file standing still with a DS -> LSS -> DS schedule (its ZMP column:
 // zmp_x, which the robot standing still does not have unless zmp_x = 0).
-std::string standing_walk_file(double zmp_x = 0.0) {
-  const std::string path = coman::test::scratch_path("walk_alloc.csv");
+// posture: the file's q in drive order (default straight legs, where gravity has no torque).
+std::string standing_walk_file(double zmp_x = 0.0, const Vec6& posture = Vec6::Zero(),
+                               const std::string& name = "walk_alloc.csv") {
+  const std::string path = coman::test::scratch_path(name);
   std::ofstream f(path);
   f << "t,phase";
   for (const char* pre : {"q_", "qd_", "qdd_", "q3_", "q4_"})
@@ -263,7 +265,8 @@ std::string standing_walk_file(double zmp_x = 0.0) {
   for (int k = 0; k <= 1000; ++k) {
     const double t = 1e-3 * k;
     f << t << "," << (t >= 0.3 && t < 0.6 ? "LSS" : "DS");
-    for (int i = 0; i < 30; ++i) f << ",0";
+    for (int i = 0; i < 6; ++i) f << "," << posture[i];
+    for (int i = 6; i < 30; ++i) f << ",0";
     f << ",0,0.35," << zmp_x << ",0,0\n";
   }
   return path;
@@ -302,6 +305,80 @@ TEST(DaemonLoop, LeastJumpSwitchingDoesNotAllocate) {
   });
   EXPECT_EQ(walk_allocations(r, traj), 0);
   EXPECT_EQ(r.loop->switch_count(), 2);
+}
+
+// walk.ds_law per_leg and walk.ds_feedforward whole_body (issue 13) selected on the reduced
+// plant with the CoP layer off: the walk's DS ticks (per-leg term, two SS models' motor
+// references) and switches allocate nothing.
+TEST(DaemonLoop, PerLegDsLawAndWholeBodyFeedforwardDoNotAllocate) {
+  const Trajectory traj = Trajectory::load(standing_walk_file());
+  Rig r("B", [](DaemonConfig& c) {
+    c.ds_law = "per_leg";
+    c.ds_feedforward = "whole_body";
+    c.switch_instant = "least_jump";   // the candidate evaluations use both terms too
+    c.switch_on = "schedule";
+  });
+  ASSERT_FALSE(r.loop->cop_layer().on());
+  EXPECT_TRUE(r.loop->ds_per_leg());
+  EXPECT_TRUE(r.loop->ds_whole_body());
+  EXPECT_EQ(walk_allocations(r, traj), 0);
+  EXPECT_EQ(r.loop->switch_count(), 2);
+}
+
+// walk.ds_feedforward whole_body: the load share moves from half on each foot (standing) to
+// the next support foot by t_d - early_window, is that foot's in single support, starts the
+// next DS on it and settles to half when no switch follows; the DS -> LSS switch's
+// feed-forward part is then zero, where the paper's DS law's steps from the half split to the
+// whole load.
+TEST(DaemonLoop, WholeBodyFeedforwardMovesTheLoadOverTheDoubleSupportAndShrinksTheSwitchJump) {
+  Vec6 crouch;   // knees bent: gravity loads the joints (straight legs carry it on the axes)
+  crouch << -0.25, 0.5, -0.25, -0.25, 0.5, -0.25;
+  const Trajectory traj = Trajectory::load(standing_walk_file(0.0, crouch, "walk_crouch.csv"));   // DS, LSS 0.3-0.6 s, DS
+  auto first_switch = [&](const char* ds_ff, double& share_mid, double& share_before, Phase& phase_before) {
+    Rig r("A", [&](DaemonConfig& c) {
+      c.ds_feedforward = ds_ff;
+      c.switch_on = "schedule";
+    });
+    sim::InitialState s0;
+    s0.q = crouch;
+    r.backend->plant_->reset(s0);
+    r.loop->set_trajectory(&traj);
+    r.run(0.05);
+    EXPECT_EQ(r.loop->ds_right_share(), 0.5);   // standing: half on each foot
+    r.loop->set_mode_local(Mode::Walk, r.now);
+    r.run(0.125);
+    share_mid = r.loop->ds_right_share();
+    r.run(0.15);   // 0.275 s: past t_d - early_window = 0.25 s, before t_d
+    share_before = r.loop->ds_right_share();
+    phase_before = r.loop->phase();
+    r.run(0.05);   // the switch to LSS at 0.3 s
+    EXPECT_EQ(r.loop->phase(), Phase::LSS);
+    EXPECT_EQ(r.loop->ds_right_share(), 0.0);
+    const SwitchJumpTerms t = r.loop->last_switch_terms();
+    r.run(0.31);   // back in DS at 0.6 s
+    EXPECT_EQ(r.loop->phase(), Phase::DS);
+    EXPECT_LT(r.loop->ds_right_share(), 0.01);   // the load starts on the foot it was on
+    r.run(0.6);    // no switch follows: half on each foot 0.5 s after the entry
+    EXPECT_DOUBLE_EQ(r.loop->ds_right_share(), 0.5);
+    return t;
+  };
+  double mid = 0.0, before = 0.0;
+  Phase ph = Phase::LSS;
+  const SwitchJumpTerms wb = first_switch("whole_body", mid, before, ph);
+  EXPECT_GT(mid, 0.0);
+  EXPECT_LT(mid, 0.5);
+  EXPECT_EQ(before, 0.0);
+  EXPECT_EQ(ph, Phase::DS);
+  const SwitchJumpTerms paper = first_switch("paper", mid, before, ph);
+  EXPECT_EQ(paper.ds_feedforward.norm(), 0.0);
+  EXPECT_GT(wb.ds_feedforward.cwiseAbs().maxCoeff(), 0.5);
+  // The split (switch_jump.hpp) on each side's inputs as the option leaves them: the
+  // feed-forward part is the paper's 1.2 V equal-split step, and with the whole-body load
+  // share (0 on the right foot, the LSS model's) nothing; what is left is the gains part.
+  EXPECT_GT(paper.feedforward.cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_LT(wb.feedforward.cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((wb.total - wb.gains - wb.averaging).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT(wb.total.cwiseAbs().maxCoeff(), paper.total.cwiseAbs().maxCoeff());
 }
 
 // The same with the CoP / ZMP feedback layer on (its CoP estimate, DCM, offsets, the per-leg

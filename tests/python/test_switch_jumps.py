@@ -27,8 +27,15 @@ def test_the_parts_of_every_switch_jump_add_up_to_it(short, plant_kind, controll
         parts = sum(t[p] for p in switch_jumps.PARTS)
         np.testing.assert_allclose(parts, t["total"], atol=1e-9)
         assert np.abs(t["total"]).max() == pytest.approx(s["jump_V"], abs=1e-9)
-    # the DS averaging is zero leaving a DS with equal legs and present with the legs apart
-    assert max(np.abs(s["terms"]["ds_averaging"]).max() for s in sw) > 0.1
+    # the DS averaging: present with the legs apart under the paper's lumped DS law (reduced
+    # plant, auto), none under the per-leg law (contact plant with the CoP layer, auto), whose
+    # own term then carries what the lumped law's averaging would have been
+    avg = max(np.abs(s["terms"]["ds_averaging"]).max() for s in sw)
+    legs = max(np.abs(s["terms"]["ds_legs"]).max() for s in sw)
+    if res["ds_law"] == "paper":
+        assert avg > 0.1 and legs == 0.0
+    else:
+        assert avg < 1e-9 and legs > 0.1
 
 
 def test_least_jump_switches_within_the_window_and_names_what_it_cannot_bring_into_the_band(short):
@@ -54,3 +61,36 @@ def test_least_jump_switches_within_the_window_and_names_what_it_cannot_bring_in
     print(f"least_jump, reduced A, short walk: {len(least['switches']) - len(above)} of "
           f"{len(least['switches'])} switches within 1.2 V; raw jumps "
           + ", ".join(f"{s['jump_V']:.2f}" for s in least["switches"]))
+
+
+def test_the_per_leg_ds_law_and_the_whole_body_feedforward_take_their_parts_out_of_the_jumps(short):
+    """walk.ds_law per_leg and walk.ds_feedforward whole_body (issue 13) on the reduced plant,
+    CoP layer off: selected, they change the DS parts of the jump (docs/controllers.md
+    "Switching jumps"): the averaging of the legs is gone, the feed-forward part shrinks (what
+    is left is the load share's miss where a switch comes before or after its schedule), the
+    options' own terms are what the paper's law would have had, and the jumps are smaller."""
+    paper = switch_jumps.walk_switches("reduced", "A", short, duration=2.5)
+    ours = switch_jumps.walk_switches("reduced", "A", short, duration=2.5, ds_law="per_leg",
+                                      ds_feedforward="whole_body")
+    assert (paper["ds_law"], paper["ds_feedforward"]) == ("paper", "paper")
+    assert (ours["ds_law"], ours["ds_feedforward"]) == ("per_leg", "whole_body")
+    assert not paper["fell"] and not ours["fell"]
+    assert len(ours["switches"]) == len(paper["switches"]) >= 3
+
+    def med(res, part):
+        return float(np.median([np.abs(s["terms"][part]).max() for s in res["switches"]]))
+
+    for s in ours["switches"]:
+        t = s["terms"]
+        np.testing.assert_allclose(sum(t[p] for p in switch_jumps.PARTS), t["total"], atol=1e-9)
+        assert np.abs(t["ds_averaging"]).max() < 1e-9
+    assert med(paper, "ds_averaging") > 2.0
+    assert max(np.abs(s["terms"]["ds_legs"]).max() for s in ours["switches"]) > 1.0
+    assert max(np.abs(s["terms"]["ds_feedforward"]).max() for s in ours["switches"]) > 0.5
+    assert med(ours, "feedforward") < 0.5 * med(paper, "feedforward")
+    j_paper = np.median([s["jump_V"] for s in paper["switches"]])
+    j_ours = np.median([s["jump_V"] for s in ours["switches"]])
+    assert j_ours < 0.5 * j_paper
+    print(f"reduced A, short walk 2.5 s: median raw jump {j_paper:.2f} V (paper law) -> {j_ours:.2f} V "
+          f"(per_leg + whole_body); median feed-forward part {med(paper, 'feedforward'):.2f} -> "
+          f"{med(ours, 'feedforward'):.2f} V, gains part {med(paper, 'gains'):.2f} -> {med(ours, 'gains'):.2f} V")

@@ -8,14 +8,21 @@ Vec6 leg_deviation(const Vec6& x) {
   return d;
 }
 
+LawShift ds_leg_shift(const FlexibleJointModel& ds, bool tracking, const JointReference& r, const SensorFrame& s) {
+  LawShift d;
+  d.theta = d.link_ref = leg_deviation(r.q);
+  d.link = leg_deviation(s.q);
+  d.link_vel = leg_deviation(s.qdot);
+  if (!tracking) return d;   // the set-point law: no reference rates
+  const Vec6 dqd_d = leg_deviation(r.qd), dqdd_d = leg_deviation(r.qdd);
+  d.theta_dot = d.link_rate = dqd_d;
+  d.v_ff = (ds.J.cwiseProduct(dqdd_d) + ds.D.cwiseProduct(dqd_d)).cwiseQuotient(ds.KVT);
+  return d;
+}
+
 Vec6 ds_leg_correction(const FlexibleJointModel& ds, const PhaseGains& g, bool tracking,
                        const JointReference& r, const SensorFrame& s) {
-  const Vec6 dq_d = leg_deviation(r.q), dq = leg_deviation(s.q), dqd = leg_deviation(s.qdot);
-  Vec6 v = g.K_m1.cwiseProduct(dq_d) + g.K_j1.cwiseProduct(dq_d - dq);
-  if (!tracking) return v - g.K_j2.cwiseProduct(dqd);
-  const Vec6 dqd_d = leg_deviation(r.qd), dqdd_d = leg_deviation(r.qdd);
-  return v + g.K_m2.cwiseProduct(dqd_d) + g.K_j2.cwiseProduct(dqd_d - dqd) +
-         (ds.J.cwiseProduct(dqdd_d) + ds.D.cwiseProduct(dqd_d)).cwiseQuotient(ds.KVT);
+  return ds_leg_shift(ds, tracking, r, s).volts(g);
 }
 
 }  // namespace coman

@@ -98,6 +98,14 @@ def add_arguments(p):
                    help="walk: where in the switching window a phase switch happens (the daemon's "
                         "--switch-instant; least_jump: the first allowed tick whose raw controller jump is "
                         "within 1.2 V, docs/controllers.md)")
+    p.add_argument("--ds-law", choices=("auto", "paper", "per_leg"), default="auto",
+                   help="walk: the double-support law's legs (the daemon's --ds-law; paper: the lumped "
+                        "DS model's mean of the legs, per_leg: each leg its own; auto: per_leg with the "
+                        "CoP layer; docs/controllers.md \"Switching jumps\")")
+    p.add_argument("--ds-feedforward", choices=("paper", "whole_body"), default="paper",
+                   help="walk: the double support's feed-forward load split (the daemon's "
+                        "--ds-feedforward; whole_body: the load moves between the feet over the DS, "
+                        "continuous with the SS models' feed-forward at the switches)")
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
     p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
@@ -204,7 +212,8 @@ def trial_variation(k: int) -> dict:
 
 
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
-             feedforwards=("exact",), extra=(), bumpless="on", switch_instant="first"):
+             feedforwards=("exact",), extra=(), bumpless="on", switch_instant="first", ds_law="auto",
+             ds_feedforward="paper"):
     """extra: more coman_daemon options for every run (e.g. --no-cop-feedback); bumpless: the
     daemon's switch offset (coman experiment walk passes off, its --bumpless default)."""
     traj = make_trajectory(out, preset)
@@ -219,9 +228,11 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: st
                                       "--sensor-noise", v["noise_seed"],
                                       "--initial-offset", ",".join(map(str, v["initial_offset_rad"])),
                                       "--walk-start", v["walk_start_s"], "--bumpless", bumpless,
-                                      "--feedforward", ff, "--switch-instant", switch_instant, *extra], log, keep)
+                                      "--feedforward", ff, "--switch-instant", switch_instant,
+                                      "--ds-law", ds_law, "--ds-feedforward", ds_feedforward, *extra], log, keep)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
-                "feedforward": ff, "bumpless": bumpless, "switch_instant": switch_instant, "trial_variation": v, "daemon_options": list(extra),
+                "feedforward": ff, "bumpless": bumpless, "switch_instant": switch_instant, "ds_law": ds_law,
+                "ds_feedforward": ds_feedforward, "trial_variation": v, "daemon_options": list(extra),
                 "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
@@ -268,7 +279,8 @@ def run(args) -> int:
             print(f"walk: preset {preset}, controllers {controllers}, {trials} trials, plants {plants}, "
                   f"feed-forward {ffs}, bumpless transfer {args.bumpless}", flush=True)
             runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep, ffs,
-                             bumpless=args.bumpless, switch_instant=args.switch_instant)
+                             bumpless=args.bumpless, switch_instant=args.switch_instant, ds_law=args.ds_law,
+                             ds_feedforward=args.ds_feedforward)
             if args.which == "all" and "contact" in plants:
                 # Issue 11: the joint-tracking-only runs (CoP layer off) and where they fall; one
                 # seed each in the quick report, every trial with --full.
@@ -277,7 +289,8 @@ def run(args) -> int:
                       f"{n_off} trial(s)", flush=True)
                 runs += run_walk(out, args.jobs, ["contact"], controllers, n_off, preset, keep, ffs,
                                  extra=("--no-cop-feedback",), bumpless=args.bumpless,
-                                 switch_instant=args.switch_instant)
+                                 switch_instant=args.switch_instant, ds_law=args.ds_law,
+                                 ds_feedforward=args.ds_feedforward)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1

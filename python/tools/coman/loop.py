@@ -58,9 +58,12 @@ class LoopStatus:
     max_switch_jump: float = 0.0
     switch_violations: int = 0
     # the last switch's raw jump per drive, split (cpp/daemon/switch_jump.hpp): feedforward,
-    # ds_averaging, gains, ds_legs and their sum total
+    # ds_averaging, gains, ds_legs, ds_feedforward and their sum total
     last_switch_terms: dict = field(default_factory=dict)
     switch_deferred_ticks: int = 0               # ticks walk.switch_instant least_jump held switches back
+    ds_per_leg: bool = False                     # walk.ds_law in force: the per-leg DS law
+    ds_whole_body: bool = False                  # walk.ds_feedforward whole_body
+    ds_right_share: float = 0.5                  # the right foot's load share its feed-forward uses now
     walk_finished: bool = False
     finished: bool = False
 
@@ -71,7 +74,8 @@ class ControlLoop:
     name), ``feedforward``, ``gains``, ``plant`` (which plant the frames come from: decides
     the ``auto`` choices and, for ``reduced``, that a phase switch remaps its state),
     ``hal``, ``trajectory``, ``switch_on``, ``cop_feedback``, ``switch_instant``,
-    ``switch_jump_target``, ``bumpless_transfer``, ``rate_hz``, ``initial_phase``.
+    ``switch_jump_target``, ``ds_law``, ``ds_feedforward``, ``bumpless_transfer``, ``rate_hz``,
+    ``initial_phase``.
     ``mode``: the initial mode (idle, hold, balance, walk); ``setpoint``: the balance set-point;
     ``on_phase(name)``: called at each phase switch, before the tick's command is returned
     (the reduced plant's ``set_phase``)."""

@@ -1,10 +1,12 @@
 """What the raw controller jump at a phase switch is made of (issue 13; docs/controllers.md,
 "Switching jumps"): a walk through the daemon's own loop (coman.loop) on a simulated plant,
-recording at every switch the jump per drive split into the phase models' feed-forward
-difference, the DS averaging of the two legs, the gain difference times the errors and the
-per-leg DS term (cpp/daemon/switch_jump.hpp).
+recording at every switch the jump per drive split into the motor references' feed-forward
+difference, the DS averaging of the two legs and the gain difference times the errors, and
+beside them the per-leg DS term and the whole-body DS feed-forward term that walk.ds_law and
+walk.ds_feedforward add (cpp/daemon/switch_jump.hpp).
 
     python -m coman.switch_jumps --plant reduced --controller A --preset paper [--switch-instant least_jump]
+        [--ds-law paper|per_leg] [--ds-feedforward paper|whole_body]
 """
 from __future__ import annotations
 
@@ -18,7 +20,10 @@ import numpy as np
 
 from . import DRIVES, loop, sim
 
-PARTS = ("feedforward", "ds_averaging", "gains", "ds_legs")
+# The parts that add up to the jump, each on the sides' inputs as their DS options leave them
+# (switch_jump.hpp), and beside them the options' own terms (already inside the parts).
+PARTS = ("feedforward", "ds_averaging", "gains")
+OPTION_TERMS = ("ds_legs", "ds_feedforward")
 PHASES = {"DS": "DS", "LSS": "LSS", "RSS": "RSS"}
 
 
@@ -34,7 +39,7 @@ def make_trajectory(preset: str, folder) -> Path:
 def walk_switches(plant_kind: str, controller: str, trajectory, duration=None, **options) -> dict:
     """Walks `trajectory` (bumpless transfer off unless options say otherwise) and returns
     {"switches": [{time_s, from, to, jump_V, applied_V, terms: {part: 6 volts}}], "fell": bool,
-    "deferred_ticks": int, "ticks": int}."""
+    "deferred_ticks": int, "ticks": int, "ds_law", "ds_feedforward": the DS law in force}."""
     options.setdefault("bumpless_transfer", False)
     plant = sim.make_plant(plant_kind)
     ctl = loop.ControlLoop(plant=plant_kind, controller=controller, mode="walk", trajectory=str(trajectory),
@@ -51,14 +56,26 @@ def walk_switches(plant_kind: str, controller: str, trajectory, duration=None, *
             count = st.switch_count
             out.append({"time_s": st.time, "from": prev_phase, "to": st.phase, "jump_V": st.last_switch_jump,
                         "applied_V": float(np.abs(v - prev_v).max()),
-                        "terms": {p: np.asarray(st.last_switch_terms[p]) for p in (*PARTS, "total")}})
+                        "terms": {p: np.asarray(st.last_switch_terms[p]) for p in (*PARTS, "total", *OPTION_TERMS)}})
         prev_phase, prev_v = st.phase, v
         if (k % 20 == 0 and plant.truth()["fallen"]) or st.mode in ("safe", "estop"):
             fell = True
             break
         if st.walk_finished and st.mode == "hold":
             break
-    return {"switches": out, "fell": fell, "deferred_ticks": st.switch_deferred_ticks, "ticks": k + 1}
+    return {"switches": out, "fell": fell, "deferred_ticks": st.switch_deferred_ticks, "ticks": k + 1,
+            "ds_law": "per_leg" if st.ds_per_leg else "paper",
+            "ds_feedforward": "whole_body" if st.ds_whole_body else "paper"}
+
+
+def jump_stats(jumps, band=(0.8, 1.2)) -> dict:
+    """min / median / max of the raw jumps and how many lie inside, below and above the band."""
+    j = np.asarray(jumps, float)
+    lo, hi = band
+    if j.size == 0:
+        return {"n": 0}
+    return {"n": int(j.size), "min": float(j.min()), "median": float(np.median(j)), "max": float(j.max()),
+            "inside": int(((j >= lo) & (j <= hi)).sum()), "below": int((j < lo).sum()), "above": int((j > hi).sum())}
 
 
 def summary_rows(switches: list) -> list:
@@ -68,7 +85,7 @@ def summary_rows(switches: list) -> list:
         ss = [s for s in switches if sel(s)]
         if not ss:
             continue
-        for part in (*PARTS, "total"):
+        for part in (*PARTS, "total", *OPTION_TERMS):
             m = np.median([np.abs(s["terms"][part]) for s in ss], axis=0)
             rows.append([kind, part, len(ss), *[f"{x:.2f}" for x in m]])
     return rows
@@ -82,6 +99,8 @@ def main(argv=None) -> int:
     ap.add_argument("--feedforward", default=None)
     ap.add_argument("--switch-instant", default="first", choices=("first", "least_jump"))
     ap.add_argument("--no-cop-feedback", action="store_true")
+    ap.add_argument("--ds-law", default=None, choices=("auto", "paper", "per_leg"))
+    ap.add_argument("--ds-feedforward", default=None, choices=("paper", "whole_body"))
     ap.add_argument("--bumpless", choices=("on", "off"), default="off")
     a = ap.parse_args(argv)
     opts = {"switch_instant": a.switch_instant, "bumpless_transfer": a.bumpless == "on"}
@@ -89,15 +108,22 @@ def main(argv=None) -> int:
         opts["feedforward"] = a.feedforward
     if a.no_cop_feedback:
         opts["cop_feedback"] = "off"
+    if a.ds_law:
+        opts["ds_law"] = a.ds_law
+    if a.ds_feedforward:
+        opts["ds_feedforward"] = a.ds_feedforward
     with tempfile.TemporaryDirectory() as d:
         res = walk_switches(a.plant, a.controller, make_trajectory(a.preset, d), **opts)
     sw = res["switches"]
     jumps = np.array([s["jump_V"] for s in sw])
-    print(f"{a.plant} plant, controller {a.controller}, {a.preset} walk, switch_instant {a.switch_instant}: "
+    print(f"{a.plant} plant, controller {a.controller}, {a.preset} walk, switch_instant {a.switch_instant}, "
+          f"ds_law {res['ds_law']}, ds_feedforward {res['ds_feedforward']}: "
           f"{len(sw)} switches, {'FELL' if res['fell'] else 'walked to the end'} ({res['ticks']} ticks), "
           f"deferred ticks {res['deferred_ticks']}")
     if len(jumps):
-        print(f"raw jump V min / median / max {jumps.min():.2f} / {np.median(jumps):.2f} / {jumps.max():.2f}; "
+        st = jump_stats(jumps)
+        print(f"raw jump V min / median / max {st['min']:.2f} / {st['median']:.2f} / {st['max']:.2f}; "
+              f"inside / below / above 0.8-1.2 V: {st['inside']} / {st['below']} / {st['above']} of {st['n']}; "
               f"within 1.2 V: {int((jumps <= 1.2).sum())} of {len(jumps)}")
     print("\nmedian |part| per drive (V) over the switches of each kind:")
     print("| switch | part | n | " + " | ".join(DRIVES) + " |")

@@ -27,7 +27,29 @@ namespace coman {
 // the same joint (drive i pairs with 5 - i).
 Vec6 leg_deviation(const Vec6& x);
 
-// dV above for the DS model `ds` (its J, D, K_VT), gains `g` (effective), on frame s.
+// A change of the law's inputs, per drive: the motor reference (theta_d, thd_d, V_mff) and the
+// link terms (S q_d, S qd_d and the measured S q, S qd the law feeds back).  The law is linear
+// in them, so the voltage it adds is volts(g); the switch-jump split (cpp/daemon/switch_jump.hpp)
+// adds them to the law's own inputs.
+struct LawShift {
+  Vec6 theta = Vec6::Zero(), theta_dot = Vec6::Zero(), v_ff = Vec6::Zero();
+  Vec6 link_ref = Vec6::Zero(), link_rate = Vec6::Zero(), link = Vec6::Zero(), link_vel = Vec6::Zero();
+  Vec6 volts(const PhaseGains& g) const {
+    return g.K_m1.cwiseProduct(theta) + g.K_j1.cwiseProduct(link_ref - link) + g.K_m2.cwiseProduct(theta_dot) +
+           g.K_j2.cwiseProduct(link_rate - link_vel) + v_ff;
+  }
+  LawShift& operator+=(const LawShift& o) {
+    theta += o.theta, theta_dot += o.theta_dot, v_ff += o.v_ff, link_ref += o.link_ref;
+    link_rate += o.link_rate, link += o.link, link_vel += o.link_vel;
+    return *this;
+  }
+};
+
+// The per-leg law as a shift of the lumped one's inputs: each leg's deviation from the mean.
+LawShift ds_leg_shift(const FlexibleJointModel& ds, bool tracking, const JointReference& r, const SensorFrame& s);
+
+// dV above for the DS model `ds` (its J, D, K_VT), gains `g` (effective), on frame s:
+// ds_leg_shift(...).volts(g).
 Vec6 ds_leg_correction(const FlexibleJointModel& ds, const PhaseGains& g, bool tracking,
                        const JointReference& r, const SensorFrame& s);
 
