@@ -94,3 +94,15 @@ def test_the_per_leg_ds_law_and_the_whole_body_feedforward_take_their_parts_out_
     print(f"reduced A, short walk 2.5 s: median raw jump {j_paper:.2f} V (paper law) -> {j_ours:.2f} V "
           f"(per_leg + whole_body); median feed-forward part {med(paper, 'feedforward'):.2f} -> "
           f"{med(ours, 'feedforward'):.2f} V, gains part {med(paper, 'gains'):.2f} -> {med(ours, 'gains'):.2f} V")
+
+
+def test_the_ds_options_on_the_daemons_command_line_and_a_bad_one_names_its_key():
+    from coman.daemon_proc import daemon_binary
+    r = subprocess.run([str(daemon_binary()), "--ds-law", "per_leg", "--ds-feedforward", "whole_body", "--print-config"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+    assert "ds_law: per_leg" in r.stdout and "ds_feedforward: whole_body" in r.stdout
+    r = subprocess.run([str(daemon_binary()), "--ds-feedforward", "smooth", "--print-config"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert "walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'smooth'" in r.stderr
