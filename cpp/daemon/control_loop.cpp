@@ -87,7 +87,8 @@ Vec6 SafetyChain::safe_output(const Vec6& theta_dot, double damping, std::uint8_
 
 ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
-    : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues), cop_layer_(cfg, models_) {
+    : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues), cop_layer_(cfg, models_),
+      step_(cfg.recovery_step, models_->lss) {
   ControllerParams params;
   params.saturation = Saturation{Vec6::Constant(cfg.voltage)};
   params.feedforward = feedforward_terms(cfg);   // config: feedforward
@@ -250,6 +251,41 @@ void ControlLoop::switch_phase(Phase to, double t, double t_d, const JointRefere
   }
 }
 
+JointReference ControlLoop::balance_reference(std::int64_t now_us) {
+  // The recovery step (recovery_step.hpp): the capture point of the CoP layer's last tick.
+  if (stepping_) {
+    const double t = 1e-6 * static_cast<double>(now_us - step_t0_us_);
+    JointReference r;
+    step_.reference(t, r);
+    // Touchdown as the walk's SS -> DS switch: the swing foot loaded (walk.load_fraction),
+    // after half the swing; forced max_switch_delay after its end.
+    const double T = step_.config().time;
+    if ((t >= 0.5 * T && cop_.fz_right > cfg_.load_fraction * weight_) || t > T + cfg_.max_switch_delay) {
+      // Standing on where the feet landed: the measured posture (an early touchdown, the
+      // body tipped, lands short of the plan), the CoP target between the ankles.
+      stepping_ = false;
+      balance_q_ = frame_.all_finite() ? frame_.q : step_.landed();
+      r = JointReference::setpoint(balance_q_);
+      switch_phase(Phase::DS, 0.0, 0.0, r, false);
+      cop_layer_.set_balance_target(0.5 * step_.swing_sole_x(balance_q_));   // the middle of the new stance
+    }
+    return r;
+  }
+  if (!stepped_ && cop_layer_.on() && phase_ == Phase::DS && cop_.valid &&
+      step_.wanted(cop_layer_.dcm(), cop_layer_.heel(), cop_layer_.toe())) {
+    const double xi = cop_layer_.dcm();
+    step_.plan(balance_q_, xi, xi > cop_layer_.toe() ? cop_layer_.toe() : cop_layer_.heel(), cop_layer_.omega());
+    stepping_ = stepped_ = true;
+    step_t0_us_ = now_us;
+    ++steps_taken_;
+    JointReference r;
+    step_.reference(0.0, r);
+    switch_phase(Phase::LSS, 0.0, 0.0, r, false);   // the left foot carries, the right swings
+    return r;
+  }
+  return JointReference::setpoint(balance_q_);
+}
+
 JointReference ControlLoop::walk_reference(std::int64_t now_us) {
   if (!traj_) return stream_ref_;
   const double t = 1e-6 * static_cast<double>(now_us - walk_t0_us_);
@@ -346,6 +382,7 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
   // Only CMD_RESET leaves e-stop and safe (both latch).
   if ((mode_ == Mode::Estop || mode_ == Mode::Safe) && m != Mode::Estop) return;
   if (m == Mode::Hold) hold_q_ = hold_posture();
+  if (m == Mode::Balance && mode_ != Mode::Balance) stepped_ = stepping_ = false;   // one step per entry
   if (m == Mode::Walk) {
     if (!traj_ && !have_stream_ref_) stream_ref_ = JointReference::setpoint(hold_posture());
     walk_t0_us_ = now_us;
@@ -463,7 +500,7 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   ctrl_sat = 0;
   if (mode_ != Mode::Hold && mode_ != Mode::Balance && mode_ != Mode::Walk) return Vec6::Zero();
   JointReference r = mode_ == Mode::Hold      ? JointReference::setpoint(hold_q_)
-                     : mode_ == Mode::Balance ? JointReference::setpoint(balance_q_)
+                     : mode_ == Mode::Balance ? balance_reference(now_us)
                                               : walk_reference(now_us);
   // The outer level: the CoP / ZMP feedback modifies the reference of the mode.
   if (cop_layer_.on()) {

@@ -14,6 +14,7 @@
 #include "coman/core/gains.hpp"
 #include "coman/hal/hal.hpp"
 #include "cop_layer.hpp"
+#include "recovery_step.hpp"
 #include "daemon_config.hpp"
 #include "loop_stats.hpp"
 #include "messages.hpp"
@@ -94,6 +95,10 @@ class ControlLoop {
   // The right foot's share of the load the whole-body DS feed-forward uses now (0: the left
   // foot carries all, as the LSS model has it; 1: the right; ds_whole_body.hpp).
   double ds_right_share() const;
+  // Balance: recovery steps taken (cop_feedback.recovery_step) and whether one is under way.
+  std::int64_t recovery_steps() const { return steps_taken_; }
+  bool stepping() const { return stepping_; }
+  const RecoveryStep& recovery_step() const { return step_; }
 
  private:
   void handle(const InboundMsg& m, std::int64_t now_us);
@@ -129,6 +134,8 @@ class ControlLoop {
   double candidate_jump(Phase to, const JointReference& r);
   void estimate_cop();
   JointReference walk_reference(std::int64_t now_us);
+  // Balance: the setpoint, or the recovery step's reference while one is under way.
+  JointReference balance_reference(std::int64_t now_us);
   // scheduled: a switch of the trajectory, judged by the switching condition (eqs. 26-27);
   // false for the return to DS at the end of a walk.
   void switch_phase(Phase to, double t, double t_d, const JointReference& r, bool scheduled = true);
@@ -195,6 +202,9 @@ class ControlLoop {
   double window_least_ = 0.0;        // the least candidate jump seen in that window (V)
   bool rates_ = false;               // the feed-forward's rates term (switch_jump.hpp)
   CopLayer cop_layer_;                    // the CoP / ZMP feedback above the controllers
+  RecoveryStep step_;                     // balance: the recovery step
+  bool stepping_ = false, stepped_ = false;
+  std::int64_t step_t0_us_ = 0, steps_taken_ = 0;
   const TrajectorySample* sample_ = nullptr;   // this tick's trajectory sample (walk)
   JointReference used_ref_;
   std::size_t pending_switch_ = 0;   // index of the next trajectory switch

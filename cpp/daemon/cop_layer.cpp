@@ -135,7 +135,7 @@ void CopLayer::balance(const SensorFrame& s, double v_cop, double dt, JointRefer
   // Standing: CoP and CoM at rest over the desired CoP; the lean holds what it takes.
   double x = 0.0;
   dcm_ = dcm_of(s.q, s.qdot, true, x);
-  step(balance_cop_, balance_cop_, v_cop, dt, false, r);
+  step(balance_cop_ + balance_shift_, balance_cop_ + balance_shift_, v_cop, dt, false, r);
 }
 
 }  // namespace coman::daemon

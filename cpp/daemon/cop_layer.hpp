@@ -49,12 +49,19 @@ class CopLayer {
     applied_ = PostureOffsetValues{};
     com_offset_ = 0.0;
     calibrating_ = true;
+    balance_shift_ = 0.0;
   }
 
   const CopFeedbackState& state() const { return state_; }
   const PostureOffsetValues& applied() const { return applied_; }
   const CopFeedbackOutput& output() const { return out_; }
   double dcm_error() const { return dcm_ - dcm_ref_; }
+  // The measured capture point (DCM) x + xdot / omega of the last tick, frame foot's frame, and omega.
+  double dcm() const { return dcm_; }
+  double omega() const { return omega_; }
+  // Balance: the desired CoP and DCM this far ahead of balance_cop_x (after a recovery step:
+  // the middle of the new stance); reset() clears it.
+  void set_balance_target(double dx) { balance_shift_ = dx; }
   // The CoM offset of the plant from the model, m (walking; see walk()).
   double com_offset() const { return com_offset_; }
 
@@ -69,7 +76,7 @@ class CopLayer {
 
   std::shared_ptr<const ComanModels> models_;
   bool on_ = false, ds_legs_ = true;
-  double t_s_ = 0.05, alpha_ = 0.5, balance_cop_ = 0.0, gravity_ = 9.81;
+  double t_s_ = 0.05, alpha_ = 0.5, balance_cop_ = 0.0, balance_shift_ = 0.0, gravity_ = 9.81;
   CopFeedbackGains gains_, balance_gains_;   // walking, standing (a stiffer ankle admittance)
   PostureOffsets offsets_;
   std::unique_ptr<PlanarData> lss_data_, rss_data_;

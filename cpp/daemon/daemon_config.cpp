@@ -175,7 +175,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
                                       "max_trunk", "min_margin", "balance_hip_accel_gain",
                                       "balance_hip_return_time", "balance_max_trunk_accel",
-                                      "balance_hip_edge_excess", "com_offset_time"});
+                                      "balance_hip_edge_excess", "com_offset_time", "recovery_step",
+                                      "step_trigger_margin", "step_time", "step_min_length",
+                                      "step_max_length", "step_height"});
   d.cop_feedback = text(c, child(c, cf, "cop_feedback", "enabled"), "cop_feedback.enabled");
   d.cop_ds_legs = boolean(c, child(c, cf, "cop_feedback", "ds_legs"), "cop_feedback.ds_legs");
   auto cfnum = [&](const char* k) {
@@ -196,6 +198,12 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.cop_balance_hip.max_trunk_accel = cfnum("balance_max_trunk_accel");
   d.cop_balance_hip.hip_edge_excess = cfnum("balance_hip_edge_excess");
   d.cop_com_offset_time = cfnum("com_offset_time");
+  d.recovery_step.enabled = boolean(c, child(c, cf, "cop_feedback", "recovery_step"), "cop_feedback.recovery_step");
+  d.recovery_step.trigger_margin = cfnum("step_trigger_margin");
+  d.recovery_step.time = cfnum("step_time");
+  d.recovery_step.min_length = cfnum("step_min_length");
+  d.recovery_step.max_length = cfnum("step_max_length");
+  d.recovery_step.height = cfnum("step_height");
   const YAML::Node lg = child(c, r, "", "log");
   check_known(c, lg, "log", {"path", "max_bytes"});
   d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
@@ -293,6 +301,14 @@ void validate(const DaemonConfig& d) {
   range("cop_feedback.balance_max_trunk_accel", h.max_trunk_accel, 0.0, 1000.0, s);
   range("cop_feedback.balance_hip_edge_excess", h.hip_edge_excess, 0.0, 0.1, s);
   range("cop_feedback.com_offset_time", d.cop_com_offset_time, 0.0, 100.0, s);
+  const RecoveryStepConfig& st = d.recovery_step;
+  range("cop_feedback.step_trigger_margin", st.trigger_margin, -0.05, 0.1, s);
+  range("cop_feedback.step_time", st.time, 0.1, 2.0, s);
+  range("cop_feedback.step_min_length", st.min_length, 0.0, 0.3, s);
+  range("cop_feedback.step_max_length", st.max_length, 0.0, 0.3, s);
+  if (st.max_length < st.min_length)
+    throw ConfigError(s + ": cop_feedback.step_max_length: must not be below cop_feedback.step_min_length");
+  range("cop_feedback.step_height", st.height, 0.0, 0.1, s);
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
   range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
   if (d.load_fraction <= d.unload_fraction)
@@ -417,7 +433,11 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  balance_hip_return_time: " << d.cop_balance_hip.hip_return_time
     << "\n  balance_max_trunk_accel: " << d.cop_balance_hip.max_trunk_accel
     << "\n  balance_hip_edge_excess: " << d.cop_balance_hip.hip_edge_excess
-    << "\n  com_offset_time: " << d.cop_com_offset_time << "\n"
+    << "\n  com_offset_time: " << d.cop_com_offset_time
+    << "\n  recovery_step: " << (d.recovery_step.enabled ? "true" : "false")
+    << "\n  step_trigger_margin: " << d.recovery_step.trigger_margin << "\n  step_time: " << d.recovery_step.time
+    << "\n  step_min_length: " << d.recovery_step.min_length << "\n  step_max_length: " << d.recovery_step.max_length
+    << "\n  step_height: " << d.recovery_step.height << "\n"
     << "log:\n  path: \"" << d.log_path << "\"\n  max_bytes: " << static_cast<long long>(d.log_max_bytes) << "\n"
     << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
   return o.str();

@@ -2,6 +2,7 @@
 // by key; command-line overrides are applied on top and validated the same way.
 #pragma once
 
+#include "recovery_step.hpp"
 #include <cstdint>
 #include <string>
 
@@ -113,6 +114,9 @@ struct DaemonConfig {
   // Standing: the hip strategy through angular momentum (cop_feedback.hpp part 4); only
   // its hip_* / max_trunk_accel fields are used.
   CopFeedbackGains cop_balance_hip;
+  // Balance: one recovery step when the capture point leaves the polygon (recovery_step.hpp;
+  // with the CoP layer on only: it gives the capture point).
+  RecoveryStepConfig recovery_step;
   double cop_com_offset_time = 0.2;    // s, walking: the CoM-offset calibration before lift-off (0: off)
   // Command line only.
   std::int64_t run_id = 0;         // --run-id: this run's id (0: a random one at start)

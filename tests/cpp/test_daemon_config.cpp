@@ -209,4 +209,18 @@ TEST(DaemonConfig, DsLawAndDsFeedforwardAreOptionalChoicesIndependentOfTheCopLay
   } catch (const ConfigError& e) {
     EXPECT_EQ(std::string(e.what()), path + ": walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'smooth'");
   }
+
+// The recovery step's keys (cop_feedback.recovery_step ...): off in the stock file, a bad
+// value refused naming its key.
+TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_FALSE(d.recovery_step.enabled);
+  EXPECT_GT(d.recovery_step.time, 0.0);
+  EXPECT_EQ(refusal(d), "");
+  d.recovery_step.time = 0.0;
+  EXPECT_NE(refusal(d).find(": cop_feedback.step_time: expected a value in"), std::string::npos);
+  d.recovery_step.time = 0.3;
+  d.recovery_step.min_length = 0.15;
+  d.recovery_step.max_length = 0.1;
+  EXPECT_EQ(refusal(d), d.source + ": cop_feedback.step_max_length: must not be below cop_feedback.step_min_length");
 }

@@ -415,6 +415,35 @@ TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
   EXPECT_GT(lean_balance, 0.0);           // standing CoP 0: the legs lean to put it there
 }
 
+// Balance with the recovery step (cop_feedback.recovery_step): a setpoint leaning forward puts
+// the capture point past the trigger, the loop plans the step, switches to LSS, swings and
+// lands back in DS (forced at the swing's end on the bolted reduced plant): nothing allocated.
+TEST(DaemonLoop, RecoveryStepDoesNotAllocate) {
+  Rig r("A", [](DaemonConfig& c) {
+    c.cop_feedback = "on";
+    c.recovery_step.enabled = true;
+    c.recovery_step.trigger_margin = -0.05;   // a capture point 40 mm ahead of the ankles steps
+    c.cop_gains.max_lean = 0.0;               // the layer does not lean the setpoint back
+  });
+  r.loop->set_mode_local(Mode::Hold, 0);
+  r.run(0.05);
+  Vec6 sp;
+  sp << -0.2, 0.0, 0.2, 0.2, 0.0, -0.2;   // leaning forward about the ankles: the CoM ~70 mm ahead
+  r.loop->set_balance_setpoint(sp);
+  long n = 0;
+  {
+    coman::test::AllocCounter c;
+    r.loop->set_mode_local(Mode::Balance, r.now);
+    r.run_as_the_runner(1000);
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(r.loop->recovery_steps(), 1);
+  EXPECT_EQ(r.loop->switch_count(), 2);   // DS -> LSS -> DS
+  EXPECT_FALSE(r.loop->stepping());
+  EXPECT_EQ(r.loop->phase(), Phase::DS);
+}
+
 // The loop's timing histogram: percentiles over one status interval, and a clear() that
 // zeroes just the used bins leaves nothing behind for the next interval.
 TEST(LoopStats, HistogramQuantilesSurviveClear) {

@@ -21,6 +21,22 @@ RECOVERED = {(v, c) for v in (0.2, 0.3) for c in "ABC"}
 SETTLES = "AC"
 
 
+def step_config(tmp_path, **keys):
+    """A copy of the installed daemon configuration with cop_feedback keys set (paths absolute)."""
+    import re
+    from coman.lcm_io import default_daemon_config
+    src = default_daemon_config()
+    txt = src.read_text(encoding="utf-8")
+    txt = re.sub(r"^robot_config: (\S+)", lambda m: f"robot_config: {src.parent / m.group(1)}", txt, flags=re.M)
+    txt = re.sub(r"^gains: (\S+)", lambda m: f"gains: {src.parent / m.group(1)}", txt, flags=re.M)
+    for k, v in keys.items():
+        txt, n = re.subn(rf"^(  {k}:)\s*[^#\n]*", rf"\g<1> {v}  ", txt, flags=re.M)
+        assert n == 1, k
+    out = tmp_path / "daemon_step.yaml"
+    out.write_text(txt, encoding="utf-8")
+    return out
+
+
 def shove_run(tmp_path, controller, force, *extra):
     log = tmp_path / f"shove_{controller}_{force:.1f}.lcmlog"
     subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "balance",
@@ -72,3 +88,45 @@ def test_shoves_on_the_contact_plant(tmp_path, forces, controller):
                 swing = np.ptp(lg.cop_x[late])
                 print(f"    CoP swing over the last 2 s: {1e3 * swing:.1f} mm")
                 assert swing < 0.05     # standing, well inside the sole
+
+
+def test_the_capture_point_of_the_0_4_shove_is_beyond_the_toe():
+    """Why 0.4 m/s is not recovered in place (docs/experiments.md, "Pushes"): at the shove's
+    end (the plant's truth, controller A's joint control as the sizing) the LIP capture point
+    x + v / omega, omega = sqrt(g / z), is beyond the toe, so no CoP on the sole stops the CoM;
+    and a body pivoting on the toe has more kinetic energy than it takes to rise over it."""
+    from coman import gains_io, load_models, sim
+    from coman._core import SOLE_TOE_X
+    f, v0 = shove.shove_force("contact", 0.4)
+    models = load_models()
+    plant = sim.make_plant("contact")
+    plant.reset()
+    plant.add_push(f, [1.0, 0.0], shove.START, shove.DURATION)
+    pol = sim.controller_policy(models.model("DS"), "A", gains_io.load()["DS"]["A"], np.zeros((1, 6)))
+    log = plant.simulate(pol, shove.START + shove.DURATION + 0.01)
+    k = int(np.searchsorted(np.asarray(log["t"]), shove.START + shove.DURATION - 1e-9))
+    (x, z), (vx, vz) = np.asarray(log["com"])[k], np.asarray(log["com_vel"])[k]
+    g, m = 9.81, models.model("DS").total_mass
+    xi = x + vx / np.sqrt(g / z)
+    r = np.hypot(SOLE_TOE_X - x, z)
+    v_max = np.sqrt(2 * g * (r - z))            # point mass over the toe: 1/2 v^2 = g (r - z)
+    print(f"0.4 m/s shove ({f:.1f} N): CoM {1e3 * x:.1f} mm ahead of the ankle at {vx:.3f} m/s, "
+          f"height {z:.3f} m: capture point {1e3 * xi:.1f} mm, toe {1e3 * SOLE_TOE_X:.0f} mm; "
+          f"pivoting on the toe it stops at most {v_max:.3f} m/s")
+    assert xi > SOLE_TOE_X
+    assert np.hypot(vx, vz) > v_max
+
+
+def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
+    """cop_feedback.recovery_step on (docs/daemon.md, "Recovery step"): the 0.4 m/s shove makes
+    the loop step (LSS in the log) within the 24 V; whether the robot stands after it is
+    printed, not asserted: today it falls (docs/experiments.md, "Pushes")."""
+    cfg = step_config(tmp_path, recovery_step="true", step_trigger_margin="0.0", step_time="0.4")
+    for controller in "ABC":
+        lg, pm = shove_run(tmp_path, controller, forces[0.4][0], "--config", cfg)
+        t = lg.t - lg.t[0]
+        ss = t[np.asarray(lg.phase) != 0]
+        assert ss.size and ss[0] > 1.0, f"{controller}: no step"
+        assert np.abs(lg.volts).max() <= 24.0
+        print(f"[{controller}] 0.4 m/s with the recovery step: stepped at {ss[0]:.3f} s for "
+              f"{1e3 * (ss[-1] - ss[0]):.0f} ms; " + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))

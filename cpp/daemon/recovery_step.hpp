@@ -1,0 +1,68 @@
+// A recovery step in balance mode (docs/daemon.md, "Recovery step"; docs/experiments.md,
+// "Pushes"): when the capture point xi = x + xdot / omega leaves the support polygon by a
+// margin, no CoP inside it can stop the CoM (Pratt, Carff, Drakunov, Goswami 2006, "Capture
+// point: a step toward humanoid push recovery", Humanoids), so the robot takes one step: the
+// left foot carries it (single support, LSS), the right foot swings to where the capture
+// point will be at touchdown,
+//     xi(T) = p + (xi_0 - p) e^(omega T)        (LIP, CoP p held on the stance toe),
+// clamped to [min_length, max_length], along a quintic in x with a lift bump in z, while the
+// hip moves to the middle of the new stance; touchdown (the swing foot loaded, as the walk's
+// SS -> DS switch) ends it in double support with the feet apart.  The joint references are
+// the two-link leg solution of trajectory.py's Kinematics (trunk upright, soles flat).
+// Nothing here allocates after construction.
+#pragma once
+
+#include <memory>
+
+#include "coman/core/flexible_joint.hpp"
+#include "coman/core/planar_dynamics.hpp"
+#include "coman/core/reference.hpp"
+
+namespace coman::daemon {
+
+struct RecoveryStepConfig {
+  bool enabled = false;          // balance.recovery_step
+  double trigger_margin = 0.005;   // m, the capture point beyond the polygon's edge by this (< 0: before it)
+  double time = 0.3;             // s, the swing
+  double min_length = 0.05;      // m, ankle to ankle
+  double max_length = 0.2;       // m
+  double height = 0.03;          // m, the swing foot's lift
+};
+
+class RecoveryStep {
+ public:
+  RecoveryStep(const RecoveryStepConfig& cfg, const FlexibleJointModel& lss);
+  const RecoveryStepConfig& config() const { return cfg_; }
+
+  // The capture point xi (frame foot's frame) beyond the polygon [heel, toe] by the margin.
+  bool wanted(double xi, double heel, double toe) const {
+    return cfg_.enabled && (xi > toe + cfg_.trigger_margin || xi < heel - cfg_.trigger_margin);
+  }
+  // Plans the step from the standing posture q0 (drive order): the CoP held at the edge p the
+  // capture point left by, xi and omega now.
+  void plan(const Vec6& q0, double xi, double p, double omega);
+  // The joint reference s_time seconds into the swing (held at its end after time).
+  void reference(double s_time, JointReference& r) const;
+  double length() const { return length_; }
+  // The final posture: the feet length apart, the hip over their middle.
+  const Vec6& landed() const { return q_end_; }
+  // The right (swing) sole's x ahead of the left one in posture q (soles flat).
+  double swing_sole_x(const Vec6& q) const;
+
+  // (ankle, knee, hip) with the trunk upright and the sole flat, hip and sole (x, z) in the
+  // stance foot's frame (trajectory.py Kinematics.leg).
+  Eigen::Vector3d leg(double hip_x, double hip_z, double sole_x, double sole_z) const;
+
+ private:
+  Vec6 posture(double s) const;   // s in [0, 1]
+
+  RecoveryStepConfig cfg_;
+  const FlexibleJointModel* lss_;
+  std::unique_ptr<PlanarData> data_;
+  int hip_frame_ = -1;
+  double foot_ = 0.0, shank_ = 0.0, thigh_ = 0.0;   // m, heights of the frames at q = 0
+  double hip0_x_ = 0.0, hip0_z_ = 0.0, hip1_x_ = 0.0, hip1_z_ = 0.0, length_ = 0.0;
+  Vec6 q_end_ = Vec6::Zero(), offset0_ = Vec6::Zero();
+};
+
+}  // namespace coman::daemon
