@@ -145,10 +145,11 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   balance_hip_edge_excess: 0.02   # m of CMP offset wanted while the CoP sits on an edge (foot rolling)
   # Balance: one recovery step when the capture point leaves the polygon (docs/daemon.md)
   recovery_step: false            # true: step (LSS on the left foot, the right foot swings)
-  step_trigger_margin: 0.005      # m, the capture point this far beyond the polygon's edge
+  step_trigger_margin: -0.02      # m, the capture point this far beyond the polygon's edge (< 0: before it;
+                                  # the flat-foot estimate reads ~18 mm low once the foot rolls)
   step_time: 0.3                  # s, the swing
-  step_min_length: 0.05           # m, ankle to ankle
+  step_min_length: 0.15           # m, ankle to ankle
   step_max_length: 0.2            # m
-  step_height: 0.03               # m, the swing foot's lift
+  step_height: 0.05               # m, the swing foot's lift
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)

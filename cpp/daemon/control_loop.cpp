@@ -88,7 +88,7 @@ Vec6 SafetyChain::safe_output(const Vec6& theta_dot, double damping, std::uint8_
 ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> models,
                          const GainSet& gains, hal::Hal& hal, Queues& queues)
     : cfg_(cfg), models_(std::move(models)), hal_(hal), q_(queues), cop_layer_(cfg, models_),
-      step_(cfg.recovery_step, models_->lss) {
+      step_(cfg.recovery_step, models_->lss, models_->rss) {
   ControllerParams params;
   params.saturation = Saturation{Vec6::Constant(cfg.voltage)};
   params.feedforward = feedforward_terms(cfg);   // config: feedforward
@@ -261,20 +261,41 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     // after half the swing; forced max_switch_delay after its end.
     const double T = step_.config().time;
     if ((t >= 0.5 * T && cop_.fz_right > cfg_.load_fraction * weight_) || t > T + cfg_.max_switch_delay) {
-      // Standing on where the feet landed: the measured posture (an early touchdown, the
-      // body tipped, lands short of the plan), the CoP target between the ankles.
+      // Standing on where the feet landed: from the measured posture (an early touchdown,
+      // the body tipped, lands short of the plan) into an upright stance there, the CoP
+      // target between the ankles.
       stepping_ = false;
-      balance_q_ = frame_.all_finite() ? frame_.q : step_.landed();
-      r = JointReference::setpoint(balance_q_);
+      settling_ = true;
+      step_t0_us_ = now_us;
+      const double length = step_.land(frame_.all_finite() ? frame_.q : r.q);
+      step_.settle_reference(0.0, r);
       switch_phase(Phase::DS, 0.0, 0.0, r, false);
-      cop_layer_.set_balance_target(0.5 * step_.swing_sole_x(balance_q_));   // the middle of the new stance
+      // The CoP layer's frame on the landed foot (flat; the stance foot may be rolled or lift):
+      // the middle of the stance is half the step behind its ankle.
+      cop_layer_.set_phase(Phase::RSS);
+      cop_layer_.set_phase(Phase::DS);
+      balance_shift_ = -0.5 * length;
+    }
+    return r;
+  }
+  if (settling_) {
+    const double t = 1e-6 * static_cast<double>(now_us - step_t0_us_);
+    JointReference r;
+    step_.settle_reference(t, r);
+    if (t >= step_.config().time) {
+      settling_ = false;
+      balance_q_ = step_.landed();
+      cop_layer_.reset();
+      cop_layer_.set_balance_target(balance_shift_);
     }
     return r;
   }
   if (!stepped_ && cop_layer_.on() && phase_ == Phase::DS && cop_.valid &&
       step_.wanted(cop_layer_.dcm(), cop_layer_.heel(), cop_layer_.toe())) {
     const double xi = cop_layer_.dcm();
-    step_.plan(balance_q_, xi, xi > cop_layer_.toe() ? cop_layer_.toe() : cop_layer_.heel(), cop_layer_.omega());
+    // The step starts from the reference as last applied (the layer's lean and trunk offsets
+    // included); the layer is off through the step and the settling (a joint-space motion).
+    step_.plan(used_ref_.q, xi, xi > 0.5 * (cop_layer_.heel() + cop_layer_.toe()) ? cop_layer_.toe() : cop_layer_.heel(), cop_layer_.omega());
     stepping_ = stepped_ = true;
     step_t0_us_ = now_us;
     ++steps_taken_;
@@ -382,7 +403,7 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
   // Only CMD_RESET leaves e-stop and safe (both latch).
   if ((mode_ == Mode::Estop || mode_ == Mode::Safe) && m != Mode::Estop) return;
   if (m == Mode::Hold) hold_q_ = hold_posture();
-  if (m == Mode::Balance && mode_ != Mode::Balance) stepped_ = stepping_ = false;   // one step per entry
+  if (m == Mode::Balance && mode_ != Mode::Balance) stepped_ = stepping_ = settling_ = false;   // one step per entry
   if (m == Mode::Walk) {
     if (!traj_ && !have_stream_ref_) stream_ref_ = JointReference::setpoint(hold_posture());
     walk_t0_us_ = now_us;
@@ -506,7 +527,7 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   if (cop_layer_.on()) {
     if (mode_ == Mode::Walk && sample_ && frame_.all_finite())
       cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r);
-    else if (mode_ == Mode::Balance && frame_.all_finite())
+    else if (mode_ == Mode::Balance && frame_.all_finite() && !stepping_ && !settling_)
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else
       cop_layer_.reset();

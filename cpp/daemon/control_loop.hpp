@@ -203,8 +203,9 @@ class ControlLoop {
   bool rates_ = false;               // the feed-forward's rates term (switch_jump.hpp)
   CopLayer cop_layer_;                    // the CoP / ZMP feedback above the controllers
   RecoveryStep step_;                     // balance: the recovery step
-  bool stepping_ = false, stepped_ = false;
+  bool stepping_ = false, stepped_ = false, settling_ = false;
   std::int64_t step_t0_us_ = 0, steps_taken_ = 0;
+  double balance_shift_ = 0.0;   // the CoP layer's target after the step (landed foot's frame)
   const TrajectorySample* sample_ = nullptr;   // this tick's trajectory sample (walk)
   JointReference used_ref_;
   std::size_t pending_switch_ = 0;   // index of the next trajectory switch

@@ -12,6 +12,7 @@ namespace coman::daemon {
 namespace {
 // The quintic rest-to-rest blend 10 s^3 - 15 s^4 + 6 s^5 and the lift bump 64 s^3 (1 - s)^3
 // (1 at mid-swing; both with zero rate and acceleration at the ends).
+constexpr double kReach = 0.995;   // the legs' hip-ankle distance at most this of their length
 double blend(double s) { return s * s * s * (10.0 + s * (-15.0 + 6.0 * s)); }
 double bump(double s) {
   const double u = s * (1.0 - s);
@@ -19,8 +20,10 @@ double bump(double s) {
 }
 }  // namespace
 
-RecoveryStep::RecoveryStep(const RecoveryStepConfig& cfg, const FlexibleJointModel& lss)
-    : cfg_(cfg), lss_(&lss), data_(std::make_unique<PlanarData>(lss.rigid)) {
+RecoveryStep::RecoveryStep(const RecoveryStepConfig& cfg, const FlexibleJointModel& lss,
+                           const FlexibleJointModel& rss)
+    : cfg_(cfg), lss_(&lss), rss_(&rss), data_(std::make_unique<PlanarData>(lss.rigid)),
+      rss_data_(std::make_unique<PlanarData>(rss.rigid)) {
   PlanarData& d = *data_;
   const VecN q0 = to_model_coordinates(lss, Vec6::Zero());
   const auto z = [&](const char* name) {
@@ -52,11 +55,11 @@ void RecoveryStep::plan(const Vec6& q0, double xi, double p, double omega) {
   const double mag = std::clamp(forward ? xi_td : -xi_td, cfg_.min_length, cfg_.max_length);
   length_ = forward ? mag : -mag;
   // The hip where q0's left leg has it (sole flat at the origin), then over the feet's middle,
-  // 2 % short of the reach (the knees off their singularity).
+  // kReach of the reach (the knees off their singularity).
   const Vec2 hip = frame_position(lss_->rigid, *data_, to_model_coordinates(*lss_, q0), hip_frame_);
   hip0_x_ = hip[0];
   hip0_z_ = hip[1];
-  const double reach = 0.98 * (shank_ + thigh_), half = 0.5 * length_;
+  const double reach = kReach * (shank_ + thigh_), half = 0.5 * length_;
   hip1_x_ = half;
   hip1_z_ = std::min(hip0_z_, foot_ + std::sqrt(std::max(reach * reach - half * half, 0.0)));
   // The two-link solution at the start against q0 (a setpoint that is not exactly upright and
@@ -64,6 +67,28 @@ void RecoveryStep::plan(const Vec6& q0, double xi, double p, double omega) {
   offset0_.setZero();
   offset0_ = q0 - posture(0.0);
   q_end_ = posture(1.0);
+}
+
+double RecoveryStep::land(const Vec6& q_meas) {
+  const double x = -frame_position(rss_->rigid, *rss_data_, to_model_coordinates(*rss_, q_meas), rss_->swing_sole_frame)[0];
+  const double mag = std::clamp(std::abs(x), cfg_.min_length, cfg_.max_length);
+  length_ = x < 0.0 ? -mag : mag;
+  const double reach = kReach * (shank_ + thigh_), half = 0.5 * length_;
+  const double hz = std::min(hip0_z_, foot_ + std::sqrt(std::max(reach * reach - half * half, 0.0)));
+  const Eigen::Vector3d l = leg(half, hz, 0.0, 0.0), r = leg(half, hz, length_, 0.0);
+  q_end_ << l[0], l[1], l[2], r[2], r[1], r[0];
+  q_land_ = q_meas;
+  return length_;
+}
+
+void RecoveryStep::settle_reference(double s_time, JointReference& r) const {
+  const double T = cfg_.time, s = std::clamp(s_time / T, 0.0, 1.0);
+  const Vec6 d = q_end_ - q_land_;
+  r = JointReference::setpoint(q_land_ + blend(s) * d);
+  // d/ds and d2/ds2 of the quintic blend 10 s^3 - 15 s^4 + 6 s^5.
+  const double b1 = 30.0 * s * s * (1.0 - s) * (1.0 - s), b2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s);
+  r.qd = d * (b1 / T);
+  r.qdd = d * (b2 / (T * T));
 }
 
 double RecoveryStep::swing_sole_x(const Vec6& q) const {

@@ -22,16 +22,16 @@ namespace coman::daemon {
 
 struct RecoveryStepConfig {
   bool enabled = false;          // balance.recovery_step
-  double trigger_margin = 0.005;   // m, the capture point beyond the polygon's edge by this (< 0: before it)
+  double trigger_margin = -0.02;   // m, the capture point beyond the polygon's edge by this (< 0: before it)
   double time = 0.3;             // s, the swing
-  double min_length = 0.05;      // m, ankle to ankle
+  double min_length = 0.15;      // m, ankle to ankle
   double max_length = 0.2;       // m
-  double height = 0.03;          // m, the swing foot's lift
+  double height = 0.05;          // m, the swing foot's lift
 };
 
 class RecoveryStep {
  public:
-  RecoveryStep(const RecoveryStepConfig& cfg, const FlexibleJointModel& lss);
+  RecoveryStep(const RecoveryStepConfig& cfg, const FlexibleJointModel& lss, const FlexibleJointModel& rss);
   const RecoveryStepConfig& config() const { return cfg_; }
 
   // The capture point xi (frame foot's frame) beyond the polygon [heel, toe] by the margin.
@@ -46,6 +46,12 @@ class RecoveryStep {
   double length() const { return length_; }
   // The final posture: the feet length apart, the hip over their middle.
   const Vec6& landed() const { return q_end_; }
+  // Touchdown in posture q_meas: plans the settling into an upright stance with the soles flat
+  // at the ankles' measured distance (through the landed foot's RSS model: the stance foot
+  // may be rolled, the landed one is flat) (clamped to min/max length), the hip over their middle,
+  // blended from q_meas over the swing time (settle_reference); returns that distance.
+  double land(const Vec6& q_meas);
+  void settle_reference(double s_time, JointReference& r) const;
   // The right (swing) sole's x ahead of the left one in posture q (soles flat).
   double swing_sole_x(const Vec6& q) const;
 
@@ -57,12 +63,12 @@ class RecoveryStep {
   Vec6 posture(double s) const;   // s in [0, 1]
 
   RecoveryStepConfig cfg_;
-  const FlexibleJointModel* lss_;
-  std::unique_ptr<PlanarData> data_;
+  const FlexibleJointModel *lss_, *rss_;
+  std::unique_ptr<PlanarData> data_, rss_data_;
   int hip_frame_ = -1;
   double foot_ = 0.0, shank_ = 0.0, thigh_ = 0.0;   // m, heights of the frames at q = 0
   double hip0_x_ = 0.0, hip0_z_ = 0.0, hip1_x_ = 0.0, hip1_z_ = 0.0, length_ = 0.0;
-  Vec6 q_end_ = Vec6::Zero(), offset0_ = Vec6::Zero();
+  Vec6 q_end_ = Vec6::Zero(), offset0_ = Vec6::Zero(), q_land_ = Vec6::Zero();
 };
 
 }  // namespace coman::daemon

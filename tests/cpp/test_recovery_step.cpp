@@ -19,7 +19,9 @@ TEST(RecoveryStep, StartsAtTheSetpointAndLandsTheFootWhereTheCapturePointWillBe)
   c.enabled = true;
   c.time = 0.3;
   c.max_length = 0.25;
-  RecoveryStep st(c, models->lss);
+  c.min_length = 0.05;
+  c.trigger_margin = 0.005;
+  RecoveryStep st(c, models->lss, models->rss);
   EXPECT_TRUE(st.wanted(0.096, -0.05, 0.09));
   EXPECT_FALSE(st.wanted(0.09, -0.05, 0.09));
   const double omega = 5.25, xi = 0.0966, p = 0.09;
@@ -27,6 +29,10 @@ TEST(RecoveryStep, StartsAtTheSetpointAndLandsTheFootWhereTheCapturePointWillBe)
   const double xi_td = p + (xi - p) * std::exp(omega * c.time);
   EXPECT_NEAR(st.length(), xi_td, 1e-12);
   JointReference r;
+  // Touchdown where planned: the settling keeps the feet where they are.
+  st.reference(c.time, r);
+  EXPECT_NEAR(st.land(r.q), xi_td, 1e-6);
+  st.plan(Vec6::Zero(), xi, p, omega);
   st.reference(0.0, r);
   EXPECT_LT(r.q.cwiseAbs().maxCoeff(), 1e-9);   // no step of the reference at the start
   st.reference(c.time, r);

@@ -118,15 +118,19 @@ def test_the_capture_point_of_the_0_4_shove_is_beyond_the_toe():
 
 
 def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
-    """cop_feedback.recovery_step on (docs/daemon.md, "Recovery step"): the 0.4 m/s shove makes
-    the loop step (LSS in the log) within the 24 V; whether the robot stands after it is
-    printed, not asserted: today it falls (docs/experiments.md, "Pushes")."""
-    cfg = step_config(tmp_path, recovery_step="true", step_trigger_margin="0.0", step_time="0.4")
+    """cop_feedback.recovery_step on, its stock keys (docs/daemon.md, "Recovery step"): the
+    0.4 m/s shove makes the loop step (LSS in the log) within the 24 V; whether the robot
+    stands after each shove is printed, not asserted: the step does not yet recover the shoves
+    robustly (docs/experiments.md, "Pushes")."""
+    cfg = step_config(tmp_path, recovery_step="true")
     for controller in "ABC":
-        lg, pm = shove_run(tmp_path, controller, forces[0.4][0], "--config", cfg)
-        t = lg.t - lg.t[0]
-        ss = t[np.asarray(lg.phase) != 0]
-        assert ss.size and ss[0] > 1.0, f"{controller}: no step"
-        assert np.abs(lg.volts).max() <= 24.0
-        print(f"[{controller}] 0.4 m/s with the recovery step: stepped at {ss[0]:.3f} s for "
-              f"{1e3 * (ss[-1] - ss[0]):.0f} ms; " + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))
+        for v in SPEEDS:
+            lg, pm = shove_run(tmp_path, controller, forces[v][0], "--config", cfg)
+            t = lg.t - lg.t[0]
+            ss = t[np.asarray(lg.phase) != 0]
+            assert np.abs(lg.volts).max() <= 24.0
+            if v == 0.4:
+                assert ss.size and ss[0] > 1.0, f"{controller}: no step"
+            step = f"stepped at {ss[0]:.3f} s for {1e3 * (ss[-1] - ss[0]):.0f} ms" if ss.size else "no step"
+            print(f"[{controller}] {v} m/s with the recovery step: {step}; "
+                  + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))
