@@ -209,6 +209,7 @@ TEST(DaemonConfig, DsLawAndDsFeedforwardAreOptionalChoicesIndependentOfTheCopLay
   } catch (const ConfigError& e) {
     EXPECT_EQ(std::string(e.what()), path + ": walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'smooth'");
   }
+}
 
 // The recovery step's keys (cop_feedback.recovery_step ...): off in the stock file, a bad
 // value refused naming its key.
