@@ -100,8 +100,10 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
   switch_on: auto                 # schedule: at the trajectory's t_d; forces: on the FT sensors
                                   # within a window; auto: forces on the contact plant and the
                                   # robot, schedule on the reduced plant (no contacts to sense)
-  unload_fraction: 0.2            # DS -> SS when the lifting foot carries less than this x weight
-  load_fraction: 0.3              # SS -> DS when the swing foot carries more (hysteresis)
+  unload_fraction: 0.03           # DS -> SS when the lifting foot carries less than this x weight (lift-off)
+  load_fraction: 0.06             # SS -> DS when the swing foot carries more (touchdown; hysteresis;
+                                  # docs/daemon.md "Walking": 0.2 / 0.3 were weight-transfer levels the
+                                  # plan itself reaches only after the window)
   early_window: 0.05              # s before t_d a force-driven switch may happen
   max_switch_delay: 0.05          # s after t_d (the bound t_s of eq. 26); later switches are forced
   alpha_cop: 0.5                  # alpha_CoP of eq. (27)
@@ -145,3 +147,6 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   balance_hip_edge_excess: 0.02   # m of CMP offset wanted while the CoP sits on an edge (foot rolling)
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
+  swing_foot_gain: 10.0           # 1/s, walking: the swing sole kept at its planned pose through the
+                                  # swing leg's references (integral action; 0: off)
+  max_swing_foot_offset: 0.1      # rad, its bound

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 
 #include "coman/core/ds_legs.hpp"
@@ -296,6 +295,10 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
           go = false;
           ++deferred_ticks_;
         }
+      }
+      if (!switch_on_schedule_) {
+        if (go) ++ft_switches_;
+        else if (forced) ++forced_switches_;
       }
       go = go || forced;
       if (go) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/LU>
+
 #include "coman/core/feedforward.hpp"
 #include "coman/core/planar_dynamics.hpp"
 
@@ -23,12 +25,21 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
   balance_gains_.max_trunk_accel = cfg.cop_balance_hip.max_trunk_accel;
   balance_gains_.hip_edge_excess = cfg.cop_balance_hip.hip_edge_excess;
   com_offset_time_ = cfg.cop_com_offset_time;
+  swing_gain_ = cfg.cop_swing_foot_gain;
+  max_swing_ = cfg.cop_max_swing_foot_offset;
   gravity_ = models_->lss.rigid.gravity;
   offsets_ = posture_offsets(models_->lss.rigid);
   lss_data_ = std::make_unique<PlanarData>(models_->lss.rigid);
   rss_data_ = std::make_unique<PlanarData>(models_->rss.rigid);
 }
 
+Eigen::Vector3d CopLayer::swing_sole_pose(const Vec6& q) {
+  const FlexibleJointModel& fm = frame_model();
+  PlanarData& d = frame_data();
+  const VecN qm = to_model_coordinates(fm, q);
+  const Vec2 x = frame_position(fm.rigid, d, qm, fm.swing_sole_frame);
+  return Eigen::Vector3d(x[0], x[1], frame_pitch(fm.rigid, d, qm, fm.swing_sole_frame));
+}
 void CopLayer::set_phase(Phase p) {
   // In double support the frame stays on the foot that carried the robot last: it is flat
   // on the ground, the one that just landed may not be yet.
@@ -129,6 +140,40 @@ void CopLayer::walk(const SensorFrame& s, const TrajectorySample& smp, double v_
   if (com_offset_time_ > 0.0 && calibrating_ && cop_.valid)
     com_offset_ += std::min(1.0, dt / com_offset_time_) * ((cop_.x - x) - (p_ref - x_ref) - com_offset_);
   step(p_ref + com_offset_, xi_ref, v_cop, dt, true, r);
+  swing_foot(s, dt, r);
+}
+
+void CopLayer::swing_foot(const SensorFrame& s, double dt, JointReference& r) {
+  // A plant whose masses and CoMs are not the model's takes gravity torques the feed-forward
+  // does not give: the support leg's joints settle off their references and pitch the trunk
+  // and, through the swing leg, the swing foot (with the CoMs 10 mm ahead its toe drops ~3 mm
+  // and strikes the ground 0.1-0.2 s before the planned touchdown, docs/experiments.md).
+  // Integral action on the swing sole's pitch error, in the support foot's model from the
+  // measured against the reference angles, through the swing ankle's reference (the PI
+  // regulation of an inexact gravity model, Kelly, Santibanez and Loria 2005, "Control of
+  // robot manipulators in joint space", ch. 9, here on the task coordinate the touchdown
+  // needs: the swing-foot attitude).  In double support the offsets let go over the leg
+  // blend time (the sole lies on the ground).
+  if (swing_gain_ <= 0.0) return;
+  const double a = std::min(1.0, dt / kLegBlendTime);
+  const int swing = phase_ == Phase::LSS ? 3 : phase_ == Phase::RSS ? 0 : -1;   // its first drive
+  for (int i = 0; i < 6; ++i)
+    if (swing < 0 || i < swing || i >= swing + 3) swing_foot_[i] -= a * swing_foot_[i];
+  if (swing >= 0) {
+    // e = pose(q) - pose(q_r); o' = -k J^-1 e with J = d pose / d q_swing at q_r (by differences).
+    const Eigen::Vector3d p_r = swing_sole_pose(r.q);
+    const Eigen::Vector3d e = swing_sole_pose(s.q) - p_r;
+    Eigen::Matrix3d J;
+    for (int c = 0; c < 3; ++c) {
+      Vec6 q = r.q;
+      q[swing + c] += kJacobianStep;
+      J.col(c) = (swing_sole_pose(q) - p_r) / kJacobianStep;
+    }
+    const Eigen::Vector3d rate = -swing_gain_ * J.partialPivLu().solve(e);
+    for (int c = 0; c < 3; ++c)
+      swing_foot_[swing + c] = std::clamp(swing_foot_[swing + c] + dt * rate[c], -max_swing_, max_swing_);
+  }
+  r.q += swing_foot_;
 }
 
 void CopLayer::balance(const SensorFrame& s, double v_cop, double dt, JointReference& r) {

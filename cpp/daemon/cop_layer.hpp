@@ -42,13 +42,17 @@ class CopLayer {
   void balance(const SensorFrame& s, double v_cop, double dt, JointReference& r);
   // r with the offsets as applied now (no update): what the controllers see this tick,
   // for the bumpless transfer at a switch.
-  void apply_current(JointReference& r) const { apply_posture_offsets(offsets_, applied_, r); }
+  void apply_current(JointReference& r) const {
+    apply_posture_offsets(offsets_, applied_, r);
+    r.q += swing_foot_;
+  }
   // Hold and every mode change: offsets back to zero (hold takes the measured posture).
   void reset() {
     state_.reset();
     applied_ = PostureOffsetValues{};
     com_offset_ = 0.0;
     calibrating_ = true;
+    swing_foot_.setZero();
   }
 
   const CopFeedbackState& state() const { return state_; }
@@ -57,6 +61,9 @@ class CopLayer {
   double dcm_error() const { return dcm_ - dcm_ref_; }
   // The CoM offset of the plant from the model, m (walking; see walk()).
   double com_offset() const { return com_offset_; }
+  // The swing-foot offsets on the swing leg's references, drive order (walking; see
+  // swing_foot()), rad.
+  const Vec6& swing_foot_offsets() const { return swing_foot_; }
 
  private:
   const FlexibleJointModel& frame_model() const { return right_frame_ ? models_->rss : models_->lss; }
@@ -66,6 +73,11 @@ class CopLayer {
   double dcm_of(const Vec6& q, const Vec6& qd, bool set_omega, double& x);
   // leak: walking (the offsets return to the plan, the walking gains); else standing.
   void step(double p_ref, double xi_ref, double v_cop, double dt, bool leak, JointReference& r);
+  // Walking, single support: the swing sole's pose (measured against the reference r, both
+  // in the support foot's model) through the swing leg's references; r.q += the offsets.
+  void swing_foot(const SensorFrame& s, double dt, JointReference& r);
+  // The swing sole's x, z, pitch in the frame foot's model, q in drive order.
+  Eigen::Vector3d swing_sole_pose(const Vec6& q);
 
   std::shared_ptr<const ComanModels> models_;
   bool on_ = false, ds_legs_ = true;
@@ -84,11 +96,15 @@ class CopLayer {
   PostureOffsetValues applied_;
   static constexpr double kLegBlendTime = 0.05;     // s, a leg's lean in and out at a switch
   static constexpr double kRateFilterTime = 0.005;  // s, the offsets' rates into qd
+  static constexpr double kJacobianStep = 1e-5;     // rad, the swing sole Jacobian by differences
   CopFeedbackOutput out_;
   // The plant's CoM against the model's, from the CoP standing (walking, before the first
   // lift-off), then held: com_offset_time_ 0 turns it off.
   double com_offset_time_ = 0.0, com_offset_ = 0.0;
   bool calibrating_ = true;
+  // The swing foot's pose (cop_feedback.swing_foot_gain): offsets on the swing leg's drives.
+  double swing_gain_ = 0.0, max_swing_ = 0.1;
+  Vec6 swing_foot_ = Vec6::Zero();
 };
 
 }  // namespace coman::daemon

@@ -175,7 +175,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
                                       "max_trunk", "min_margin", "balance_hip_accel_gain",
                                       "balance_hip_return_time", "balance_max_trunk_accel",
-                                      "balance_hip_edge_excess", "com_offset_time"});
+                                      "balance_hip_edge_excess", "com_offset_time", "swing_foot_gain",
+                                      "max_swing_foot_offset"});
   d.cop_feedback = text(c, child(c, cf, "cop_feedback", "enabled"), "cop_feedback.enabled");
   d.cop_ds_legs = boolean(c, child(c, cf, "cop_feedback", "ds_legs"), "cop_feedback.ds_legs");
   auto cfnum = [&](const char* k) {
@@ -196,6 +197,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.cop_balance_hip.max_trunk_accel = cfnum("balance_max_trunk_accel");
   d.cop_balance_hip.hip_edge_excess = cfnum("balance_hip_edge_excess");
   d.cop_com_offset_time = cfnum("com_offset_time");
+  d.cop_swing_foot_gain = cfnum("swing_foot_gain");
+  d.cop_max_swing_foot_offset = cfnum("max_swing_foot_offset");
   const YAML::Node lg = child(c, r, "", "log");
   check_known(c, lg, "log", {"path", "max_bytes"});
   d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
@@ -293,6 +296,8 @@ void validate(const DaemonConfig& d) {
   range("cop_feedback.balance_max_trunk_accel", h.max_trunk_accel, 0.0, 1000.0, s);
   range("cop_feedback.balance_hip_edge_excess", h.hip_edge_excess, 0.0, 0.1, s);
   range("cop_feedback.com_offset_time", d.cop_com_offset_time, 0.0, 100.0, s);
+  range("cop_feedback.swing_foot_gain", d.cop_swing_foot_gain, 0.0, 1000.0, s);
+  range("cop_feedback.max_swing_foot_offset", d.cop_max_swing_foot_offset, 0.0, 0.3, s);
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
   range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
   if (d.load_fraction <= d.unload_fraction)
@@ -417,7 +422,9 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  balance_hip_return_time: " << d.cop_balance_hip.hip_return_time
     << "\n  balance_max_trunk_accel: " << d.cop_balance_hip.max_trunk_accel
     << "\n  balance_hip_edge_excess: " << d.cop_balance_hip.hip_edge_excess
-    << "\n  com_offset_time: " << d.cop_com_offset_time << "\n"
+    << "\n  com_offset_time: " << d.cop_com_offset_time
+    << "\n  swing_foot_gain: " << d.cop_swing_foot_gain
+    << "\n  max_swing_foot_offset: " << d.cop_max_swing_foot_offset << "\n"
     << "log:\n  path: \"" << d.log_path << "\"\n  max_bytes: " << static_cast<long long>(d.log_max_bytes) << "\n"
     << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
   return o.str();

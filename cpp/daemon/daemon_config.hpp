@@ -84,8 +84,8 @@ struct DaemonConfig {
   // auto: forces where there are contacts to sense (free-footed plants: contact, mujoco; the robot), schedule on the
   // reduced plant (its feet are bolted down).
   Choice<SwitchOn> switch_on = SwitchOn::Auto;   // auto | schedule | forces
-  double unload_fraction = 0.2;         // DS -> SS when the lifting foot carries less
-  double load_fraction = 0.3;           // SS -> DS when the swing foot carries more (hysteresis)
+  double unload_fraction = 0.03;        // DS -> SS when the lifting foot carries less
+  double load_fraction = 0.06;          // SS -> DS when the swing foot carries more (hysteresis)
   double early_window = 0.05;           // s before t_d a force-driven switch may happen
   double max_switch_delay = 0.05;       // s after t_d: t_s bound; later switches are forced
   double alpha_cop = 0.5;               // alpha_CoP of eq. (27)
@@ -114,6 +114,10 @@ struct DaemonConfig {
   // its hip_* / max_trunk_accel fields are used.
   CopFeedbackGains cop_balance_hip;
   double cop_com_offset_time = 0.2;    // s, walking: the CoM-offset calibration before lift-off (0: off)
+  // Walking: the swing sole's pitch against the plan's, integral action through the swing
+  // ankle's reference, 1/s (0: off), and the offset's bound, rad.
+  double cop_swing_foot_gain = 10.0;
+  double cop_max_swing_foot_offset = 0.1;
   // Command line only.
   std::int64_t run_id = 0;         // --run-id: this run's id (0: a random one at start)
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM

@@ -215,6 +215,8 @@ class PyLoop {
     d["last_switch_jump"] = l.last_switch_jump();
     d["max_switch_jump"] = l.max_switch_jump();
     d["switch_violations"] = l.switch_violations();
+    d["ft_switches"] = l.ft_switches();
+    d["forced_switches"] = l.forced_switches();
     // The last switch's raw jump split into its parts (switch_jump.hpp), per drive.
     const SwitchJumpTerms& j = l.last_switch_terms();
     py::dict terms;

@@ -113,43 +113,43 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
     assert err.max() < 0.03
 
 
-# Masses x (1 + mass), CoMs moved com m along each link's x axis; the walks that fall with
-# the stock gains (docs/experiments.md, "Walking with the CoP feedback layer").
+# Masses x (1 + mass), CoMs moved com m along each link's x axis; the walks that fell with
+# the stock gains (docs/experiments.md, "The walk with the plant's model off").
 WRONG_MODELS = [(0.1, 0.01), (-0.1, 0.01), (0.1, -0.01), (-0.1, -0.01)]
-# With issue 13's Routh-tuned A and C and the DS-truncated B (the stock gains since) A and B
-# each fell in two of the four (masses x 1.1 / CoMs +10 mm and x 0.9 / -10 mm), C walked all
-# four; with the CoM-offset calibration (cop_feedback.com_offset_time) 10 of the 12 walk:
-# docs/experiments.md.
-KNOWN_FALLS = {(0.1, 0.01, "A"), (-0.1, 0.01, "B")}
 
 
 @pytest.mark.parametrize("mass,com", WRONG_MODELS)
 def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
-    """The plant's link masses 10 % off and CoMs 10 mm off from the controller's model."""
+    """The plant's link masses 10 % off and CoMs 10 mm off from the controller's model: A, B
+    and C all walk to the end."""
     for c in "ABC":
         lg, fell = walk(paper, tmp_path / f"{c}.lcmlog", c, "--plant-model-error", f"{mass},{com}")
         print(f"[{c}] masses x {1 + mass:g}, CoMs {com:+} m: "
               + (f"fell at {fell:.3f} s" if fell is not None else "walked to the end"))
-        if (mass, com, c) in KNOWN_FALLS:
-            continue   # reported as it comes out (printed above)
         m = assert_walked_to_the_end(lg, fell, 20, f"{c}, masses x {1 + mass}, CoMs {com:+} m")
         print(f"    max joint error {max(m['joint_error_rad'].values()):.4f} rad")
-    if (mass, com) == (-0.1, -0.01):
-        # What carries these two: the CoM-offset calibration; without it A and B fall.
-        cfg = config(tmp_path, repo, com_offset_time=0.0)
-        for c in "AB":
-            lg, fell = walk(paper, tmp_path / f"no_offset_{c}.lcmlog", c, "--plant-model-error", f"{mass},{com}",
-                            "--config", cfg)
-            print(f"[{c}] without the CoM-offset calibration: fell at {fell}")
-            assert fell is not None
     if (mass, com) == (0.1, 0.01):
-        # The CoP feedback is what carries it: with only the per-leg DS law A falls (with the
-        # hand-set gains this was measured with, before issue 13's tuning).
-        cfg = config(tmp_path, repo, ankle_admittance=0.0, hip_gain=0.0)
-        lg, fell = walk(paper, tmp_path / "no_cop.lcmlog", "A", "--plant-model-error", f"{mass},{com}",
-                        "--config", cfg, "--gains", repo / "config" / "gains-feedforward-study.yaml")
-        print(f"[A] without the CoP feedback (ankle_admittance 0, hip_gain 0): fell at {fell}")
+        # What carries the CoMs ahead: the swing foot's pose kept on the plan (without it the
+        # support leg's sag pitches the swing toe onto the ground early and A falls).
+        cfg = config(tmp_path, repo, swing_foot_gain=0.0)
+        lg, fell = walk(paper, tmp_path / "no_swing_A.lcmlog", "A", "--plant-model-error", f"{mass},{com}",
+                        "--config", cfg)
+        print(f"[A] without the swing-foot pose (swing_foot_gain 0): fell at {fell}")
         assert fell is not None
+
+
+def test_touchdowns_switch_on_the_ft_sensors(tmp_path, paper):
+    """walk.switch_on forces: every touchdown (SS -> DS) is the swing foot's contact seen by
+    its FT sensor inside the window; the lift-offs are forced at its end (on this plant the
+    lifting foot still carries about half the weight there: docs/daemon.md, "Walking")."""
+    import re
+    r = subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
+                        "--trajectory", paper, "--controller", "A", "--log", tmp_path / "w.lcmlog"],
+                       capture_output=True, text=True, timeout=600, check=True)
+    ft, forced = map(int, re.search(r"(\d+) on the FT sensors, (\d+) forced", r.stderr).groups())
+    print(f"switches: {ft} on the FT sensors, {forced} forced at the window's end")
+    assert ft + forced == 20
+    assert ft >= 10            # the ten touchdowns
 
 
 def test_sixty_second_walk_reaches_its_end(tmp_path):

@@ -57,6 +57,8 @@ class LoopStatus:
     last_switch_jump: float = 0.0
     max_switch_jump: float = 0.0
     switch_violations: int = 0
+    ft_switches: int = 0                         # walk.switch_on forces: switches the FT sensors triggered
+    forced_switches: int = 0                     # ... and those forced at the window's end
     # the last switch's raw jump per drive, split (cpp/daemon/switch_jump.hpp): feedforward,
     # ds_averaging, gains, ds_legs, ds_feedforward and their sum total
     last_switch_terms: dict = field(default_factory=dict)
