@@ -36,9 +36,11 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
 Eigen::Vector3d CopLayer::swing_sole_pose(const Vec6& q) {
   const FlexibleJointModel& fm = frame_model();
   PlanarData& d = frame_data();
-  const VecN qm = to_model_coordinates(fm, q);
-  const Vec2 x = frame_position(fm.rigid, d, qm, fm.swing_sole_frame);
-  return Eigen::Vector3d(x[0], x[1], frame_pitch(fm.rigid, d, qm, fm.swing_sole_frame));
+  // One forward-kinematics pass for the position and the pitch (the swing sole is on a body).
+  const PlanarFrame& f = fm.rigid.frames[static_cast<std::size_t>(fm.swing_sole_frame)];
+  forward_kinematics(fm.rigid, d, to_model_coordinates(fm, q));
+  const Vec2 x = d.origin[f.body] + rotate(d.phi[f.body], f.pos);
+  return Eigen::Vector3d(x[0], x[1], d.phi[f.body]);
 }
 void CopLayer::set_phase(Phase p) {
   // In double support the frame stays on the foot that carried the robot last: it is flat
