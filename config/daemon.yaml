@@ -147,6 +147,6 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   balance_hip_edge_excess: 0.02   # m of CMP offset wanted while the CoP sits on an edge (foot rolling)
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
-  swing_foot_gain: 10.0           # 1/s, walking: the swing sole kept at its planned pose through the
+  swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the
                                   # swing leg's references (integral action; 0: off)
   max_swing_foot_offset: 0.1      # rad, its bound

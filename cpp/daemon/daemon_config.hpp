@@ -116,7 +116,7 @@ struct DaemonConfig {
   double cop_com_offset_time = 0.2;    // s, walking: the CoM-offset calibration before lift-off (0: off)
   // Walking: the swing sole's pitch against the plan's, integral action through the swing
   // ankle's reference, 1/s (0: off), and the offset's bound, rad.
-  double cop_swing_foot_gain = 10.0;
+  double cop_swing_foot_gain = 5.0;
   double cop_max_swing_foot_offset = 0.1;
   // Command line only.
   std::int64_t run_id = 0;         // --run-id: this run's id (0: a random one at start)

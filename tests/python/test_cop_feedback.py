@@ -139,9 +139,11 @@ def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
 
 
 def test_touchdowns_switch_on_the_ft_sensors(tmp_path, paper):
-    """walk.switch_on forces: every touchdown (SS -> DS) is the swing foot's contact seen by
-    its FT sensor inside the window; the lift-offs are forced at its end (on this plant the
-    lifting foot still carries about half the weight there: docs/daemon.md, "Walking")."""
+    """walk.switch_on forces: the touchdowns (SS -> DS) are the swing foot's contact seen by
+    its FT sensor inside the window, all but the first (the 70 mm half step lands with less
+    than 8 N, under load_fraction's 10 N, through its window); the lift-offs are forced at its
+    end (on this plant the lifting foot still carries about half the weight there:
+    docs/daemon.md, "Walking").  Before, with 0.2 / 0.3 of the weight, 5 of 20 were FT events."""
     import re
     r = subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
                         "--trajectory", paper, "--controller", "A", "--log", tmp_path / "w.lcmlog"],
@@ -149,7 +151,7 @@ def test_touchdowns_switch_on_the_ft_sensors(tmp_path, paper):
     ft, forced = map(int, re.search(r"(\d+) on the FT sensors, (\d+) forced", r.stderr).groups())
     print(f"switches: {ft} on the FT sensors, {forced} forced at the window's end")
     assert ft + forced == 20
-    assert ft >= 10            # the ten touchdowns
+    assert ft >= 9             # nine of the ten touchdowns
 
 
 def test_sixty_second_walk_reaches_its_end(tmp_path):
