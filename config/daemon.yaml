@@ -121,6 +121,9 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
                                   # each leg throughout), whole_body (the load moves from the old
                                   # support foot to the new over the DS, so it meets the SS models'
                                   # at both switches; --ds-feedforward; docs/controllers.md)
+  gain_blend: 0.0                 # s: the DS law's gains blended with the single supports' over
+                                  # this long at each end of a double support, so the gain part of
+                                  # the switch jump is zero (--gain-blend; docs/controllers.md); 0: off
 
 cop_feedback:                     # CoP / ZMP feedback above the joint controllers (docs/daemon.md)
   enabled: auto                   # auto: on with free feet (contact plant, robot), off on the

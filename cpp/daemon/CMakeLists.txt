@@ -1,6 +1,6 @@
 # coman_daemon: the real-time loop, its configuration, the LCM I/O thread.
 add_library(coman_daemon_lib STATIC daemon_config.cpp control_loop.cpp rt_runner.cpp io_thread.cpp inbound.cpp
-            event_log.cpp trajectory_file.cpp gain_bounds.cpp cop_layer.cpp recovery_step.cpp hmac_sha256.cpp switch_jump.cpp
+            event_log.cpp trajectory_file.cpp gain_bounds.cpp cop_layer.cpp recovery_step.cpp hmac_sha256.cpp switch_jump.cpp gain_blend.cpp
             lcm_robot_bridge.cpp)
 target_include_directories(coman_daemon_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # The plant names (header-only sim/plant_names.hpp) for sim.plant and the auto choices; no

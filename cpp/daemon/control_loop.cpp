@@ -131,6 +131,7 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   weight_ = models_->lss.rigid.total_mass * models_->lss.rigid.gravity;
   ds_per_leg_ = daemon::ds_per_leg(cfg);
   ds_whole_body_ = cfg.ds_feedforward == DsFeedforward::WholeBody;
+  blend_.width = cfg.gain_blend;
   // Size the whole-body references' link vectors now (the real-time path must not allocate).
   motor_reference(models_->lss, JointReference{}, kFfGravityOnly, wb_ref_);
   motor_reference(models_->rss, JointReference{}, kFfGravityOnly, wb_scratch_);
@@ -142,16 +143,36 @@ double ControlLoop::ds_right_share() const {
   return coman::ds_right_share(share_from_, share_to_, share_t0_, share_t1_, now_s_);
 }
 
+GainBlendWeights ControlLoop::gain_blend_weights_now() const {
+  if (phase_ != Phase::DS) return {};
+  return gain_blend_weights(blend_, now_s_);
+}
+
+PhaseGains ControlLoop::ds_gains(int slot) const {
+  const auto gains_of = [&](Phase p) -> const PhaseGains& { return controllers_[static_cast<int>(p)][slot]->gains(); };
+  if (!(blend_.width > 0.0)) return gains_of(Phase::DS);
+  // Out of DS: the double support a switch would enter now starts on this phase's gains.
+  if (phase_ != Phase::DS) return gains_of(phase_);
+  const GainBlendWeights w = gain_blend_weights(blend_, now_s_);
+  return blend_gains(gains_of(Phase::DS), gains_of(blend_.has_prev ? blend_.prev : Phase::DS),
+                     gains_of(blend_.has_next ? blend_.next : Phase::DS), w);
+}
+
 void ControlLoop::plan_ds_share(std::size_t next) {
   share_t0_ = now_s_;
   share_to_ = 0.5;
   share_t1_ = now_s_ + loop_constants::kDsShareSettleTime;
+  blend_.has_next = false;
   if (!traj_) return;
   const auto& sws = traj_->switches();
   for (std::size_t i = next; i < sws.size(); ++i)
     if (sws[i].from == Phase::DS) {
       share_to_ = sws[i].to == Phase::RSS ? 1.0 : 0.0;
       share_t1_ = std::max(now_s_, 1e-6 * static_cast<double>(walk_t0_us_) + sws[i].t_d - cfg_.early_window);
+      // The gain blend reaches the next support's gains when the load share reaches its foot.
+      blend_.has_next = true;
+      blend_.next = sws[i].to;
+      blend_.t_end = share_t1_;
       return;
     }
 }
@@ -197,11 +218,16 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   const Phase from = phase_;
   const int from_slot = active_;
   LawShift legs_from, legs_to, wb_from, wb_to;
-  const Vec6 before = volts_of(from, from_slot, rm, from_out_, legs_from, wb_from);
+  const Vec6 before = volts_of(from, from_slot, rm, from_out_, legs_from, wb_from, from_gains_);
   if (to != phase_) {
     if (to == Phase::DS) {   // the load starts on the foot it was on (switch_phase plans its move)
       share_from_ = share_to_ = from == Phase::RSS ? 1.0 : 0.0;
       share_t0_ = share_t1_ = now_s_;
+      // ... and the gains on the phase's it leaves (gain_blend.hpp).
+      blend_.has_prev = true;
+      blend_.prev = from;
+      blend_.t_in = now_s_;
+      blend_.has_next = false;
     }
     phase_ = to;
     hal_.on_phase(to);
@@ -212,10 +238,9 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   // with state from its activate, the rest through the offset, which decays with a 50 ms
   // time constant, docs/daemon.md).
   active().activate(before + bump_);
-  const Vec6 after = volts_of(phase_, active_, rm, to_out_, legs_to, wb_to);
-  terms_ = decompose_switch_jump(
-      {&models_->model(from), &controllers_[static_cast<int>(from)][from_slot]->gains(), &from_out_, legs_from, wb_from},
-      {&models_->model(phase_), &active().gains(), &to_out_, legs_to, wb_to}, frame_, rm, rates_);
+  const Vec6 after = volts_of(phase_, active_, rm, to_out_, legs_to, wb_to, to_gains_);
+  terms_ = decompose_switch_jump({&models_->model(from), &from_gains_, &from_out_, legs_from, wb_from},
+                                 {&models_->model(phase_), &to_gains_, &to_out_, legs_to, wb_to}, frame_, rm, rates_);
   // Off (walk.bumpless_transfer): the raw jump reaches the motors.
   if (cfg_.bumpless_transfer) bump_ += before - after;
   return (after - before).cwiseAbs().maxCoeff();
@@ -225,8 +250,8 @@ double ControlLoop::candidate_jump(Phase to, const JointReference& r) {
   JointReference rm = r;
   if (cop_layer_.on()) cop_layer_.apply_current(rm);
   LawShift legs_from, legs_to, wb_from, wb_to;
-  const Vec6 before = volts_of(phase_, active_, rm, from_out_, legs_from, wb_from);
-  const Vec6 after = volts_of(to, active_, rm, to_out_, legs_to, wb_to);
+  const Vec6 before = volts_of(phase_, active_, rm, from_out_, legs_from, wb_from, from_gains_);
+  const Vec6 after = volts_of(to, active_, rm, to_out_, legs_to, wb_to, to_gains_);
   return (after - before).cwiseAbs().maxCoeff();
 }
 
@@ -369,9 +394,19 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
 }
 
 Vec6 ControlLoop::volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, LawShift& legs,
-                          LawShift& wb) {
+                          LawShift& wb, PhaseGains& used) {
   JointController& c = *controllers_[static_cast<int>(p)][slot];
-  c.compute(frame_, r, o);
+  if (p == Phase::DS && blend_.width > 0.0) {
+    // walk.gain_blend: this tick's DS law on the blended gains, the controller's own kept.
+    const PhaseGains own = c.gains();
+    used = ds_gains(slot);
+    c.set_gains(used);
+    c.compute(frame_, r, o);
+    c.set_gains(own);
+  } else {
+    used = c.gains();
+    c.compute(frame_, r, o);
+  }
   legs = LawShift{};
   wb = LawShift{};
   if (p != Phase::DS || o.fault != kFaultNone) return o.unsaturated;
@@ -382,12 +417,12 @@ Vec6 ControlLoop::volts_of(Phase p, int slot, const JointReference& r, ControlOu
     whole_body_ds_reference(models_->lss, models_->rss, ds_right_share(), r, c.feedforward(), wb_scratch_, wb_ref_);
     wb = ds_whole_body_shift(models_->ds, c.feedforward(), o.motor, wb_ref_, r);
   }
-  return o.unsaturated + legs.volts(c.gains()) + wb.volts(c.gains());
+  return o.unsaturated + legs.volts(used) + wb.volts(used);
 }
 
 Vec6 ControlLoop::phase_volts(const JointReference& r, ControlOutput& o) {
   LawShift legs, wb;
-  return volts_of(phase_, active_, r, o, legs, wb);
+  return volts_of(phase_, active_, r, o, legs, wb, used_gains_);
 }
 
 Vec6 ControlLoop::hold_posture() const {
@@ -411,6 +446,8 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
     pending_switch_ = 0;
     if (phase_ == Phase::DS) {   // the load's move towards the first support foot
       share_from_ = ds_right_share();
+      blend_.has_prev = false;     // the gains: the DS set until the first switch's blend
+      blend_.t_in = now_s_;
       plan_ds_share(0);
     }
     if (traj_) remote = false;   // playing a local file: the playback is the reference stream

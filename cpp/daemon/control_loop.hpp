@@ -16,6 +16,7 @@
 #include "cop_layer.hpp"
 #include "recovery_step.hpp"
 #include "daemon_config.hpp"
+#include "gain_blend.hpp"
 #include "loop_stats.hpp"
 #include "messages.hpp"
 #include "safety_policy.hpp"
@@ -99,6 +100,9 @@ class ControlLoop {
   std::int64_t recovery_steps() const { return steps_taken_; }
   bool stepping() const { return stepping_; }
   const RecoveryStep& recovery_step() const { return step_; }
+  // walk.gain_blend: the weights of the previous / next single support's gains in the DS
+  // controller's now (0, 0 outside DS or with the option off).
+  GainBlendWeights gain_blend_weights_now() const;
 
  private:
   void handle(const InboundMsg& m, std::int64_t now_us);
@@ -123,8 +127,12 @@ class ControlLoop {
   // the feet may be apart (ds_legs.hpp).
   Vec6 phase_volts(const JointReference& r, ControlOutput& o);
   // Controller `slot` of phase p on r (unsaturated, in o), with its per-leg DS term (legs)
-  // and its whole-body DS feed-forward term (wb).
-  Vec6 volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, LawShift& legs, LawShift& wb);
+  // and its whole-body DS feed-forward term (wb), on the gains `used` (in DS the gain blend's,
+  // walk.gain_blend; else the controller's own).
+  Vec6 volts_of(Phase p, int slot, const JointReference& r, ControlOutput& o, LawShift& legs, LawShift& wb,
+                PhaseGains& used);
+  // The gains the DS controller `slot` runs with now (gain_blend.hpp; its own when off).
+  PhaseGains ds_gains(int slot) const;
   // The load's move over a double support just entered (whole-body DS feed-forward): from the
   // foot it was on towards the support foot of the next trajectory switch at index `next`
   // that leaves DS, reached by its t_d - early_window; none: to half on each foot.
@@ -215,6 +223,9 @@ class ControlLoop {
   // feed-forward's load share schedule (loop time, s); its references are sized here.
   bool ds_per_leg_ = false, ds_whole_body_ = false;
   MotorReference wb_ref_, wb_scratch_;
+  // walk.gain_blend: the DS gains' blend with the neighbouring SS phases' (gain_blend.hpp).
+  GainBlendPlan blend_;
+  PhaseGains from_gains_, to_gains_, used_gains_;
   double now_s_ = 0.0, share_from_ = 0.5, share_to_ = 0.5, share_t0_ = 0.0, share_t1_ = 0.0;
 };
 

@@ -99,6 +99,10 @@ struct DaemonConfig {
   // feed-forward's load split (optional keys: auto and paper when absent).
   Choice<DsLaw> ds_law = DsLaw::Auto;
   Choice<DsFeedforward> ds_feedforward = DsFeedforward::Paper;
+  // The DS law's gains blended with the neighbouring single supports' over this many seconds
+  // after entering and before leaving double support (gain_blend.hpp), so the gain part of
+  // the switch jump is zero; 0 (the default, optional key): off, each phase its own gains.
+  double gain_blend = 0.0;
   // Bumpless transfer: the controller-output jump at a switch carried as a decaying offset
   // (50 ms) so the motors see no step; off: the raw jump reaches the motors, as on the paper's
   // robot, which kept it inside the stiction band by its gains (section 5.2).

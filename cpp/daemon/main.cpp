@@ -92,6 +92,8 @@ const char* kHelp =
     "  --ds-feedforward paper|whole_body   the double support's feed-forward load split\n"
     "                       (walk.ds_feedforward; whole_body: the load moves between the feet,\n"
     "                       continuous with the SS models' at the switches)\n"
+    "  --gain-blend S       walk.gain_blend: the DS law's gains blended with the single supports'\n"
+    "                       over S seconds at each end of a double support (0: off)\n"
     "  --initial-offset A,A,A,A,A,A  sim HAL: rad added to the plant's initial posture per drive\n"
     "                       (LA..RA, each within 0.05; a trial's posture error, docs/experiments.md)\n"
     "  --walk-start S       --mode walk: enter the trajectory S s in (0..1 s; a trial's start\n"
@@ -221,6 +223,8 @@ bool config_override(ArgReader& r, DaemonConfig& cfg, SimExperiment& x) {
     cfg.ds_law = r.val();
   } else if (a == "--ds-feedforward") {
     cfg.ds_feedforward = r.val();
+  } else if (a == "--gain-blend") {
+    cfg.gain_blend = r.number(r.val());
   } else if (a == "--switch-jump-target") {
     cfg.switch_jump_target = r.number(r.val());
   } else if (a == "--cop-feedback") {

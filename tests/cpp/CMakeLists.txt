@@ -37,7 +37,7 @@ endif()
 # coman_daemon_lib: the loop, its safety layer, the event log, inbound decoding (the
 # reported killers and a structure-aware fuzzer of every inbound type) and command origin.
 if(TARGET coman_daemon_lib)
-  foreach(_t test_daemon_loop test_daemon_safety test_controller_registry test_daemon_config test_event_log test_hmac
+  foreach(_t test_daemon_loop test_gain_blend test_daemon_safety test_controller_registry test_daemon_config test_event_log test_hmac
              test_inbound_fuzz test_inbound_origin test_inbound_reference test_robot_bridge test_rt_runner
              test_recovery_step)
     coman_test(${_t} ${_t}.cpp)

@@ -3,6 +3,7 @@
 // naming none of them is reported by validate() as a ConfigError naming the file and key.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 
@@ -224,4 +225,56 @@ TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   d.recovery_step.min_length = 0.15;
   d.recovery_step.max_length = 0.1;
   EXPECT_EQ(refusal(d), d.source + ": cop_feedback.step_max_length: must not be below cop_feedback.step_min_length");
+}
+
+// walk.gain_blend (issue 13, gain_blend.hpp): an optional number of seconds, 0 (off) when
+// absent; outside [0, 1] s or not a number it is refused naming file and key.
+TEST(DaemonConfig, GainBlendIsAnOptionalDurationRefusedOutsideZeroToOneSecond) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_EQ(d.gain_blend, 0.0);
+  d.gain_blend = 0.05;
+  EXPECT_EQ(refusal(d), "");
+  EXPECT_NE(to_yaml(d).find("gain_blend: 0.05"), std::string::npos);
+  d.gain_blend = -0.01;
+  EXPECT_EQ(refusal(d).rfind(d.source + ": walk.gain_blend (--gain-blend): expected a value in [0", 0), 0u) << refusal(d);
+  d.gain_blend = 1.5;
+  EXPECT_NE(refusal(d).find("walk.gain_blend (--gain-blend)"), std::string::npos);
+  d.gain_blend = std::nan("");
+  EXPECT_NE(refusal(d).find("walk.gain_blend (--gain-blend)"), std::string::npos);
+  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
+  const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "  gain_blend: 0.0 ";
+  ASSERT_NE(stock.find(key), std::string::npos);
+  auto write = [&](std::string text, const std::string& name) {
+    for (const std::string k : {"robot_config: ", "gains: "})   // the stock relative paths, made absolute
+      text.replace(text.find("\n" + k) + 1, k.size(), k + coman::test::source_path("config") + "/");
+    const std::string path = coman::test::scratch_path(name);
+    std::ofstream(path) << text;
+    return path;
+  };
+  std::string without = stock;
+  without.replace(without.find(key), key.size(), "  # ");
+  EXPECT_EQ(load_daemon_config(write(without, "gain_blend_absent.yaml")).gain_blend, 0.0);
+  std::string set = stock;
+  set.replace(set.find(key), key.size(), "  gain_blend: 0.08 ");
+  EXPECT_EQ(load_daemon_config(write(set, "gain_blend_set.yaml")).gain_blend, 0.08);
+  std::string bad = stock;
+  bad.replace(bad.find(key), key.size(), "  gain_blend: soon ");
+  const std::string path = write(bad, "gain_blend_bad.yaml");
+  try {
+    load_daemon_config(path);
+    ADD_FAILURE() << "walk.gain_blend: soon was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": walk.gain_blend"), std::string::npos) << e.what();
+  }
+  std::string negative = stock;
+  negative.replace(negative.find(key), key.size(), "  gain_blend: -1 ");
+  const std::string npath = write(negative, "gain_blend_negative.yaml");
+  try {
+    load_daemon_config(npath);
+    ADD_FAILURE() << "walk.gain_blend: -1 was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(npath + ": walk.gain_blend (--gain-blend): expected a value in [0"),
+              std::string::npos) << e.what();
+  }
 }

@@ -317,6 +317,7 @@ TEST(DaemonLoop, PerLegDsLawAndWholeBodyFeedforwardDoNotAllocate) {
     c.ds_feedforward = "whole_body";
     c.switch_instant = "least_jump";   // the candidate evaluations use both terms too
     c.switch_on = "schedule";
+    c.gain_blend = 0.05;               // and the blended DS gains (walk.gain_blend)
   });
   ASSERT_FALSE(r.loop->cop_layer().on());
   EXPECT_TRUE(r.loop->ds_per_leg());
@@ -379,6 +380,61 @@ TEST(DaemonLoop, WholeBodyFeedforwardMovesTheLoadOverTheDoubleSupportAndShrinksT
   EXPECT_LT(wb.feedforward.cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((wb.total - wb.gains - wb.averaging).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT(wb.total.cwiseAbs().maxCoeff(), paper.total.cwiseAbs().maxCoeff());
+}
+
+// walk.gain_blend (gain_blend.hpp): the DS law's gains move to the next support's over W
+// before t_d - early_window and start the next DS on the last support's, so the gains part
+// of the switch jump, (K_to - K_from) e, is zero at both switches of a step, where without
+// the blend it is what the two DS options leave.
+TEST(DaemonLoop, GainBlendTakesTheGainPartOutOfBothSwitchesOfAStep) {
+  Vec6 crouch;
+  crouch << -0.25, 0.5, -0.25, -0.25, 0.5, -0.25;
+  const Trajectory traj = Trajectory::load(standing_walk_file(0.0, crouch, "walk_crouch.csv"));   // DS, LSS 0.3-0.6 s, DS
+  struct Seen {
+    SwitchJumpTerms to_ss, to_ds;
+    GainBlendWeights mid, ramp, held, entry;
+  };
+  auto step = [&](double blend) {
+    Rig r("A", [&](DaemonConfig& c) {
+      c.ds_law = "per_leg";
+      c.ds_feedforward = "whole_body";
+      c.switch_on = "schedule";
+      c.bumpless_transfer = false;
+      c.gain_blend = blend;
+    });
+    sim::InitialState s0;
+    s0.q = crouch;
+    r.backend->plant_->reset(s0);
+    r.loop->set_trajectory(&traj);
+    r.run(0.05);
+    r.loop->set_mode_local(Mode::Walk, r.now);
+    Seen o;
+    r.run(0.1);       // 0.1 s: the first DS, K_DS (the load's move ends at 0.25 s)
+    o.mid = r.loop->gain_blend_weights_now();
+    r.run(0.125);     // 0.225 s: half way from K_DS to K_LSS over 0.2-0.25 s
+    o.ramp = r.loop->gain_blend_weights_now();
+    r.run(0.05);      // 0.275 s: held at K_LSS until the switch at t_d = 0.3 s
+    o.held = r.loop->gain_blend_weights_now();
+    r.run(0.05);
+    EXPECT_EQ(r.loop->phase(), Phase::LSS);
+    o.to_ss = r.loop->last_switch_terms();
+    r.run(0.28);      // back in DS at 0.6 s, 5 ms in
+    EXPECT_EQ(r.loop->phase(), Phase::DS);
+    o.entry = r.loop->gain_blend_weights_now();
+    o.to_ds = r.loop->last_switch_terms();
+    return o;
+  };
+  const Seen on = step(0.05), off = step(0.0);
+  EXPECT_EQ(on.mid.prev + on.mid.next, 0.0);
+  EXPECT_NEAR(on.ramp.next, 0.5, 0.05);
+  EXPECT_EQ(on.ramp.prev, 0.0);
+  EXPECT_EQ(on.held.next, 1.0);
+  EXPECT_GT(on.entry.prev, 0.5);   // the DS just entered runs (close to) LSS's gains
+  EXPECT_EQ(off.ramp.next + off.held.next + off.entry.prev, 0.0);
+  EXPECT_LT(on.to_ss.gains.cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT(on.to_ds.gains.cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT(off.to_ss.gains.cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT(on.to_ss.total.cwiseAbs().maxCoeff(), off.to_ss.total.cwiseAbs().maxCoeff());
 }
 
 // The same with the CoP / ZMP feedback layer on (its CoP estimate, DCM, offsets, the per-leg

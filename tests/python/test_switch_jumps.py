@@ -106,3 +106,50 @@ def test_the_ds_options_on_the_daemons_command_line_and_a_bad_one_names_its_key(
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 2
     assert "walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'smooth'" in r.stderr
+
+
+def test_the_gain_blend_takes_the_gains_part_out_of_every_switch(short):
+    """walk.gain_blend (issue 13, cpp/daemon/gain_blend.hpp) with the two DS options on the
+    reduced plant: the DS law's gains meet the single supports' at every switch, so the gains
+    part of every jump is zero and with it the whole jump (the other parts are already zero
+    there); the walk still reaches its end and tracks as well."""
+    base = switch_jumps.walk_switches("reduced", "A", short, duration=2.5, ds_law="per_leg",
+                                      ds_feedforward="whole_body")
+    blend = switch_jumps.walk_switches("reduced", "A", short, duration=2.5, ds_law="per_leg",
+                                       ds_feedforward="whole_body", gain_blend=0.05)
+    assert not base["fell"] and not blend["fell"]
+    assert len(blend["switches"]) == len(base["switches"]) >= 3
+    gains_base = max(np.abs(s["terms"]["gains"]).max() for s in base["switches"])
+    assert gains_base > 0.5
+    for s in blend["switches"]:
+        assert np.abs(s["terms"]["gains"]).max() < 1e-9, s
+    j_base = max(s["jump_V"] for s in base["switches"])
+    j_blend = max(s["jump_V"] for s in blend["switches"])
+    assert j_blend < 0.5 * j_base
+    print(f"reduced A, short walk 2.5 s, per_leg + whole_body: largest gains part {gains_base:.2f} V -> 0; "
+          f"largest raw jump {j_base:.2f} -> {j_blend:.2f} V")
+
+
+def test_the_gain_blend_on_the_daemons_command_line_and_a_bad_one_names_its_key():
+    from coman.daemon_proc import daemon_binary
+    r = subprocess.run([str(daemon_binary()), "--gain-blend", "0.05", "--print-config"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+    assert "gain_blend: 0.05" in r.stdout
+    r = subprocess.run([str(daemon_binary()), "--gain-blend", "-0.1", "--print-config"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert "walk.gain_blend (--gain-blend): expected a value in [0" in r.stderr
+
+
+def test_the_ds_closed_loop_is_stable_along_every_gain_blend():
+    """The set walk.gain_blend runs the DS law on (K_DS + s (K_SS - K_DS), s in [0, 1], towards
+    LSS and RSS): the linearised DS closed loop is stable over the DS postures coman tune
+    checks for A, B, C (python -m coman.gain_blend)."""
+    from coman import gain_blend
+    r = gain_blend.check(steps=6)
+    assert set(r["controllers"]) == {"A", "B", "C"}
+    for c, by in r["controllers"].items():
+        for ss, e in by.items():
+            assert e["worst_max_real_eig"] < 0.0, (c, ss, e)
+    assert r["stable"]

@@ -106,6 +106,10 @@ def add_arguments(p):
                    help="walk: the double support's feed-forward load split (the daemon's "
                         "--ds-feedforward; whole_body: the load moves between the feet over the DS, "
                         "continuous with the SS models' feed-forward at the switches)")
+    p.add_argument("--gain-blend", type=float, default=0.0, metavar="S",
+                   help="walk: the daemon's --gain-blend (walk.gain_blend): the DS law's gains blended "
+                        "with the single supports' over S seconds at each end of a double support, so "
+                        "the gain part of the switch jump is zero (default 0: off)")
     p.add_argument("--full", action="store_true",
                    help="the paper's comparison: paper preset, 10 trials, both plants")
     p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
@@ -213,7 +217,7 @@ def trial_variation(k: int) -> dict:
 
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
              feedforwards=("exact",), extra=(), bumpless="on", switch_instant="first", ds_law="auto",
-             ds_feedforward="paper"):
+             ds_feedforward="paper", gain_blend=0.0):
     """extra: more coman_daemon options for every run (e.g. --no-cop-feedback); bumpless: the
     daemon's switch offset (coman experiment walk passes off, its --bumpless default)."""
     traj = make_trajectory(out, preset)
@@ -229,10 +233,11 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: st
                                       "--initial-offset", ",".join(map(str, v["initial_offset_rad"])),
                                       "--walk-start", v["walk_start_s"], "--bumpless", bumpless,
                                       "--feedforward", ff, "--switch-instant", switch_instant,
-                                      "--ds-law", ds_law, "--ds-feedforward", ds_feedforward, *extra], log, keep)
+                                      "--ds-law", ds_law, "--ds-feedforward", ds_feedforward,
+                                      "--gain-blend", gain_blend, *extra], log, keep)
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
                 "feedforward": ff, "bumpless": bumpless, "switch_instant": switch_instant, "ds_law": ds_law,
-                "ds_feedforward": ds_feedforward, "trial_variation": v, "daemon_options": list(extra),
+                "ds_feedforward": ds_feedforward, "gain_blend": gain_blend, "trial_variation": v, "daemon_options": list(extra),
                 "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
@@ -280,7 +285,7 @@ def run(args) -> int:
                   f"feed-forward {ffs}, bumpless transfer {args.bumpless}", flush=True)
             runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep, ffs,
                              bumpless=args.bumpless, switch_instant=args.switch_instant, ds_law=args.ds_law,
-                             ds_feedforward=args.ds_feedforward)
+                             ds_feedforward=args.ds_feedforward, gain_blend=args.gain_blend)
             if args.which == "all" and "contact" in plants:
                 # Issue 11: the joint-tracking-only runs (CoP layer off) and where they fall; one
                 # seed each in the quick report, every trial with --full.
@@ -290,7 +295,7 @@ def run(args) -> int:
                 runs += run_walk(out, args.jobs, ["contact"], controllers, n_off, preset, keep, ffs,
                                  extra=("--no-cop-feedback",), bumpless=args.bumpless,
                                  switch_instant=args.switch_instant, ds_law=args.ds_law,
-                                 ds_feedforward=args.ds_feedforward)
+                                 ds_feedforward=args.ds_feedforward, gain_blend=args.gain_blend)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1

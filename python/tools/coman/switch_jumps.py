@@ -6,7 +6,7 @@ beside them the per-leg DS term and the whole-body DS feed-forward term that wal
 walk.ds_feedforward add (cpp/daemon/switch_jump.hpp).
 
     python -m coman.switch_jumps --plant reduced --controller A --preset paper [--switch-instant least_jump]
-        [--ds-law paper|per_leg] [--ds-feedforward paper|whole_body]
+        [--ds-law paper|per_leg] [--ds-feedforward paper|whole_body] [--gain-blend S]
 """
 from __future__ import annotations
 
@@ -101,6 +101,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-cop-feedback", action="store_true")
     ap.add_argument("--ds-law", default=None, choices=("auto", "paper", "per_leg"))
     ap.add_argument("--ds-feedforward", default=None, choices=("paper", "whole_body"))
+    ap.add_argument("--gain-blend", type=float, default=None, metavar="S",
+                    help="walk.gain_blend: the DS gains blended with the SS ones over S s (0: off)")
     ap.add_argument("--bumpless", choices=("on", "off"), default="off")
     a = ap.parse_args(argv)
     opts = {"switch_instant": a.switch_instant, "bumpless_transfer": a.bumpless == "on"}
@@ -112,6 +114,8 @@ def main(argv=None) -> int:
         opts["ds_law"] = a.ds_law
     if a.ds_feedforward:
         opts["ds_feedforward"] = a.ds_feedforward
+    if a.gain_blend is not None:
+        opts["gain_blend"] = a.gain_blend
     with tempfile.TemporaryDirectory() as d:
         res = walk_switches(a.plant, a.controller, make_trajectory(a.preset, d), **opts)
     sw = res["switches"]
