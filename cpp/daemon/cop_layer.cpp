@@ -44,7 +44,10 @@ const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
   const FlexibleJointModel& fm = frame_model();
   PlanarData& d = frame_data();
   const VecN qm = to_model_coordinates(fm, s.q);
-  cop_ = estimate_cop(fm, d, s, qm, min_fz);
+  cop_ = estimate_cop(fm, d, s, qm, min_fz);   // leaves d at the kinematics of qm
+  kin_q_ = s.q;
+  kin_right_ = right_frame_;
+  kin_valid_ = fm.left_ft_frame >= 0;   // estimate_cop ran its pass
   min_fz_ = min_fz;
   frame_changed_ = false;
   const bool frame_loaded = right_frame_ ? cop_.right_loaded : cop_.left_loaded;
@@ -53,7 +56,7 @@ const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
   toe_ = sole_.toe;
   if (other_loaded) {
     // The other sole from the legs' angles (its ankle is above its sole point).
-    const double xo = frame_position(fm.rigid, d, qm, fm.swing_sole_frame)[0];
+    const double xo = frame_position_after_kinematics(fm.rigid, d, fm.swing_sole_frame)[0];   // estimate_cop's pass
     heel_ = frame_loaded ? std::min(heel_, xo + sole_.heel) : xo + sole_.heel;
     toe_ = frame_loaded ? std::max(toe_, xo + sole_.toe) : xo + sole_.toe;
   }
@@ -63,9 +66,17 @@ const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
 double CopLayer::dcm_of(const Vec6& q, const Vec6& qd, bool set_omega, double& x) {
   const FlexibleJointModel& fm = frame_model();
   PlanarData& d = frame_data();
-  const VecN qm = to_model_coordinates(fm, q), vm = to_model_coordinates(fm, qd);
-  const Vec2 c = com_position(fm.rigid, d, qm);
-  const Vec2 v = com_velocity(fm.rigid, d, qm, vm);
+  const VecN vm = to_model_coordinates(fm, qd);
+  // One kinematic pass for the CoM and its velocity; none when d holds the last estimate's
+  // pass of this very posture in this frame (the measured DCM right after the estimate).
+  if (kin_valid_ && kin_right_ == right_frame_ && q == kin_q_) {
+    velocities_after_kinematics(fm.rigid, d, vm);
+  } else {
+    forward_velocities(fm.rigid, d, to_model_coordinates(fm, q), vm);
+    kin_valid_ = false;   // d now holds another posture's kinematics
+  }
+  const Vec2 c = com_position_after_kinematics(fm.rigid, d);
+  const Vec2 v = com_velocity_after_velocities(fm.rigid, d);
   if (set_omega) omega_ = std::sqrt(gravity_ / std::max(c[1], 0.1));
   x = c[0];
   return c[0] + v[0] / omega_;

@@ -83,6 +83,10 @@ class CopLayer {
   Phase phase_ = Phase::DS;
   bool right_frame_ = false;
   bool frame_changed_ = false;   // the frame foot changed since the last estimate
+  // The frame data holds the kinematics of posture kin_q_ in frame kin_right_ (estimate's
+  // pass), which dcm_of reuses for the same posture.
+  bool kin_valid_ = false, kin_right_ = false;
+  Vec6 kin_q_ = Vec6::Zero();
   double min_fz_ = 10.0;
   CopEstimate cop_;
   double heel_ = kSoleHeelX, toe_ = kSoleToeX, omega_ = 5.4, dcm_ = 0.0, dcm_ref_ = 0.0;

@@ -73,7 +73,21 @@ std::string feedforward_name(unsigned terms) {
 }
 
 VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& x) {
-  // (S^T S) is diagonal (each drive moves one joint): divide by the drive count per joint.
+  // (S^T S)^-1 S^T x: (S^T S) is diagonal (each drive moves one joint), so each joint's
+  // value is the mean of its drives' values.  With S an index map (every model of
+  // coman.yaml) the sums read entries instead of multiplying by the 6 x n S (called ~15
+  // times per control tick); the same sums in IEEE arithmetic (the zero products of the
+  // matrix form add nothing), up to the sign of an exactly zero mean.  A non-finite entry
+  // takes the matrix form, which spreads it to every joint (0 x inf = NaN), as before.
+  if (fm.S_is_selection && x.allFinite()) {
+    const int n = fm.nq();
+    VecN sum = VecN::Zero(n), counts = VecN::Zero(n);
+    for (int i = 0; i < kNumDrives; ++i) {
+      sum[fm.drive_joint[i]] += x[i];
+      counts[fm.drive_joint[i]] += 1.0;
+    }
+    return sum.cwiseQuotient(counts);
+  }
   const VecN counts = fm.S.colwise().sum().transpose();
   return (fm.S.transpose() * x).cwiseQuotient(counts);
 }

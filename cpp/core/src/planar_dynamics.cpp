@@ -227,25 +227,37 @@ double kinetic_energy(const PlanarModel& model, PlanarData& d, const VecN& q, co
   return t;
 }
 
-Vec2 com_position(const PlanarModel& model, PlanarData& d, const VecN& q) {
-  forward_kinematics(model, d, q);
+Vec2 com_position_after_kinematics(const PlanarModel& model, const PlanarData& d) {
   Vec2 s = model.base_mass * model.base_com_world;
   for (int i = 0; i < model.nq; ++i) s += model.bodies[i].mass * d.com[i];
   return s / model.total_mass;
 }
 
-Vec2 com_velocity(const PlanarModel& model, PlanarData& d, const VecN& q, const VecN& v) {
-  forward_velocities(model, d, q, v);
+Vec2 com_velocity_after_velocities(const PlanarModel& model, const PlanarData& d) {
   Vec2 s = Vec2::Zero();
   for (int i = 0; i < model.nq; ++i) s += model.bodies[i].mass * d.com_vel[i];
   return s / model.total_mass;
 }
 
-Vec2 frame_position(const PlanarModel& model, PlanarData& d, const VecN& q, int frame) {
+Vec2 com_position(const PlanarModel& model, PlanarData& d, const VecN& q) {
+  forward_kinematics(model, d, q);
+  return com_position_after_kinematics(model, d);
+}
+
+Vec2 com_velocity(const PlanarModel& model, PlanarData& d, const VecN& q, const VecN& v) {
+  forward_velocities(model, d, q, v);
+  return com_velocity_after_velocities(model, d);
+}
+
+Vec2 frame_position_after_kinematics(const PlanarModel& model, const PlanarData& d, int frame) {
   const PlanarFrame& f = model.frames[frame];
   if (f.body < 0) return model.base_origin_world + f.pos;
-  forward_kinematics(model, d, q);
   return d.origin[f.body] + rotate(d.phi[f.body], f.pos);
+}
+
+Vec2 frame_position(const PlanarModel& model, PlanarData& d, const VecN& q, int frame) {
+  if (model.frames[frame].body >= 0) forward_kinematics(model, d, q);
+  return frame_position_after_kinematics(model, d, frame);
 }
 
 double frame_pitch(const PlanarModel& model, PlanarData& d, const VecN& q, int frame) {

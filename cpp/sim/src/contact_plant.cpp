@@ -31,10 +31,21 @@ ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const Plan
 
 namespace {
 
-// Adds c (j . v)^2-type damping of one Jacobian row j (sparse: columns cols, values val).
-inline void add_row_damping(Mat9& B, const int* cols, const double* val, int n, double c) {
-  for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b) B(cols[a], cols[b]) += c * val[a] * val[b];
+// Adds the damping cz jz jz^T + cx jx jx^T of a contact point's two Jacobian rows (sparse:
+// columns cols, values jz, jx; a zero coefficient adds nothing) -- only the entries
+// fb_factor reads: B(cols[b], cols[a]) for b >= a (cols runs from the root down one chain,
+// so cols[b] is the deeper coordinate), which is 21 of the 36.  Each entry gets the same
+// operations in the same order as the full symmetric sum did (z row first), so the factor
+// is the same to the bit; the other triangle of B keeps M's values (nothing reads it).
+inline void add_point_damping(Mat9& B, const int* cols, const double* jz, const double* jx, int n, double cz,
+                              double cx) {
+  const bool z = cz > 0.0, x = cx > 0.0;
+  for (int b = 0; b < n; ++b)
+    for (int a = 0; a <= b; ++a) {
+      double& e = B(cols[b], cols[a]);
+      if (z) e += cz * jz[b] * jz[a];
+      if (x) e += cx * jx[b] * jx[a];
+    }
 }
 
 }  // namespace
@@ -73,8 +84,7 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double
         }
         const double cn = fn > 0.0 ? b_scale * c.stiffness * depth * c.damping : 0.0;   // -dF_n/dzdot
         const double ct = sliding ? 0.0 : b_scale * c.tangential_damping;                // -dF_t/dxdot
-        if (cn > 0.0) add_row_damping(*B, cols, jz, n, cn);
-        if (ct > 0.0) add_row_damping(*B, cols, jx, n, ct);
+        if (cn > 0.0 || ct > 0.0) add_point_damping(*B, cols, jz, jx, n, cn, ct);
       }
       if (commit && c.tangential_stiffness * std::abs(u) > cap)   // slip: drag the anchor
         anchor_[i] = r[0] - std::copysign(cap / c.tangential_stiffness, u);

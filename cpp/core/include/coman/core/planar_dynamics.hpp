@@ -79,9 +79,15 @@ double potential_energy(const PlanarModel& model, PlanarData& data, const VecN& 
 double kinetic_energy(const PlanarModel& model, PlanarData& data, const VecN& q, const VecN& v);
 Vec2 com_position(const PlanarModel& model, PlanarData& data, const VecN& q);
 Vec2 com_velocity(const PlanarModel& model, PlanarData& data, const VecN& q, const VecN& v);
+// The same on the kinematics already in data (forward_kinematics, resp. forward_velocities,
+// of the same q and v): one pass for both, e.g. a DCM x + xdot / omega.
+Vec2 com_position_after_kinematics(const PlanarModel& model, const PlanarData& data);
+Vec2 com_velocity_after_velocities(const PlanarModel& model, const PlanarData& data);
 // World position and pitch of a named frame (index from PlanarModel::frame_index).
 Vec2 frame_position(const PlanarModel& model, PlanarData& data, const VecN& q, int frame);
 double frame_pitch(const PlanarModel& model, PlanarData& data, const VecN& q, int frame);
+// frame_position on the kinematics already in data (forward_kinematics of the same q).
+Vec2 frame_position_after_kinematics(const PlanarModel& model, const PlanarData& data, int frame);
 
 // Planar rotation by a pitch angle about +y acting on (x, z).
 inline Vec2 rotate(double phi, const Vec2& r) {

@@ -79,7 +79,8 @@ class ContactPlant final : public Plant {
  private:
   // Contact forces at the kinematics in fbd_; commit: advance the friction anchors.
   // Adds J^T F to gen when non-null, b_scale times the damping Jacobian J^T (-dF/dv) J to
-  // B when non-null (the implicit step passes M and h); fills cp_ when record.
+  // B when non-null (the implicit step passes M and h; only the triangle fb_factor reads,
+  // the deeper coordinate's row, gets it); fills cp_ when record.
   void contacts(bool commit, Vec9* gen, Mat9* B, bool record, double b_scale = 1.0);
   // implicit_h > 0: accelerations of the linearly implicit step, (M + h B) a = f, with B
   // the contact and link-friction damping (semi-implicit Euler); 0: a = M^-1 f.
