@@ -1,6 +1,7 @@
 #include "coman/core/feedforward.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstring>
 
 #include "coman/core/inverse_dynamics.hpp"
@@ -79,14 +80,20 @@ VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& x) {
   // times per control tick); the same sums in IEEE arithmetic (the zero products of the
   // matrix form add nothing), up to the sign of an exactly zero mean.  A non-finite entry
   // takes the matrix form, which spreads it to every joint (0 x inf = NaN), as before.
-  if (fm.S_is_selection && x.allFinite()) {
-    const int n = fm.nq();
-    VecN sum = VecN::Zero(n), counts = VecN::Zero(n);
+  if (fm.S_is_selection) {
+    double sum[kMaxDof] = {}, counts[kMaxDof] = {};
+    bool finite = true;
     for (int i = 0; i < kNumDrives; ++i) {
+      finite = finite && std::isfinite(x[i]);
       sum[fm.drive_joint[i]] += x[i];
       counts[fm.drive_joint[i]] += 1.0;
     }
-    return sum.cwiseQuotient(counts);
+    if (finite) {
+      const int n = fm.nq();
+      VecN out(n);
+      for (int j = 0; j < n; ++j) out[j] = sum[j] / counts[j];
+      return out;
+    }
   }
   const VecN counts = fm.S.colwise().sum().transpose();
   return (fm.S.transpose() * x).cwiseQuotient(counts);
