@@ -1,8 +1,6 @@
 # Written by `coman tune`; per controller, the command that wrote its blocks:
 # controller A: `coman tune --controller A` (per-joint Routh-Hurwitz, targets config/routh.yaml)
-# controller B: `coman tune --controller B --method truncate` (LQR, weights config/lqr.yaml) in DS;
-#   RSS/LSS B kept from the structured fit of before (the truncated single-support set is linearly
-#   unstable at postures within 0.3 rad of the stance: max Re(eig) +0.78 1/s; test_gains_stability.py)
+# controller B: `coman tune --controller B --method truncate` (LQR, weights config/lqr.yaml)
 # controller C: `coman tune --controller C` (per-joint Routh-Hurwitz, targets config/routh.yaml); voltage-capped: DS hip 3.41 Hz capped to 3.24 Hz (25.1 V at target)
 # Per drive, drive order LA LK LH RH RK RA.  K_m1, K_j1 in V/rad; K_m2, K_j2 in V s/rad.
 DS:
@@ -24,10 +22,10 @@ RSS:
     K_m2: [1.005439617, 0.746495213, 2.715266023, 2.341987433, 0.05, 0.05]
     K_j2: [-1.798670244, -0.7155620198, 0.2208979173, 0.6443794062, 0.662524946, 1.622848059]
   B:
-    K_m1: [85.06518908, 120.3659814, 60.330222, 54.77855735, 149.8413763, 59.48869072]
-    K_m2: [0.3881279514, 0.9482531343, 0.4275444385, 0.2344146451, 3.309852815, 1.066328286]
-    K_j1: [-15.15802777, -56.40886646, -26.47636874, -23.08262591, -45.29229841, -6.678877817]
-    K_j2: [-0.02424279695, -0.04813817651, 0.02017168911, 0.0536784749, 0.3146919488, 1.403529031]
+    K_m1: [113.6335299, 176.3572174, 93.90000801, 92.97645537, 158.1105086, 93.64234763]
+    K_m2: [0.5782360313, 0.8661138694, 0.4788825282, 0.4740027452, 0.7764803278, 0.4746705998]
+    K_j1: [-34.9326496, -96.29791547, -40.56740484, -38.85113129, -48.92345723, 18.55966574]
+    K_j2: [-0.03724862596, 0.2129485175, 1.174056722, 1.338443618, 3.193595975, 8.114129743]
   C:
     K_m1: [60.79540046, 50.56961279, 50.56961279, 50.56961279, 78.06815712, 51.6057936]
     K_m2: [0.05, 0.5263117812, 3.381992257, 3.399896591, 0.05, 0.05]

@@ -222,3 +222,34 @@ def fit_weights_to_bandwidths(model, phase, target_hz, points, v_max=None, iters
     if best is None:
         raise TuningError(f"{phase}: no admissible weights within {v_max:g} V found")
     return best[1], best[2], best[3], best[4], best[5]
+
+
+QQDOT_GRID = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
+
+
+def fit_weights_over_postures(model, phase, target_hz, points, worst_over_postures, margin,
+                              grid=QQDOT_GRID, method="truncate"):
+    """fit_weights_to_bandwidths for each link-velocity weight Q_qdot of `grid` (ascending,
+    one value for every joint): the first whose fitted set keeps the closed loop's largest
+    real eigenvalue part at or below -margin over the posture range (`worst_over_postures(g)`,
+    the walk's postures and the seeded ones: posture_range.py) is returned, with that Q_qdot.
+    A larger Q_qdot damps the link velocity more (the truncated single-support set with
+    Q_qdot = 1 is unstable off the stance), for some bandwidth at the voltage-capped joints.
+    Returns (Q_q, Q_qdot, design, bandwidths, peak voltage, capped, worst, tried) with tried
+    [(Q_qdot, worst max Re(eig))] for every grid value fitted; TuningError when none passes."""
+    tried = []
+    for qqd in grid:
+        try:
+            qq, d, bw, vpk, capped = fit_weights_to_bandwidths(model, phase, target_hz, points,
+                                                               q_qdot=qqd, method=method)
+        except TuningError:
+            tried.append((qqd, float("nan")))
+            continue
+        g = d.structured if method == "structured" else d.truncated
+        worst = float(worst_over_postures(g))
+        tried.append((qqd, worst))
+        if worst <= -margin:
+            return qq, qqd, d, bw, vpk, capped, worst, tried
+    raise TuningError(f"{phase}: no Q_qdot of {', '.join(f'{q:g}' for q, _ in tried)} keeps the fitted set's "
+                      f"closed loop below -{margin:g} 1/s over the posture range (worst: "
+                      + ", ".join(f"{w:.3g}" for _, w in tried) + " 1/s)")

@@ -55,20 +55,25 @@ def postures(models, phase: str, walk: dict | None) -> list:
     return pts + random_postures(models.model(phase))
 
 
+def worst_posture(models, controller: str, phase: str, gains: dict, walk: dict | None) -> tuple:
+    """(worst max Re(eig), the posture where, number of postures) of one phase's set."""
+    m = models.model(phase)
+    pts = postures(models, phase, walk)
+    worst, where = -np.inf, None
+    for q in pts:
+        e = max_real_eig(_core.closed_loop(m, controller, gains, q)[0])
+        if e > worst:
+            worst, where = e, q
+    return float(worst), where, len(pts)
+
+
 def check(models, controller: str, gains_by_phase: dict, walk: dict | None, eig_tol: float = 1e-6) -> dict:
     """Per phase: the worst max Re(eig) over the postures and where; 'failures' lists the
     phases whose set is unstable somewhere ({phase, controller, posture, max_real_eig})."""
     report = {"postures": {}, "failures": []}
     for phase in ("DS", "RSS", "LSS"):
-        m = models.model(phase)
-        g = gains_by_phase[phase]
-        pts = postures(models, phase, walk)
-        worst, where = -np.inf, None
-        for q in pts:
-            e = max_real_eig(_core.closed_loop(m, controller, g, q)[0])
-            if e > worst:
-                worst, where = e, q
-        report["postures"][phase] = {"count": len(pts), "worst_max_real_eig": float(worst),
+        worst, where, count = worst_posture(models, controller, phase, gains_by_phase[phase], walk)
+        report["postures"][phase] = {"count": count, "worst_max_real_eig": float(worst),
                                      "worst_posture": np.asarray(where).tolist()}
         if not worst < -eig_tol:
             report["failures"].append({"phase": phase, "controller": controller,

@@ -12,7 +12,8 @@ import numpy as np
 
 from . import DRIVES, _core, data_path, gains_io, load_models, paper, posture_range, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
-from .lqr_tuning import TuningError, design_phase, fit_weights_to_bandwidths, load_weights
+from .lqr_tuning import (TuningError, design_phase, fit_weights_over_postures, fit_weights_to_bandwidths,
+                          load_weights)
 
 from .cli_args import add_model_arguments
 from .cli_types import existing_file, nonnegative_float, output_file, positive_int
@@ -54,6 +55,10 @@ def add_arguments(p):
     p.add_argument("--fit-table7", action="store_true",
                    help="fit per-joint Q_q weights towards Table 7 within the voltage limit (prints them and "
                         "the joints the limit caps)")
+    p.add_argument("--posture-margin", type=nonnegative_float, default=1.0,
+                   help="--fit-table7 with --posture-range walk: the smallest link-velocity weight Q_qdot "
+                        "(lqr_tuning.QQDOT_GRID) whose fitted set keeps max Re(eig) <= -MARGIN 1/s over the "
+                        "posture range is chosen (default 1.0)")
     p.add_argument("--json", action="store_true")
     from . import tune_robust
     tune_robust.add_arguments(p)
@@ -103,6 +108,12 @@ def run(args) -> int:
     new = {p: dict(base[p]) for p in ("DS", "LSS", "RSS")}
     ok = True
     point_cache = {}
+    walk_cache = []
+
+    def walk():              # the paper walk's postures, planned once
+        if not walk_cache:
+            walk_cache.append(posture_range.walk_postures(models))
+        return walk_cache[0]
 
     def points(phase):       # each phase's linearisation points, computed on first use
         if phase not in point_cache:
@@ -116,9 +127,17 @@ def run(args) -> int:
             if args.fit_table7:
                 target = np.array(paper.TABLE7_PPDD[phase])
                 target = np.array([target[np.argmax(m.S[:, i])] for i in range(m.dof)])
-                qq, d, bw_fit, _, capped = fit_weights_to_bandwidths(m, phase, target, pts,
-                                                                     method=args.method)
                 rp = report["phases"].setdefault(phase, {})
+                if getattr(args, "posture_range", "walk") == "walk":
+                    qq, qqd, d, bw_fit, _, capped, worst, tried = fit_weights_over_postures(
+                        m, phase, target, pts, _worst_over_postures(models, phase, walk()),
+                        args.posture_margin, method=args.method)
+                    rp["fitted_Q_qdot"] = qqd
+                    rp["posture_fit"] = {"margin": args.posture_margin, "worst_max_real_eig": worst,
+                                         "tried": [{"Q_qdot": a, "worst_max_real_eig": b} for a, b in tried]}
+                else:
+                    qq, d, bw_fit, _, capped = fit_weights_to_bandwidths(m, phase, target, pts,
+                                                                         method=args.method)
                 rp["fitted_Q_q"] = qq.tolist()
                 # Joints more than 15 % below Table 7 where the voltage limit stopped the fit.
                 rp["voltage_capped"] = [
@@ -159,7 +178,8 @@ def run(args) -> int:
         r["voltage_limit"] = vmax
         if not stable or not gl > 0 or vpk > vmax:
             ok = False
-    posture_failures = posture_range_failures(args, models, "B", new, report)
+    posture_failures = posture_range_failures(args, models, "B", new, report,
+                                              walk() if args.posture_range == "walk" else None)
     if posture_failures:
         ok = False
     # What `coman check` and the daemon will read: the file through the C++ loader, its rules
@@ -198,12 +218,23 @@ def run(args) -> int:
     return 0
 
 
-def posture_range_failures(args, models, ctrl: str, new: dict, report: dict) -> list:
+def _worst_over_postures(models, phase: str, walk: dict):
+    """g -> the worst max Re(eig) of B's set g over the walk's posture range of the phase (RSS:
+    also its mirror on LSS's postures), for the --fit-table7 choice of Q_qdot."""
+    phases = ("DS",) if phase == "DS" else ("RSS", "LSS")
+
+    def worst(g):
+        gs = {"DS": g, "RSS": g, "LSS": _core.mirror_gains(g) if phase == "RSS" else g}
+        return max(posture_range.worst_posture(models, "B", p, gs[p], walk)[0] for p in phases)
+    return worst
+
+
+def posture_range_failures(args, models, ctrl: str, new: dict, report: dict, walk=None) -> list:
     """--posture-range walk: the set's closed loop over the walk's posture range
     (posture_range.py); the check goes into report['posture_range'], the failures are returned."""
     if getattr(args, "posture_range", "walk") != "walk":
         return []
-    walk = posture_range.walk_postures(models)
+    walk = posture_range.walk_postures(models) if walk is None else walk
     pr = posture_range.check(models, ctrl, {p: new[p][ctrl] for p in ("DS", "LSS", "RSS")}, walk, args.eig_tol)
     report["posture_range"] = pr
     return pr["failures"]
@@ -286,6 +317,11 @@ def _print(r):
                   f"  structured {p['cost_structured']:.4g}")
         if "fitted_Q_q" in p:
             print("  fitted Q_q " + " ".join(f"{x:.4g}" for x in p["fitted_Q_q"]))
+        if "posture_fit" in p:
+            pf = p["posture_fit"]
+            print("  posture range (worst max Re(eig), 1/s) per Q_qdot fitted: "
+                  + ", ".join(f"{t['Q_qdot']:g}: {t['worst_max_real_eig']:.3g}" for t in pf["tried"]))
+            print(f"  fitted Q_qdot {p['fitted_Q_qdot']:g} (the first keeping max Re(eig) <= -{pf['margin']:g})")
         if "voltage_capped" in p:
             for c in p["voltage_capped"]:
                 print(f"  voltage-capped: {c['joint']} (drive {c['drive']}) reached {c['reached_hz']:.2f} Hz "
