@@ -57,13 +57,20 @@ def test_structured_never_costs_more_than_truncation(models):
                 assert d.structured_cost <= d.truncated_cost * (1 + 1e-12)
 
 
-def test_tune_refuses_a_set_unstable_in_the_walks_posture_range(tmp_path):
+def test_tune_refuses_a_set_unstable_in_the_walks_posture_range(tmp_path, repo):
     """Issue 13: `coman tune` checks the closed loop over the posture range the walk visits
     (the paper walk's postures and seeded ones within 0.3 rad, posture_range.py), not only at
-    the stance.  The truncated single-support B is stable at the stance and unstable there:
-    exit 1, the message names the phase, the controller and the posture; nothing written."""
+    the stance.  The truncated single-support B of the weights fitted with Q_qdot = 1 (the
+    shipped weights before Q_qdot was fitted over the postures) is stable at the stance and
+    unstable there: exit 1, the message names the phase, the controller and the posture;
+    nothing written."""
+    import yaml
+    w = yaml.safe_load((repo / "config" / "lqr.yaml").read_text())
+    w["RSS"]["Q_q"], w["RSS"]["Q_qdot"] = [8687, 9366, 2591, 2642, 5709, 5774], 1.0
+    wf = tmp_path / "lqr.yaml"
+    wf.write_text(yaml.safe_dump(w))
     out = tmp_path / "gains.yaml"
-    r = coman_cli("tune", "--output", str(out))
+    r = coman_cli("tune", "--weights", str(wf), "--output", str(out))
     assert r.returncode == 1 and not out.exists()
     assert "nothing written" in r.stderr
     assert re.search(r"RSS controller B: unstable at posture q = \([-+0-9., ]+\) rad", r.stderr), r.stderr
@@ -72,11 +79,18 @@ def test_tune_refuses_a_set_unstable_in_the_walks_posture_range(tmp_path):
 
 
 def test_tune_verifies_and_writes(tmp_path):
+    """`coman tune` with its defaults (posture range of the walk included) verifies, exits 0
+    and writes B as config/gains.yaml has it (issue 13: single support included)."""
     out = tmp_path / "gains.yaml"
-    r = coman_cli("tune", "--posture-range", "stance", "--output", str(out), "--json")
+    r = coman_cli("tune", "--output", str(out), "--json")
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
-    assert rep["verified"]
+    assert rep["verified"] and rep["posture_range"]["failures"] == []
+    shipped = gains_io.load()
+    written = gains_io.load(out)
+    for phase in ("DS", "LSS", "RSS"):
+        for k, v in shipped[phase]["B"].items():
+            np.testing.assert_allclose(written[phase]["B"][k], v, rtol=1e-8, atol=1e-9, err_msg=f"{phase}.B.{k}")
     for phase in ("DS", "LSS", "RSS"):
         p = rep["phases"][phase]
         assert p["stable"] and p["max_real_eig"] < -1e-6 and p["lambda_min_gamma_lqr"] > 0
