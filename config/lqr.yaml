@@ -4,12 +4,12 @@
 # one per joint (Q_q, Q_qdot: n entries, model order) or per drive (Q_theta, Q_thetadot, R).
 # Units: Q_q, Q_theta in 1/rad^2, Q_qdot, Q_thetadot in s^2/rad^2, R in 1/V^2.
 # Q_q and Q_qdot came from `coman tune --fit-table7` (default --method truncate, --posture-range
-# walk, --posture-margin 1): per-joint weights Q_q pushed towards Table 7's bandwidths with the
+# walk, --posture-margin 1.5): per-joint weights Q_q pushed towards Table 7's bandwidths with the
 # paper's decentralisation by truncation, each joint's weight lowered where the linearised
 # 0.3 rad verification step would need more than 24 V (it names those joints and voltages),
 # for each Q_qdot of lqr_tuning.QQDOT_GRID in turn; the first Q_qdot whose set keeps the closed
-# loop's max Re(eig) <= -1 1/s over the walk's posture range (posture_range.py) is kept
-# (RSS: Q_qdot 1 and 1.5 are unstable off the stance, 2 reaches -0.45 1/s, 2.5 -1.04 1/s);
+# loop's max Re(eig) <= -1.5 1/s over the walk's posture range (posture_range.py) is kept
+# (RSS: Q_qdot 1 and 1.5 are unstable off the stance, 2 reaches -0.45 1/s, 2.5 -1.04, 3 -1.55);
 # docs/controllers.md.
 DS:
   Q_q: [40000, 47020, 62100]          # ankle, knee, hip
@@ -18,9 +18,9 @@ DS:
   Q_thetadot: 0.01
   R: 1.0
 RSS:
-  Q_q: [9063, 9908, 3104, 3339, 6800, 6212]   # support ankle, knee, hip, swing hip, knee, ankle
+  Q_q: [9107, 10244, 3281, 3593, 7144, 6358]   # support ankle, knee, hip, swing hip, knee, ankle
   Q_theta: 1.0
-  Q_qdot: 2.5
+  Q_qdot: 3.0
   Q_thetadot: 0.01
   R: 1.0
 LSS: mirror   # LSS gains are mirrored from RSS (paper 5.2); no weights needed

@@ -4,7 +4,7 @@ the largest real part of the closed-loop eigenvalues over 150 seeded postures wi
 0.3 rad of the stance (knees flexed) stays below zero.  The truncation-decentralised LQR
 set for single support fitted with Q_qdot = 1 failed this (max Re +0.78 1/s at some
 postures; its nonlinear closed loop then oscillated: test_controllers'
-EachController.ConvergesToSetpoint LSS_B); the shipped one, fitted with Q_qdot = 2.5, passes
+EachController.ConvergesToSetpoint LSS_B); the shipped one, fitted with Q_qdot = 3, passes
 (test_single_support_b.py)."""
 import numpy as np
 import pytest

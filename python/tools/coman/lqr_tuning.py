@@ -225,6 +225,10 @@ def fit_weights_to_bandwidths(model, phase, target_hz, points, v_max=None, iters
 
 
 QQDOT_GRID = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
+# The stability margin over the posture range (1/s) `coman tune --fit-table7` asks of the fitted
+# set: with 1.04 1/s (Q_qdot 2.5) B fell on the reduced plant with the per-leg DS law
+# (--ds-law per_leg, its switch jumps growing to 33 V), with 1.55 1/s (Q_qdot 3) it walks.
+POSTURE_MARGIN = 1.5
 
 
 def fit_weights_over_postures(model, phase, target_hz, points, worst_over_postures, margin,

@@ -12,8 +12,8 @@ import numpy as np
 
 from . import DRIVES, _core, data_path, gains_io, load_models, paper, posture_range, strict_json, trajectory
 from .linear_analysis import link_bandwidths_hz, max_real_eig, step_peak_voltage, to_drive_order
-from .lqr_tuning import (TuningError, design_phase, fit_weights_over_postures, fit_weights_to_bandwidths,
-                          load_weights)
+from .lqr_tuning import (POSTURE_MARGIN, TuningError, design_phase, fit_weights_over_postures,
+                          fit_weights_to_bandwidths, load_weights)
 
 from .cli_args import add_model_arguments
 from .cli_types import existing_file, nonnegative_float, output_file, positive_int
@@ -55,10 +55,10 @@ def add_arguments(p):
     p.add_argument("--fit-table7", action="store_true",
                    help="fit per-joint Q_q weights towards Table 7 within the voltage limit (prints them and "
                         "the joints the limit caps)")
-    p.add_argument("--posture-margin", type=nonnegative_float, default=1.0,
+    p.add_argument("--posture-margin", type=nonnegative_float, default=POSTURE_MARGIN,
                    help="--fit-table7 with --posture-range walk: the smallest link-velocity weight Q_qdot "
                         "(lqr_tuning.QQDOT_GRID) whose fitted set keeps max Re(eig) <= -MARGIN 1/s over the "
-                        "posture range is chosen (default 1.0)")
+                        "posture range is chosen (default lqr_tuning.POSTURE_MARGIN, 1.5)")
     p.add_argument("--json", action="store_true")
     from . import tune_robust
     tune_robust.add_arguments(p)
