@@ -18,12 +18,14 @@ def coman(*args, timeout=900):
 
 def test_robust_tuning_chooses_the_lowest_mean_error_and_writes_a_checked_file(tmp_path, capsys):
     out = tmp_path / "robust_gains.yaml"
-    r = coman("tune", "--robust", "--scales", "0.25,0.5", "--trials", 2, "--robust-plant", "reduced",
+    # Scales 0.5 and 1: both verified with the shipped weights (a quarter of them leaves
+    # eq. (21) unmet in single support against Q_qdot 3, docs/controllers.md "Robust tuning").
+    r = coman("tune", "--robust", "--scales", "0.5,1", "--trials", 2, "--robust-plant", "reduced",
               "--robust-trajectory", "short", "--duration", 1.5, "--output", out, "--json")
     assert r.returncode == 0, r.stdout + r.stderr
     rep = json.loads(r.stdout)
     cands = rep["candidates"]
-    assert [c["scale"] for c in cands] == [0.25, 0.5] and all(c["status"] == "evaluated" for c in cands), cands
+    assert [c["scale"] for c in cands] == [0.5, 1.0] and all(c["status"] == "evaluated" for c in cands), cands
     assert all(c["trials"] == 2 and c["fall_rate"] == 0.0 for c in cands)
     for c in cands:   # the summary is the trials' mean and worst
         assert np.isclose(c["mean_error_rad"], np.mean(c["errors_rad"]))
