@@ -1,8 +1,6 @@
 # Written by `coman tune`; per controller, the command that wrote its blocks:
 # controller A: `coman tune --controller A` (per-joint Routh-Hurwitz, targets config/routh.yaml)
-# controller B: `coman tune --controller B --method truncate` (LQR, weights config/lqr.yaml) in DS;
-#   RSS/LSS B kept from the structured fit of before (the truncated single-support set is linearly
-#   unstable at postures within 0.3 rad of the stance: max Re(eig) +0.78 1/s; test_gains_stability.py)
+# controller B: `coman tune --controller B --method truncate` (LQR, weights config/lqr.yaml)
 # controller C: `coman tune --controller C` (per-joint Routh-Hurwitz, targets config/routh.yaml); voltage-capped: DS hip 3.41 Hz capped to 3.24 Hz (25.1 V at target)
 # Per drive, drive order LA LK LH RH RK RA.  K_m1, K_j1 in V/rad; K_m2, K_j2 in V s/rad.
 DS:
@@ -24,10 +22,10 @@ RSS:
     K_m2: [1.005439617, 0.746495213, 2.715266023, 2.341987433, 0.05, 0.05]
     K_j2: [-1.798670244, -0.7155620198, 0.2208979173, 0.6443794062, 0.662524946, 1.622848059]
   B:
-    K_m1: [85.06518908, 120.3659814, 60.330222, 54.77855735, 149.8413763, 59.48869072]
-    K_m2: [0.3881279514, 0.9482531343, 0.4275444385, 0.2344146451, 3.309852815, 1.066328286]
-    K_j1: [-15.15802777, -56.40886646, -26.47636874, -23.08262591, -45.29229841, -6.678877817]
-    K_j2: [-0.02424279695, -0.04813817651, 0.02017168911, 0.0536784749, 0.3146919488, 1.403529031]
+    K_m1: [121.9694217, 192.7263957, 102.3480223, 100.9360309, 169.4968141, 97.27307507]
+    K_m2: [0.6177958329, 0.9385715289, 0.5187204553, 0.5113825129, 0.826360685, 0.4907277255]
+    K_j1: [-42.35371636, -110.7427105, -47.00399933, -45.15990064, -58.21949487, 15.22973518]
+    K_j2: [-0.04535533298, 0.2157344019, 1.226939393, 1.385101356, 3.238707314, 8.140821939]
   C:
     K_m1: [60.79540046, 50.56961279, 50.56961279, 50.56961279, 78.06815712, 51.6057936]
     K_m2: [0.05, 0.5263117812, 3.381992257, 3.399896591, 0.05, 0.05]
