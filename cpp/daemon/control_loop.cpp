@@ -314,8 +314,11 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     }
     return r;
   }
+  // How long the measured CoP has sat on the toe / heel edge (the foot rolling there).
+  toe_pin_.update(cop_.valid && cop_.x > cop_layer_.toe() - RecoveryStep::kPinBand, dt_);
+  heel_pin_.update(cop_.valid && cop_.x < cop_layer_.heel() + RecoveryStep::kPinBand, dt_);
   if (!stepped_ && cop_layer_.on() && phase_ == Phase::DS && cop_.valid &&
-      step_.wanted(cop_layer_.dcm(), cop_layer_.heel(), cop_layer_.toe())) {
+      step_.wanted(cop_layer_.dcm(), cop_layer_.heel(), cop_layer_.toe(), toe_pin_.on_s, heel_pin_.on_s)) {
     const double xi = cop_layer_.dcm();
     // The step starts from the reference as last applied (the layer's lean and trunk offsets
     // included); the layer is off through the step and the settling (a joint-space motion).
@@ -441,7 +444,11 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
   // Only CMD_RESET leaves e-stop and safe (both latch).
   if ((mode_ == Mode::Estop || mode_ == Mode::Safe) && m != Mode::Estop) return;
   if (m == Mode::Hold) hold_q_ = hold_posture();
-  if (m == Mode::Balance && mode_ != Mode::Balance) stepped_ = stepping_ = settling_ = false;   // one step per entry
+  if (m == Mode::Balance && mode_ != Mode::Balance) {   // one step per entry
+    stepped_ = stepping_ = settling_ = false;
+    toe_pin_.reset();
+    heel_pin_.reset();
+  }
   if (m == Mode::Walk) {
     if (!traj_ && !have_stream_ref_) stream_ref_ = JointReference::setpoint(hold_posture());
     walk_t0_us_ = now_us;

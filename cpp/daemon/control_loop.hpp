@@ -218,6 +218,7 @@ class ControlLoop {
   bool stepping_ = false, stepped_ = false, settling_ = false;
   std::int64_t step_t0_us_ = 0, steps_taken_ = 0;
   double balance_shift_ = 0.0;   // the CoP layer's target after the step (landed foot's frame)
+  EdgePin toe_pin_, heel_pin_;   // balance: the CoP on the toe / heel edge (the step's trigger)
   const TrajectorySample* sample_ = nullptr;   // this tick's trajectory sample (walk)
   JointReference used_ref_;
   std::size_t pending_switch_ = 0;   // index of the next trajectory switch

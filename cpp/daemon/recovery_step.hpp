@@ -20,6 +20,19 @@
 
 namespace coman::daemon {
 
+// How long the measured CoP has sat on one edge of the sole (within RecoveryStep::kPinBand):
+// the foot rolling about it.  Hysteresis: bounces off the edge shorter than kGap (the foot
+// chattering on it) do not end the pin; off it for longer, the time restarts.
+struct EdgePin {
+  static constexpr double kGap = 0.02;   // s
+  double on_s = 0.0, off_s = 0.0;
+  void update(bool on, double dt) {
+    off_s = on ? 0.0 : off_s + dt;
+    on_s = on ? on_s + dt : off_s > kGap ? 0.0 : on_s;
+  }
+  void reset() { on_s = off_s = 0.0; }
+};
+
 struct RecoveryStepConfig {
   bool enabled = false;          // balance.recovery_step
   double trigger_margin = -0.02;   // m, the capture point beyond the polygon's edge by this (< 0: before it)
@@ -27,6 +40,9 @@ struct RecoveryStepConfig {
   double min_length = 0.15;      // m, ankle to ankle
   double max_length = 0.2;       // m
   double height = 0.05;          // m, the swing foot's lift
+  // The trigger also needs the measured CoP pinned on that edge (within kPinBand) for this long
+  // (the foot rolling: in-place balance is failing); 0: the capture point alone decides.
+  double pin_time = 0.0;         // s, cop_feedback.step_pin_time
 };
 
 class RecoveryStep {
@@ -34,9 +50,13 @@ class RecoveryStep {
   RecoveryStep(const RecoveryStepConfig& cfg, const FlexibleJointModel& lss, const FlexibleJointModel& rss);
   const RecoveryStepConfig& config() const { return cfg_; }
 
-  // The capture point xi (frame foot's frame) beyond the polygon [heel, toe] by the margin.
-  bool wanted(double xi, double heel, double toe) const {
-    return cfg_.enabled && (xi > toe + cfg_.trigger_margin || xi < heel - cfg_.trigger_margin);
+  // The measured CoP this close to an edge counts as on it (pinned).
+  static constexpr double kPinBand = 0.005;   // m
+  // The capture point xi (frame foot's frame) beyond the polygon [heel, toe] by the margin,
+  // with the CoP pinned on that edge for pin_time (toe_s, heel_s: how long it has sat there).
+  bool wanted(double xi, double heel, double toe, double toe_s = 1e9, double heel_s = 1e9) const {
+    return cfg_.enabled && ((xi > toe + cfg_.trigger_margin && toe_s >= cfg_.pin_time) ||
+                            (xi < heel - cfg_.trigger_margin && heel_s >= cfg_.pin_time));
   }
   // Plans the step from the standing posture q0 (drive order): the CoP held at the edge p the
   // capture point left by, xi and omega now.

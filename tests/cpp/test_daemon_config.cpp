@@ -225,6 +225,10 @@ TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   d.recovery_step.min_length = 0.15;
   d.recovery_step.max_length = 0.1;
   EXPECT_EQ(refusal(d), d.source + ": cop_feedback.step_max_length: must not be below cop_feedback.step_min_length");
+  d.recovery_step.max_length = 0.2;
+  EXPECT_GT(d.recovery_step.pin_time, 0.0);
+  d.recovery_step.pin_time = -0.1;
+  EXPECT_NE(refusal(d).find(": cop_feedback.step_pin_time: expected a value in"), std::string::npos);
 }
 
 // walk.gain_blend (issue 13, gain_blend.hpp): an optional number of seconds, 0 (off) when

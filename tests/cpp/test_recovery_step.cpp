@@ -13,6 +13,34 @@
 using namespace coman;
 using namespace coman::daemon;
 
+// The trigger with step_pin_time: the capture point beyond the edge steps only once the
+// measured CoP has sat on that edge for pin_time (a short shove's foot rolls briefly and in-place
+// balance recovers it); a bounce off the edge shorter than EdgePin::kGap keeps the count, a
+// longer one restarts it.
+TEST(RecoveryStep, TriggersOnlyWithTheCopPinnedOnThatEdge) {
+  const auto models = test::stock_models();
+  RecoveryStepConfig c;
+  c.enabled = true;
+  c.trigger_margin = -0.02;
+  c.pin_time = 0.1;
+  RecoveryStep st(c, models->lss, models->rss);
+  EXPECT_FALSE(st.wanted(0.08, -0.05, 0.09, 0.099, 0.0));
+  EXPECT_TRUE(st.wanted(0.08, -0.05, 0.09, 0.1, 0.0));
+  EXPECT_FALSE(st.wanted(0.06, -0.05, 0.09, 1.0, 0.0));    // the capture point inside: no step
+  EXPECT_FALSE(st.wanted(0.08, -0.05, 0.09, 0.0, 1.0));    // pinned on the other edge
+  EXPECT_TRUE(st.wanted(-0.04, -0.05, 0.09, 0.0, 0.1));    // backward
+  EdgePin pin;
+  const double dt = 1e-3;
+  for (int i = 0; i < 60; ++i) pin.update(true, dt);
+  for (int i = 0; i < 15; ++i) pin.update(false, dt);       // a 15 ms bounce
+  for (int i = 0; i < 40; ++i) pin.update(true, dt);
+  EXPECT_NEAR(pin.on_s, 0.1, 1e-9);
+  for (int i = 0; i < 25; ++i) pin.update(false, dt);       // off for 25 ms: over
+  EXPECT_EQ(pin.on_s, 0.0);
+  pin.update(true, dt);
+  EXPECT_NEAR(pin.on_s, dt, 1e-12);
+}
+
 TEST(RecoveryStep, StartsAtTheSetpointAndLandsTheFootWhereTheCapturePointWillBe) {
   const auto models = test::stock_models();
   RecoveryStepConfig c;

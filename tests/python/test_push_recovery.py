@@ -119,9 +119,12 @@ def test_the_capture_point_of_the_0_4_shove_is_beyond_the_toe():
 
 def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
     """cop_feedback.recovery_step on, its stock keys (docs/daemon.md, "Recovery step"): the
-    0.4 m/s shove makes the loop step (LSS in the log) within the 24 V; whether the robot
-    stands after each shove is printed, not asserted: the step does not yet recover the shoves
-    robustly (docs/experiments.md, "Pushes")."""
+    0.4 m/s shove makes A and B step (LSS in the log) within the 24 V; the 0.2 m/s shove, which
+    in-place balance recovers, makes no controller step (the trigger wants the CoP pinned on the
+    toe for step_pin_time: without it A, B and C stepped and fell there).  C's flat-foot capture
+    point stays below the trigger at 0.4 m/s, so C does not step there (printed).  Whether the
+    robot stands after each shove is printed, not asserted: the step does not yet recover the
+    shoves robustly (docs/experiments.md, "Pushes")."""
     cfg = step_config(tmp_path, recovery_step="true")
     for controller in "ABC":
         for v in SPEEDS:
@@ -129,8 +132,10 @@ def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
             t = lg.t - lg.t[0]
             ss = t[np.asarray(lg.phase) != 0]
             assert np.abs(lg.volts).max() <= 24.0
-            if v == 0.4:
+            if v == 0.4 and controller in "AB":
                 assert ss.size and ss[0] > 1.0, f"{controller}: no step"
+            if v == 0.2:
+                assert not ss.size, f"{controller}: stepped after the 0.2 m/s shove"
             step = f"stepped at {ss[0]:.3f} s for {1e3 * (ss[-1] - ss[0]):.0f} ms" if ss.size else "no step"
             print(f"[{controller}] {v} m/s with the recovery step: {step}; "
                   + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))
