@@ -14,12 +14,11 @@ walk.gain_blend seconds and then holds a verified set, so it can delay but not d
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
 
-from . import _core, gains_io, load_models, posture_range
+from . import _core, gains_io, load_models, posture_range, strict_json
 from .linear_analysis import max_real_eig
 
 GAINS = ("K_m1", "K_m2", "K_j1", "K_j2")
@@ -65,7 +64,7 @@ def main(argv=None) -> int:
         return 2
     r = check(steps=a.steps)
     if a.json:
-        print(json.dumps(r, indent=1))
+        print(strict_json.dumps(r, indent=1))
         return 0 if r["stable"] else 1
     print(f"DS model, gains K_DS + s (K_SS - K_DS), s on {a.steps} points of [0, 1], {r['postures']} DS postures:")
     print("  controller  towards  worst max Re(eig) 1/s  at s")
