@@ -24,6 +24,22 @@ std::string refusal(const DaemonConfig& d) {
   }
   return "";
 }
+
+// config/daemon.yaml as shipped.
+std::string stock_config() {
+  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A variant of the stock file with its relative robot_config / gains paths made absolute,
+// written to a scratch file; returns its path.
+std::string write_stock_variant(std::string text, const std::string& name) {
+  for (const std::string k : {"robot_config: ", "gains: "})
+    text.replace(text.find("\n" + k) + 1, k.size(), k + coman::test::source_path("config") + "/");
+  const std::string path = coman::test::scratch_path(name);
+  std::ofstream(path) << text;
+  return path;
+}
 }  // namespace
 
 TEST(DaemonConfig, ChoicesAreEnumsAndABadOneNamesItsKey) {
@@ -126,8 +142,7 @@ TEST(DaemonConfig, WakeupSpinIsBoundedByThePeriodAndABadOneNamesItsKey) {
   d.wakeup_spin_us = 99;
   EXPECT_EQ(refusal(d), "");
   // In the file: the key is read, and a text is refused naming it.
-  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
-  const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string stock = stock_config();
   const std::string key = "wakeup_spin_us: 90 ";
   ASSERT_NE(stock.find(key), std::string::npos);
   auto with_spin = [&](const std::string& value, const std::string& name) {
@@ -177,18 +192,11 @@ TEST(DaemonConfig, DsLawAndDsFeedforwardAreOptionalChoicesIndependentOfTheCopLay
   d.ds_feedforward = "blend";
   EXPECT_EQ(refusal(d), d.source + ": walk.ds_feedforward (--ds-feedforward): expected one of paper, whole_body, got 'blend'");
   // In a file: the keys are optional, read when there, and a bad one names file and key.
-  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
-  const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string stock = stock_config();
   const std::string law = "  ds_law: auto ", ff = "  ds_feedforward: paper ";
   ASSERT_NE(stock.find(law), std::string::npos);
   ASSERT_NE(stock.find(ff), std::string::npos);
-  auto write = [&](std::string text, const std::string& name) {
-    for (const std::string k : {"robot_config: ", "gains: "})   // the stock relative paths, made absolute
-      text.replace(text.find("\n" + k) + 1, k.size(), k + coman::test::source_path("config") + "/");
-    const std::string path = coman::test::scratch_path(name);
-    std::ofstream(path) << text;
-    return path;
-  };
+  const auto write = write_stock_variant;
   std::string without = stock;
   without.replace(without.find(law), law.size(), "  # ");
   without.replace(without.find(ff), ff.size(), "  # ");
@@ -245,17 +253,10 @@ TEST(DaemonConfig, GainBlendIsAnOptionalDurationRefusedOutsideZeroToOneSecond) {
   EXPECT_NE(refusal(d).find("walk.gain_blend (--gain-blend)"), std::string::npos);
   d.gain_blend = std::nan("");
   EXPECT_NE(refusal(d).find("walk.gain_blend (--gain-blend)"), std::string::npos);
-  std::ifstream in(coman::test::source_path("config/daemon.yaml"));
-  const std::string stock((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string stock = stock_config();
   const std::string key = "  gain_blend: 0.0 ";
   ASSERT_NE(stock.find(key), std::string::npos);
-  auto write = [&](std::string text, const std::string& name) {
-    for (const std::string k : {"robot_config: ", "gains: "})   // the stock relative paths, made absolute
-      text.replace(text.find("\n" + k) + 1, k.size(), k + coman::test::source_path("config") + "/");
-    const std::string path = coman::test::scratch_path(name);
-    std::ofstream(path) << text;
-    return path;
-  };
+  const auto write = write_stock_variant;
   std::string without = stock;
   without.replace(without.find(key), key.size(), "  # ");
   EXPECT_EQ(load_daemon_config(write(without, "gain_blend_absent.yaml")).gain_blend, 0.0);
