@@ -208,3 +208,42 @@ def test_force_driven_phase_switching_on_the_contact_plant(tmp_path):
     for t_sw, td in zip(m["switches"]["times_s"], t_d):
         assert td - 0.05 - 1e-3 <= t_sw <= td + 0.05 + 2e-3
     assert m["loop"]["fault_flags"] & (1 | 2) == 0
+
+
+def _walk_run(plant, c, trial, jumps, applied, err, fell=False, n_viol=0, walk_set=None):
+    r = {"experiment": "walk", "plant": plant, "controller": c, "trial": trial, "bumpless": "off",
+         "ds_law": "per_leg" if walk_set else "auto", "ds_feedforward": "whole_body" if walk_set else "paper",
+         "gain_blend": 0.05 if walk_set else 0.0,
+         "metrics": {"switches": {"jumps_V": jumps, "applied_jumps_V": applied,
+                                  "violations": [{"time_s": 1.0, "margin": -0.01}] * n_viol},
+                     "joint_error_rad": dict(zip(("ankle", "knee", "hip"), err)),
+                     "fall": {"time_s": 2.0} if fell else None}}
+    if walk_set:
+        r["walk_set"] = walk_set
+    return r
+
+
+def test_the_report_sets_the_jump_free_walks_beside_the_paper_law_ones():
+    """Issue 13: from a tiny input the report's section gives, per set, controller and plant, the
+    raw jumps against the 0.8-1.2 V band, the applied step, the eq. (27) violations and Table 9
+    over the runs that walked, with the B vs A vs C ordering per set."""
+    from coman import report_jump_free as jf
+    paper_set = [_walk_run("reduced", "A", 0, [1.0, 3.0, 5.0], [1.0, 1.0, 1.0], (0.02, 0.03, 0.04), n_viol=2),
+                 _walk_run("reduced", "B", 0, [0.9, 1.1], [1.0, 0.5], (0.01, 0.02, 0.03)),
+                 _walk_run("reduced", "B", 1, [9.0], [1.0], (0.5, 0.5, 0.5), fell=True),
+                 _walk_run("reduced", "C", 0, [2.0], [1.0], (0.03, 0.04, 0.05))]
+    free = [_walk_run("reduced", c, 0, [0.0, 0.0], [0.1, 0.2], e, walk_set=jf.JUMP_FREE_SET)
+            for c, e in (("A", (0.01, 0.01, 0.01)), ("B", (0.02, 0.02, 0.02)), ("C", (0.03, 0.03, 0.03)))]
+    assert not any(jf.is_jump_free(r) for r in paper_set) and all(jf.is_jump_free(r) for r in free)
+    text = "\n".join(jf.section(paper_set, free))
+    assert "| reduced | A | paper law | 3 | 1.00 / 3.00 / 5.00 | 1 of 3 | 1 of 3 | 1.00 | 2 |" in text
+    assert "| reduced | B | paper law | 3 | 0.90 / 1.10 / 9.00 | 2 of 3 | 2 of 3 | 1.00 | 0 |" in text
+    assert "| reduced | B | jump-free | 2 | 0.00 / 0.00 / 0.00 | 2 of 2 | 0 of 2 | 0.20 | 0 |" in text
+    # Table 9: B's fallen trial left out of its average, the count beside it
+    assert "0.0100 / 0.0200 / 0.0300 (1 of 2)" in text
+    assert "reduced plant, paper law set: ankle B < A < C; knee B < A < C; hip B < A < C: the paper's " \
+           "B < A < C holds at every joint." in text
+    assert "reduced plant, jump-free set: ankle A < B < C; knee A < B < C; hip A < B < C: the paper's " \
+           "B < A < C does not hold at every joint." in text
+    assert "ds_law per_leg, ds_feedforward whole_body, gain_blend 0.05 s, bumpless off" in text
+    assert jf.section(paper_set, []) == []      # no jump-free set (the quick report): no section

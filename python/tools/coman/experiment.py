@@ -217,15 +217,16 @@ def trial_variation(k: int) -> dict:
 
 def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: str = "full",
              feedforwards=("exact",), extra=(), bumpless="on", switch_instant="first", ds_law="auto",
-             ds_feedforward="paper", gain_blend=0.0):
+             ds_feedforward="paper", gain_blend=0.0, walk_set=None):
     """extra: more coman_daemon options for every run (e.g. --no-cop-feedback); bumpless: the
-    daemon's switch offset (coman experiment walk passes off, its --bumpless default)."""
+    daemon's switch offset (coman experiment walk passes off, its --bumpless default);
+    walk_set: a name recorded in each run and in its log's name (the jump-free set of --full)."""
     traj = make_trajectory(out, preset)
     todo = [(p, c, k, ff) for ff in feedforwards for p in plants for c in controllers for k in range(trials)]
 
     def one(p, c, k, ff):
         tag = ("" if tuple(feedforwards) == ("exact",) else f"_{ff.replace('+', '-')}") + \
-              ("_no_cop" if "--no-cop-feedback" in extra else "")
+              ("_no_cop" if "--no-cop-feedback" in extra else "") + (f"_{walk_set}" if walk_set else "")
         log = out / "logs" / f"walk_{c}_{p}{tag}_{k:02d}.lcmlog"
         v = trial_variation(k)
         summary, log, fall = _daemon(["--plant", p, "--controller", c, "--mode", "walk", "--trajectory", traj,
@@ -238,7 +239,7 @@ def run_walk(out: Path, jobs: int, plants, controllers, trials, preset, keep: st
         return {"experiment": "walk", "controller": c, "plant": p, "trial": k, "preset": preset,
                 "feedforward": ff, "bumpless": bumpless, "switch_instant": switch_instant, "ds_law": ds_law,
                 "ds_feedforward": ds_feedforward, "gain_blend": gain_blend, "trial_variation": v, "daemon_options": list(extra),
-                "log": str(log), "daemon": summary, "plant_fall": fall}
+                **({"walk_set": walk_set} if walk_set else {}), "log": str(log), "daemon": summary, "plant_fall": fall}
     return _parallel([lambda a=a: one(*a) for a in todo], jobs, "walk")
 
 
@@ -296,6 +297,15 @@ def run(args) -> int:
                                  extra=("--no-cop-feedback",), bumpless=args.bumpless,
                                  switch_instant=args.switch_instant, ds_law=args.ds_law,
                                  ds_feedforward=args.ds_feedforward, gain_blend=args.gain_blend)
+            if args.which == "all" and args.full:
+                # Issue 13: the same walks with the jump-free options beside the paper-law set
+                # (report_jump_free.py), bumpless offset off, the same trials, seeds and variations.
+                from .report_jump_free import JUMP_FREE_OPTIONS, JUMP_FREE_SET
+                print(f"walk: the same with the jump-free options {JUMP_FREE_OPTIONS}, bumpless off, "
+                      f"plants {plants}, {trials} trials", flush=True)
+                runs += run_walk(out, args.jobs, plants, controllers, trials, preset, keep, ffs,
+                                 bumpless="off", switch_instant=args.switch_instant,
+                                 walk_set=JUMP_FREE_SET, **JUMP_FREE_OPTIONS)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(f"coman experiment: {e}", file=sys.stderr)
         return 1

@@ -267,13 +267,20 @@ def _push_section(figs, plt, runs) -> list:
 def _walk_sections(folder, figs, plt, runs) -> list:
     md = []
     # Walk (Tables 9, 10): one section per plant and feed-forward variant.
-    walks = [r for r in runs if r["experiment"] == "walk" and not _layer_off(r)]
+    from . import report_jump_free as jf
+    jump_free = [r for r in runs if r["experiment"] == "walk" and jf.is_jump_free(r)]
+    walks = [r for r in runs if r["experiment"] == "walk" and not _layer_off(r) and not jf.is_jump_free(r)]
     groups = sorted({(r["plant"], r.get("feedforward", "exact")) for r in walks})
     for plant, ff in groups:
         ws = [r for r in walks if r["plant"] == plant and r.get("feedforward", "exact") == ff]
         md += _walk_section(figs, plt, plant, ff, ws, several=len({g[1] for g in groups}) > 1)
     md += _layer_off_sections(figs, plt, [r for r in runs if r["experiment"] == "walk" and _layer_off(r)])
     md += _feedforward_comparison(walks)
+    for plant, ff in sorted({(r["plant"], r.get("feedforward", "exact")) for r in jump_free}):
+        # every switch of the jump-free set in switches_<plant>_jump_free.md
+        sel = [r for r in jump_free if r["plant"] == plant and r.get("feedforward", "exact") == ff]
+        _switching_section(folder, plant, ff, f"_{jf.JUMP_FREE_SET}", sel, sorted({r["controller"] for r in sel}))
+    md += jf.section(walks, jump_free)
     from . import campaign_analysis   # a campaign run into <folder>/campaign (scripts/run --full)
     md += campaign_analysis.report_section(folder, figs)
     md += report_animations.section(folder, walks)
