@@ -153,6 +153,7 @@ def test_main_job_writes_logs_and_report(tmp_path):
     off = text[text.index("## Walking on the contact plant, CoP feedback layer off"):]
     assert "**fell** at" in off.split("### Table 9")[0]         # where they fall, with time and step
     assert not list((tmp_path / "logs").glob("*.lcmlog"))
+    assert "jump-free" not in text      # the jump-free walk set is --full's only (issue 13)
     assert len(list((tmp_path / "figures").glob("*.png"))) >= 5
     assert len(list((tmp_path / "animations").glob("*.gif"))) == 2 * 2    # each walk, animated
     assert text.count("](animations/walk_") == 2 * 2
