@@ -9,7 +9,8 @@ an LCM log:
          (Tables 9, 10, Figs. 9-15), on the reduced and contact plants, with each
          --feedforward variant (exact, gravity, none or terms joined by '+')
   all    step + push + walk, then `coman report` (the README's main job; short by default,
-         --full for the paper's 10 trials of the paper preset on both plants)
+         --full for the paper's 10 trials of the paper preset on both plants, and a second walk
+         set with the jump-free switch options, report_jump_free.py)
   feedforward  why the exact feed-forward falls on the contact plant: the paper walk with the
          feed-forward split into its terms and K_m1 scaled per phase (feedforward_study.py;
          <out>/feedforward.md)
@@ -111,7 +112,9 @@ def add_arguments(p):
                         "with the single supports' over S seconds at each end of a double support, so "
                         "the gain part of the switch jump is zero (default 0: off)")
     p.add_argument("--full", action="store_true",
-                   help="the paper's comparison: paper preset, 10 trials, both plants")
+                   help="the paper's comparison: paper preset, 10 trials, both plants; with all, a "
+                        "second walk set with the jump-free options (--ds-law per_leg --ds-feedforward "
+                        "whole_body --gain-blend 0.05, bumpless off) beside the first in the report")
     p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                    help="runs in parallel (default: the number of cores)")
     p.add_argument("--logs", choices=LOG_MODES, default=None,
