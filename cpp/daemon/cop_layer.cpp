@@ -39,6 +39,7 @@ Eigen::Vector3d CopLayer::swing_sole_pose(const Vec6& q) {
   // One forward-kinematics pass for the position and the pitch (the swing sole is on a body).
   const PlanarFrame& f = fm.rigid.frames[static_cast<std::size_t>(fm.swing_sole_frame)];
   forward_kinematics(fm.rigid, d, to_model_coordinates(fm, q));
+  kin_valid_ = false;   // d now holds this pose's kinematics, not the CoP estimate's (dcm_of)
   const Vec2 x = d.origin[f.body] + rotate(d.phi[f.body], f.pos);
   return Eigen::Vector3d(x[0], x[1], d.phi[f.body]);
 }

@@ -2,17 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "coman/core/smoothstep.hpp"
 
 namespace coman::daemon {
-
-namespace {
-
-double smoothstep(double s) {
-  s = std::clamp(s, 0.0, 1.0);
-  return s * s * (3.0 - 2.0 * s);
-}
-
-}  // namespace
 
 GainBlendWeights gain_blend_weights(const GainBlendPlan& p, double t) {
   GainBlendWeights w;

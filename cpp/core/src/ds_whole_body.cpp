@@ -1,5 +1,7 @@
 #include "coman/core/ds_whole_body.hpp"
 
+#include "coman/core/smoothstep.hpp"
+
 #include <algorithm>
 
 
@@ -43,8 +45,7 @@ Vec6 ds_whole_body_correction(const FlexibleJointModel& ds, const PhaseGains& g,
 
 double ds_right_share(double from, double to, double t0, double t1, double t) {
   if (!(t1 > t0)) return t >= t1 ? to : from;
-  const double s = std::clamp((t - t0) / (t1 - t0), 0.0, 1.0);
-  return from + (to - from) * s * s * (3.0 - 2.0 * s);
+  return from + (to - from) * smoothstep((t - t0) / (t1 - t0));
 }
 
 }  // namespace coman
