@@ -46,6 +46,18 @@ def shove_run(tmp_path, controller, force, *extra):
     return lg, analyze.push_metrics(lg, 1.0, shove.DURATION)
 
 
+def toe_pinned_ms(lg, toe=0.09, band=0.005):
+    """The longest stretch (ms, 1 kHz ticks) after the shove's start with the measured CoP within
+    `band` of the toe, standing in double support (docs/experiments.md, "The pinned-CoP trigger")."""
+    t = lg.t - lg.t[0]
+    at = (lg.cop_x - lg.support_sole_x > toe - band) & (t > 1.0) & lg.cop_valid & (np.asarray(lg.phase) == 0)
+    best = cur = 0
+    for a in at:
+        cur = cur + 1 if a else 0
+        best = max(best, cur)
+    return best
+
+
 @pytest.fixture(scope="module")
 def forces():
     return {v: shove.shove_force("contact", v) for v in SPEEDS}
@@ -76,7 +88,8 @@ def test_shoves_on_the_contact_plant(tmp_path, forces, controller):
         f, _ = forces[v]
         lg, pm = shove_run(tmp_path, controller, f)
         print(f"[{controller}] {v} m/s ({f:.1f} N, {shove.DURATION} s): "
-              + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))
+              + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s")
+              + f"; CoP on the toe for up to {toe_pinned_ms(lg)} ms")
         assert np.abs(lg.volts).max() <= 24.0
         if (v, controller) in RECOVERED:
             assert not pm["fell"] and lg.mode[-1] == 2, f"{controller}, {v} m/s: fell"
