@@ -7,6 +7,7 @@ leaves the namespace.  Each scenario prints one JSON line with what it measured.
 import json
 import os
 import random
+import re
 import subprocess
 import sys
 import threading
@@ -96,8 +97,14 @@ def rate():
     seqs, utimes = [m.seq for m in msgs], [m.utime for m in msgs]
     gaps = sum(1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
     span = (utimes[-1] - utimes[0]) * 1e-6 if len(utimes) > 1 else 0
+    intervals = sorted(b - a for a, b in zip(utimes, utimes[1:]))
+    # The loop skips (and counts) the deadlines a stall made it miss rather than bursting to
+    # catch up, so ticks + counted misses, not ticks alone, fill the span on a stalling VM.
+    m = re.search(r"(\d+) deadline misses", err)
     return {"rc": d.returncode, "n": len(seqs), "gaps": gaps, "first_seq": seqs[0] if seqs else None,
-            "rate_hz": (len(seqs) - 1) / span if span else 0, "stderr": err[-500:]}
+            "span_s": span, "rate_hz": (len(seqs) - 1) / span if span else 0,
+            "median_interval_us": intervals[len(intervals) // 2] if intervals else 0,
+            "deadline_misses": int(m.group(1)) if m else None, "stderr": err[-500:]}
 
 
 def fuzz():
