@@ -153,3 +153,39 @@ def test_the_ds_closed_loop_is_stable_along_every_gain_blend():
         for ss, e in by.items():
             assert e["worst_max_real_eig"] < 0.0, (c, ss, e)
     assert r["stable"]
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    return switch_jumps.make_trajectory("paper", tmp_path_factory.mktemp("traj_paper"))
+
+
+def test_the_reduced_plants_ds_to_ss_errors_are_the_frozen_leg_difference(paper):
+    """docs/controllers.md "Switching jumps": the reduced plant keeps the legs' difference
+    frozen over a DS while the paper walk's references change it (0.29 rad at the knees over
+    each middle DS), so each knee ends that DS about half of it from its own reference, the two
+    in opposite directions; on the contact plant (a closed chain through the ground) the same
+    switches have errors of a few mrad."""
+    legs = switch_jumps.leg_difference_changes(paper)
+    middle = [d for d in legs if abs(d["knee"]) > 0.2]
+    assert len(middle) >= 6
+    for d in middle:      # the knee's difference change against the ankle's and the hip's
+        assert np.sign(d["ankle"]) == np.sign(d["hip"]) == -np.sign(d["knee"])
+    reduced = switch_jumps.walk_switches("reduced", "A", paper)
+    contact = switch_jumps.walk_switches("contact", "A", paper)
+    assert not reduced["fell"] and not contact["fell"]
+    ds_ends = {round(d["t1"], 2): d for d in middle}
+    checked = 0
+    for s in reduced["switches"]:
+        d = next((v for t, v in ds_ends.items() if s["from"] == "DS" and abs(s["time_s"] - t) < 0.01), None)
+        if d is None:
+            continue
+        lk, rk = s["link_error"][1], s["link_error"][4]
+        assert np.sign(lk) == -np.sign(rk), s
+        for e in (lk, rk):
+            assert 0.35 * abs(d["knee"]) < abs(e) < 0.65 * abs(d["knee"]), (s["time_s"], e, d)
+        checked += 1
+    assert checked == len(middle)
+    for s in contact["switches"]:
+        if s["from"] == "DS":
+            assert np.abs(s["link_error"]).max() < 0.01, s

@@ -7,6 +7,12 @@ walk.ds_feedforward add (cpp/daemon/switch_jump.hpp).
 
     python -m coman.switch_jumps --plant reduced --controller A --preset paper [--switch-instant least_jump]
         [--ds-law paper|per_leg] [--ds-feedforward paper|whole_body] [--gain-blend S]
+        [--leg-difference]
+
+--leg-difference adds what the reduced plant's DS -> SS jumps are made of (docs/controllers.md,
+"Switching jumps"): how much each double support of the trajectory changes the references'
+leg difference (left minus right, per joint), and the link errors q - q_d per drive at every
+DS -> SS switch of the walk.
 """
 from __future__ import annotations
 
@@ -25,6 +31,38 @@ from . import DRIVES, loop, sim
 PARTS = ("feedforward", "ds_averaging", "gains")
 OPTION_TERMS = ("ds_legs", "ds_feedforward")
 PHASES = {"DS": "DS", "LSS": "LSS", "RSS": "RSS"}
+# Drive order LA LK LH RH RK RA: the legs' pairs (ankle, knee, hip) as (left, right) columns.
+LEG_PAIRS = {"ankle": (0, 5), "knee": (1, 4), "hip": (2, 3)}
+
+
+def read_trajectory(path) -> tuple:
+    """(t, phase, q_d) of a `coman trajectory` file: times (s), phase names, references (n x 6,
+    drive order)."""
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln and not ln.startswith("#")]
+    head = lines[0].split(",")
+    iq = [head.index(f"q_{d}") for d in DRIVES]
+    rows = [ln.split(",") for ln in lines[1:]]
+    t = np.array([float(r[0]) for r in rows])
+    q = np.array([[float(r[i]) for i in iq] for r in rows])
+    return t, [r[head.index("phase")] for r in rows], q
+
+
+def leg_difference_changes(path) -> list:
+    """Per double support of the trajectory: {t0, t1, ankle, knee, hip}, the change over it of
+    the references' leg difference q_left - q_right per joint (rad).  The reduced plant's DS
+    model keeps this difference frozen (docs/sim.md), so each leg ends such a DS about half of
+    it from its own reference."""
+    t, phase, q = read_trajectory(path)
+    out, i = [], 0
+    while i < len(phase):
+        j = i
+        while j < len(phase) and phase[j] == phase[i]:
+            j += 1
+        if phase[i] == "DS":
+            d = {k: float((q[j - 1, a] - q[j - 1, b]) - (q[i, a] - q[i, b])) for k, (a, b) in LEG_PAIRS.items()}
+            out.append({"t0": float(t[i]), "t1": float(t[j - 1]), **d})
+        i = j
+    return out
 
 
 def make_trajectory(preset: str, folder) -> Path:
@@ -38,7 +76,9 @@ def make_trajectory(preset: str, folder) -> Path:
 
 def walk_switches(plant_kind: str, controller: str, trajectory, duration=None, **options) -> dict:
     """Walks `trajectory` (bumpless transfer off unless options say otherwise) and returns
-    {"switches": [{time_s, from, to, jump_V, applied_V, terms: {part: 6 volts}}], "fell": bool,
+    {"switches": [{time_s, from, to, jump_V, applied_V, terms: {part: 6 volts}, link_error: q - q_d
+    (6 rad, the frame the switching tick ran on against the reference it used), spring_torque: the
+    frame's joint torques (6 N m)}], "fell": bool,
     "deferred_ticks": int, "ticks": int, "ds_law", "ds_feedforward": the DS law in force}."""
     options.setdefault("bumpless_transfer", False)
     plant = sim.make_plant(plant_kind)
@@ -49,13 +89,16 @@ def walk_switches(plant_kind: str, controller: str, trajectory, duration=None, *
     out, count, prev_phase, prev_v = [], 0, "DS", np.zeros(6)
     fell = False
     for k in range(n_max):
-        v = ctl.tick(plant.sensors())
+        frame = plant.sensors()
+        v = ctl.tick(frame)
         plant.step(v)
         st = ctl.status()
         if st.switch_count != count:
             count = st.switch_count
             out.append({"time_s": st.time, "from": prev_phase, "to": st.phase, "jump_V": st.last_switch_jump,
                         "applied_V": float(np.abs(v - prev_v).max()),
+                        "link_error": np.asarray(frame["q"], float) - np.asarray(st.q_d, float),
+                        "spring_torque": np.asarray(frame["tau"], float),
                         "terms": {p: np.asarray(st.last_switch_terms[p]) for p in (*PARTS, "total", *OPTION_TERMS)}})
         prev_phase, prev_v = st.phase, v
         if (k % 20 == 0 and plant.truth()["fallen"]) or st.mode in ("safe", "estop"):
@@ -104,6 +147,8 @@ def main(argv=None) -> int:
     ap.add_argument("--gain-blend", type=float, default=None, metavar="S",
                     help="walk.gain_blend: the DS gains blended with the SS ones over S s (0: off)")
     ap.add_argument("--bumpless", choices=("on", "off"), default="off")
+    ap.add_argument("--leg-difference", action="store_true",
+                    help="also the references' leg-difference change over each DS and the link errors at DS -> SS")
     a = ap.parse_args(argv)
     opts = {"switch_instant": a.switch_instant, "bumpless_transfer": a.bumpless == "on"}
     if a.feedforward:
@@ -117,7 +162,9 @@ def main(argv=None) -> int:
     if a.gain_blend is not None:
         opts["gain_blend"] = a.gain_blend
     with tempfile.TemporaryDirectory() as d:
-        res = walk_switches(a.plant, a.controller, make_trajectory(a.preset, d), **opts)
+        path = make_trajectory(a.preset, d)
+        res = walk_switches(a.plant, a.controller, path, **opts)
+        legs = leg_difference_changes(path) if a.leg_difference else None
     sw = res["switches"]
     jumps = np.array([s["jump_V"] for s in sw])
     print(f"{a.plant} plant, controller {a.controller}, {a.preset} walk, switch_instant {a.switch_instant}, "
@@ -138,6 +185,18 @@ def main(argv=None) -> int:
     for s in sw:
         big = max(PARTS, key=lambda p: np.abs(s["terms"][p]).max())
         print(f"  {s['time_s']:7.3f}  {s['from']:>3} -> {s['to']:<3}  {s['jump_V']:6.2f}  {s['applied_V']:5.2f}  {big}")
+    if legs is not None:
+        print("\nthe references' leg difference (left - right, rad): its change over each DS of the trajectory")
+        print("| DS from s | to s | ankle | knee | hip |\n|---|---|---|---|---|")
+        for d in legs:
+            print(f"| {d['t0']:.3f} | {d['t1']:.3f} | {d['ankle']:+.3f} | {d['knee']:+.3f} | {d['hip']:+.3f} |")
+        print("\nlink errors q - q_d (rad) and the knees' joint (spring) torques (N m) at every DS -> SS switch")
+        print("| time s | to | " + " | ".join(DRIVES) + " | tau LK | tau RK |\n|---|---|" + "---|" * (len(DRIVES) + 2))
+        for s in sw:
+            if s["from"] == "DS":
+                tau = s["spring_torque"]
+                print(f"| {s['time_s']:.3f} | {s['to']} | " + " | ".join(f"{x:+.3f}" for x in s["link_error"])
+                      + f" | {tau[1]:+.1f} | {tau[4]:+.1f} |")
     return 0
 
 
