@@ -155,9 +155,11 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   step_time: 0.3                  # s, the swing
   step_min_length: 0.18           # m, ankle to ankle
   step_max_length: 0.2            # m
-  step_height: 0.05               # m, the swing foot's lift
+  step_height: 0.03               # m, the swing foot's lift (at a third of the swing)
   step_pin_time: 0.1              # s, and the measured CoP on that edge (within 5 mm) this long (0: off;
                                   # the 0.2 m/s shove pins the toe for at most 84 ms in place)
+  step_max_rate: 5.0              # rad/s, the swing stretched so that no drive's reference is faster
+                                  # (no-load speed at 24 V: K_VT V / D = 5.8 rad/s; 0: off)
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the

@@ -283,7 +283,7 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     step_.reference(t, r);
     // Touchdown as the walk's SS -> DS switch: the swing foot loaded (walk.load_fraction),
     // after half the swing; forced max_switch_delay after its end.
-    const double T = step_.config().time;
+    const double T = step_.time();
     if ((t >= 0.5 * T && cop_.fz_right > cfg_.load_fraction * weight_) || t > T + cfg_.max_switch_delay) {
       // Standing on where the feet landed: from the measured posture (an early touchdown,
       // the body tipped, lands short of the plan) into an upright stance there, the CoP
@@ -306,7 +306,7 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     const double t = 1e-6 * static_cast<double>(now_us - step_t0_us_);
     JointReference r;
     step_.settle_reference(t, r);
-    if (t >= step_.config().time) {
+    if (t >= step_.time()) {
       settling_ = false;
       balance_q_ = step_.landed();
       cop_layer_.reset();
@@ -315,11 +315,15 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     return r;
   }
   // How long the measured CoP has sat on the toe / heel edge (the foot rolling there).
-  toe_pin_.update(cop_.valid && cop_.x > cop_layer_.toe() - RecoveryStep::kPinBand, dt_);
-  heel_pin_.update(cop_.valid && cop_.x < cop_layer_.heel() + RecoveryStep::kPinBand, dt_);
+  // Each pin keeps the largest flat-foot capture point towards its edge (EdgePin::peak: it
+  // reads low once the foot rolls).
+  const double xi_now = cop_layer_.dcm();
+  toe_pin_.update(cop_.valid && cop_.x > cop_layer_.toe() - RecoveryStep::kPinBand, dt_, xi_now);
+  heel_pin_.update(cop_.valid && cop_.x < cop_layer_.heel() + RecoveryStep::kPinBand, dt_, -xi_now);
+  const double xi_toe = std::max(xi_now, toe_pin_.peak), xi_heel = std::min(xi_now, -heel_pin_.peak);
   if (!stepped_ && cop_layer_.on() && phase_ == Phase::DS && cop_.valid &&
-      step_.wanted(cop_layer_.dcm(), cop_layer_.heel(), cop_layer_.toe(), toe_pin_.on_s, heel_pin_.on_s)) {
-    const double xi = cop_layer_.dcm();
+      step_.wanted(xi_toe, xi_heel, cop_layer_.heel(), cop_layer_.toe(), toe_pin_.on_s, heel_pin_.on_s)) {
+    const double xi = xi_toe > cop_layer_.toe() + step_.config().trigger_margin ? xi_toe : xi_heel;
     // The step starts from the reference as last applied (the layer's lean and trunk offsets
     // included); the layer is off through the step and the settling (a joint-space motion).
     step_.plan(used_ref_.q, xi, xi > 0.5 * (cop_layer_.heel() + cop_layer_.toe()) ? cop_layer_.toe() : cop_layer_.heel(), cop_layer_.omega());

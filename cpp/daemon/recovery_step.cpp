@@ -10,13 +10,17 @@
 namespace coman::daemon {
 
 namespace {
-// The quintic rest-to-rest blend 10 s^3 - 15 s^4 + 6 s^5 and the lift bump 64 s^3 (1 - s)^3
-// (1 at mid-swing; both with zero rate and acceleration at the ends).
+// The quintic rest-to-rest blend 10 s^3 - 15 s^4 + 6 s^5 and the lift bump
+// (729 / 16) s^2 (1 - s)^4: 1 at s = 1/3, zero rate at both ends and zero acceleration at
+// touchdown.  The lift is early and the descent slow: the stance foot has rolled onto its toe,
+// so the whole robot is pitched forward and the swing foot meets the ground before the swing's
+// end, while still descending (with the symmetric 64 s^3 (1 - s)^3 and step_max_rate, more
+// landings tripped the FT-range and link-acceleration checks: docs/experiments.md, "Pushes").
 constexpr double kReach = 0.995;   // the legs' hip-ankle distance at most this of their length
 double blend(double s) { return s * s * s * (10.0 + s * (-15.0 + 6.0 * s)); }
 double bump(double s) {
-  const double u = s * (1.0 - s);
-  return 64.0 * u * u * u;
+  const double u = 1.0 - s, u2 = u * u;
+  return 729.0 / 16.0 * s * s * u2 * u2;
 }
 }  // namespace
 
@@ -48,8 +52,35 @@ Eigen::Vector3d RecoveryStep::leg(double hip_x, double hip_z, double sole_x, dou
 }
 
 void RecoveryStep::plan(const Vec6& q0, double xi, double p, double omega) {
+  plan_for(cfg_.time, q0, xi, p, omega);
+  if (cfg_.max_rate <= 0.0) return;
+  // Stretch the swing so that the fastest drive's reference rate stays under max_rate (the
+  // drives saturate at 24 V otherwise); the longer swing moves the capture point on, so the
+  // plan is made again for the stretched time until the time settles (the length is clamped
+  // to max_length, so it does after a few rounds).
+  for (int i = 0; i < 8; ++i) {
+    const double T = std::max(cfg_.time, peak_rate_per_s() / cfg_.max_rate);
+    if (T <= time_ * (1.0 + 1e-4)) break;
+    plan_for(T, q0, xi, p, omega);
+  }
+}
+
+double RecoveryStep::peak_rate_per_s() const {
+  constexpr int kSamples = 100;
+  double peak = 0.0;
+  Vec6 prev = posture(0.0);
+  for (int i = 1; i <= kSamples; ++i) {
+    const Vec6 q = posture(static_cast<double>(i) / kSamples);
+    peak = std::max(peak, (q - prev).cwiseAbs().maxCoeff() * kSamples);
+    prev = q;
+  }
+  return peak;
+}
+
+void RecoveryStep::plan_for(double T, const Vec6& q0, double xi, double p, double omega) {
+  time_ = T;
   // Where the capture point will be at touchdown with the CoP held at p (LIP).
-  const double xi_td = p + (xi - p) * std::exp(omega * cfg_.time);
+  const double xi_td = p + (xi - p) * std::exp(omega * T);
   // Forward when the capture point left by the toe (p > 0), backward by the heel.
   const bool forward = p > 0.0;
   const double mag = std::clamp(forward ? xi_td : -xi_td, cfg_.min_length, cfg_.max_length);
@@ -82,7 +113,7 @@ double RecoveryStep::land(const Vec6& q_meas) {
 }
 
 void RecoveryStep::settle_reference(double s_time, JointReference& r) const {
-  const double T = cfg_.time, s = std::clamp(s_time / T, 0.0, 1.0);
+  const double T = time_, s = std::clamp(s_time / T, 0.0, 1.0);
   const Vec6 d = q_end_ - q_land_;
   r = JointReference::setpoint(q_land_ + blend(s) * d);
   // d/ds and d2/ds2 of the quintic blend 10 s^3 - 15 s^4 + 6 s^5.
@@ -106,7 +137,7 @@ Vec6 RecoveryStep::posture(double s) const {
 }
 
 void RecoveryStep::reference(double s_time, JointReference& r) const {
-  const double T = cfg_.time;
+  const double T = time_;
   const double s = std::clamp(s_time / T, 0.0, 1.0);
   r = JointReference::setpoint(posture(s));
   if (s <= 0.0 || s >= 1.0) return;

@@ -5,13 +5,14 @@
 // left foot carries it (single support, LSS), the right foot swings to where the capture
 // point will be at touchdown,
 //     xi(T) = p + (xi_0 - p) e^(omega T)        (LIP, CoP p held on the stance toe),
-// clamped to [min_length, max_length], along a quintic in x with a lift bump in z, while the
+// clamped to [min_length, max_length], along a quintic in x with an early lift bump in z, while the
 // hip moves to the middle of the new stance; touchdown (the swing foot loaded, as the walk's
 // SS -> DS switch) ends it in double support with the feet apart.  The joint references are
 // the two-link leg solution of trajectory.py's Kinematics (trunk upright, soles flat).
 // Nothing here allocates after construction.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 
 #include "coman/core/flexible_joint.hpp"
@@ -23,14 +24,24 @@ namespace coman::daemon {
 // How long the measured CoP has sat on one edge of the sole (within RecoveryStep::kPinBand):
 // the foot rolling about it.  Hysteresis: bounces off the edge shorter than kGap (the foot
 // chattering on it) do not end the pin; off it for longer, the time restarts.
+// peak: the largest value passed to update() since the pin began (the capture point towards
+// that edge, sign-flipped for the heel).  The flat-foot capture point is right while the sole
+// is flat and reads low once the foot rolls about the edge (the joints no longer see the body's
+// rotation; no IMU), so the trigger takes the largest value of the pin, not the current one.
 struct EdgePin {
   static constexpr double kGap = 0.02;   // s
-  double on_s = 0.0, off_s = 0.0;
-  void update(bool on, double dt) {
+  static constexpr double kNone = -1e9;
+  double on_s = 0.0, off_s = 0.0, peak = kNone;
+  void update(bool on, double dt, double value = kNone) {
+    const bool fresh = on_s <= 0.0;
     off_s = on ? 0.0 : off_s + dt;
     on_s = on ? on_s + dt : off_s > kGap ? 0.0 : on_s;
+    peak = on_s <= 0.0 ? kNone : fresh ? value : std::max(peak, value);
   }
-  void reset() { on_s = off_s = 0.0; }
+  void reset() {
+    on_s = off_s = 0.0;
+    peak = kNone;
+  }
 };
 
 struct RecoveryStepConfig {
@@ -43,6 +54,10 @@ struct RecoveryStepConfig {
   // The trigger also needs the measured CoP pinned on that edge (within kPinBand) for this long
   // (the foot rolling: in-place balance is failing); 0: the capture point alone decides.
   double pin_time = 0.0;         // s, cop_feedback.step_pin_time
+  // The swing time stretched so that no drive's reference rate exceeds this (rad/s; 0: off),
+  // cop_feedback.step_max_rate: the drives' no-load speed at 24 V is K_VT V / D = 5.8 rad/s
+  // (config/coman.yaml), and a reference faster than about that saturates them.
+  double max_rate = 0.0;
 };
 
 class RecoveryStep {
@@ -55,8 +70,13 @@ class RecoveryStep {
   // The capture point xi (frame foot's frame) beyond the polygon [heel, toe] by the margin,
   // with the CoP pinned on that edge for pin_time (toe_s, heel_s: how long it has sat there).
   bool wanted(double xi, double heel, double toe, double toe_s = 1e9, double heel_s = 1e9) const {
-    return cfg_.enabled && ((xi > toe + cfg_.trigger_margin && toe_s >= cfg_.pin_time) ||
-                            (xi < heel - cfg_.trigger_margin && heel_s >= cfg_.pin_time));
+    return wanted(xi, xi, heel, toe, toe_s, heel_s);
+  }
+  // The same with the capture point towards the toe (xi_toe) and towards the heel (xi_heel)
+  // apart: each the largest of its edge's pin (EdgePin::peak).
+  bool wanted(double xi_toe, double xi_heel, double heel, double toe, double toe_s, double heel_s) const {
+    return cfg_.enabled && ((xi_toe > toe + cfg_.trigger_margin && toe_s >= cfg_.pin_time) ||
+                            (xi_heel < heel - cfg_.trigger_margin && heel_s >= cfg_.pin_time));
   }
   // Plans the step from the standing posture q0 (drive order): the CoP held at the edge p the
   // capture point left by, xi and omega now.
@@ -64,6 +84,8 @@ class RecoveryStep {
   // The joint reference s_time seconds into the swing (held at its end after time).
   void reference(double s_time, JointReference& r) const;
   double length() const { return length_; }
+  // The planned swing's duration (the configured time, stretched by max_rate), s.
+  double time() const { return time_; }
   // The final posture: the feet length apart, the hip over their middle.
   const Vec6& landed() const { return q_end_; }
   // Touchdown in posture q_meas: plans the settling into an upright stance with the soles flat
@@ -81,13 +103,17 @@ class RecoveryStep {
 
  private:
   Vec6 posture(double s) const;   // s in [0, 1]
+  // Plans length and hip path for the swing time T (the capture point at touchdown).
+  void plan_for(double T, const Vec6& q0, double xi, double p, double omega);
+  // The largest |dq/ds| of the planned posture over the swing, rad per unit s.
+  double peak_rate_per_s() const;
 
   RecoveryStepConfig cfg_;
   const FlexibleJointModel *lss_, *rss_;
   std::unique_ptr<PlanarData> data_, rss_data_;
   int hip_frame_ = -1;
   double foot_ = 0.0, shank_ = 0.0, thigh_ = 0.0;   // m, heights of the frames at q = 0
-  double hip0_x_ = 0.0, hip0_z_ = 0.0, hip1_x_ = 0.0, hip1_z_ = 0.0, length_ = 0.0;
+  double hip0_x_ = 0.0, hip0_z_ = 0.0, hip1_x_ = 0.0, hip1_z_ = 0.0, length_ = 0.0, time_ = 0.3;
   Vec6 q_end_ = Vec6::Zero(), offset0_ = Vec6::Zero(), q_land_ = Vec6::Zero();
 };
 

@@ -237,6 +237,11 @@ TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   EXPECT_GT(d.recovery_step.pin_time, 0.0);
   d.recovery_step.pin_time = -0.1;
   EXPECT_NE(refusal(d).find(": cop_feedback.step_pin_time: expected a value in"), std::string::npos);
+  d.recovery_step.pin_time = 0.1;
+  EXPECT_GT(d.recovery_step.max_rate, 0.0);
+  EXPECT_NE(to_yaml(d).find("step_max_rate: "), std::string::npos);
+  d.recovery_step.max_rate = -1.0;
+  EXPECT_NE(refusal(d).find(": cop_feedback.step_max_rate: expected a value in"), std::string::npos);
 }
 
 // walk.gain_blend (issue 13, gain_blend.hpp): an optional number of seconds, 0 (off) when

@@ -3,6 +3,7 @@
 // the swing foot in between, and the length follows the LIP capture point at touchdown.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "coman/core/feedforward.hpp"
@@ -41,6 +42,63 @@ TEST(RecoveryStep, TriggersOnlyWithTheCopPinnedOnThatEdge) {
   EXPECT_NEAR(pin.on_s, dt, 1e-12);
 }
 
+// The pin keeps the largest capture point of its stretch on the edge: the flat-foot estimate
+// reads low once the foot rolls (controller C, 0.4 m/s: it peaks as the CoP reaches the toe,
+// then falls back inside the sole while the robot tips over), and the trigger takes the peak.
+TEST(RecoveryStep, ThePinKeepsThePeakCapturePointOfItsStretch) {
+  const auto models = test::stock_models();
+  RecoveryStepConfig c;
+  c.enabled = true;
+  c.trigger_margin = -0.02;
+  c.pin_time = 0.1;
+  RecoveryStep st(c, models->lss, models->rss);
+  EdgePin pin;
+  const double dt = 1e-3;
+  pin.update(false, dt, 0.2);
+  EXPECT_EQ(pin.peak, EdgePin::kNone);                      // not on the edge: no peak
+  pin.update(true, dt, 0.086);                              // the foot still flat: the estimate is right
+  for (int i = 0; i < 99; ++i) pin.update(true, dt, 0.05);  // rolled: it reads 50 mm
+  EXPECT_DOUBLE_EQ(pin.peak, 0.086);
+  EXPECT_FALSE(st.wanted(0.05, 0.05, -0.05, 0.09, pin.on_s, 0.0));        // the current value: no step
+  EXPECT_TRUE(st.wanted(std::max(0.05, pin.peak), 0.05, -0.05, 0.09, pin.on_s, 0.0));
+  for (int i = 0; i < 25; ++i) pin.update(false, dt, 0.05);   // off the edge: the stretch is over
+  EXPECT_EQ(pin.peak, EdgePin::kNone);
+  pin.update(true, dt, 0.03);
+  EXPECT_DOUBLE_EQ(pin.peak, 0.03);                          // a new stretch starts from its own value
+}
+
+// step_max_rate: the swing is stretched so that no drive's reference rate exceeds it (the
+// drives saturate at 24 V otherwise); off, the configured time is kept.
+TEST(RecoveryStep, TheSwingIsStretchedToTheDrivesRateBound) {
+  const auto models = test::stock_models();
+  RecoveryStepConfig c;
+  c.enabled = true;
+  c.time = 0.3;
+  c.min_length = 0.18;
+  c.max_length = 0.2;
+  RecoveryStep st(c, models->lss, models->rss);
+  Vec6 q0;
+  q0 << 0.02, -0.03, 0.01, 0.01, -0.03, 0.02;
+  const auto peak_rate = [&](const RecoveryStep& s) {
+    double m = 0.0;
+    JointReference r;
+    for (int i = 1; i < 300; ++i) {
+      s.reference(s.time() * i / 300.0, r);
+      m = std::max(m, r.qd.cwiseAbs().maxCoeff());
+    }
+    return m;
+  };
+  st.plan(q0, 0.1, 0.09, 4.5);
+  EXPECT_DOUBLE_EQ(st.time(), 0.3);
+  const double fast = peak_rate(st);
+  c.max_rate = 0.5 * fast;
+  RecoveryStep slow(c, models->lss, models->rss);
+  slow.plan(q0, 0.1, 0.09, 4.5);
+  EXPECT_GT(slow.time(), 0.3);
+  EXPECT_LE(peak_rate(slow), 1.02 * c.max_rate);
+  EXPECT_GT(peak_rate(slow), 0.9 * c.max_rate);   // not stretched more than it takes
+}
+
 TEST(RecoveryStep, StartsAtTheSetpointAndLandsTheFootWhereTheCapturePointWillBe) {
   const auto models = test::stock_models();
   RecoveryStepConfig c;
@@ -68,8 +126,8 @@ TEST(RecoveryStep, StartsAtTheSetpointAndLandsTheFootWhereTheCapturePointWillBe)
   // Soles flat: each leg's ankle + knee + hip = 0 (trunk upright, trajectory.py Kinematics.leg).
   EXPECT_NEAR(r.q[0] + r.q[1] + r.q[2], 0.0, 1e-9);
   EXPECT_NEAR(r.q[5] + r.q[4] + r.q[3], 0.0, 1e-9);
-  // Mid-swing the swing sole is lifted by the configured height.
-  st.reference(0.5 * c.time, r);
+  // A third into the swing the swing sole is lifted by the configured height (the early lift).
+  st.reference(c.time / 3.0, r);
   PlanarData d(models->lss.rigid);
   const Vec2 sole = frame_position(models->lss.rigid, d, to_model_coordinates(models->lss, r.q),
                                    models->lss.swing_sole_frame);
