@@ -132,23 +132,29 @@ def test_the_capture_point_of_the_0_4_shove_is_beyond_the_toe():
 
 def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
     """cop_feedback.recovery_step on, its stock keys (docs/daemon.md, "Recovery step"): the
-    0.4 m/s shove makes A and B step (LSS in the log) within the 24 V; the 0.2 m/s shove, which
-    in-place balance recovers, makes no controller step (the trigger wants the CoP pinned on the
-    toe for step_pin_time: without it A, B and C stepped and fell there).  C's flat-foot capture
-    point stays below the trigger at 0.4 m/s, so C does not step there (printed).  Whether the
-    robot stands after each shove is printed, not asserted: the step does not yet recover the
-    shoves robustly (docs/experiments.md, "Pushes")."""
+    0.4 m/s shove makes A, B and C step (C through the pin's peak capture point: its flat-foot
+    estimate falls back inside the sole once the foot rolls, and before it C did not step), and
+    the swing, stretched to step_max_rate, keeps the drives off their 24 V for all but a few ms
+    of a step (the quintic swing of before saturated them for 105-117 ms of every step,
+    bench/push_sweep on main).  0.2 m/s makes no controller step (the trigger wants the CoP
+    pinned on the toe for step_pin_time).  Whether the robot stands is printed, not asserted:
+    with the step on it stands after fewer shoves than without (docs/experiments.md, "Pushes":
+    0.4 m/s falls with each controller, and 0.3 m/s flips with the force within 1 %)."""
     cfg = step_config(tmp_path, recovery_step="true")
     for controller in "ABC":
         for v in SPEEDS:
             lg, pm = shove_run(tmp_path, controller, forces[v][0], "--config", cfg)
             t = lg.t - lg.t[0]
-            ss = t[np.asarray(lg.phase) != 0]
+            stepping = np.asarray(lg.phase) != 0
+            ss = t[stepping]
+            saturated = int((np.abs(lg.volts[stepping]) >= 24.0 - 1e-9).any(axis=1).sum())   # ms (1 kHz)
             assert np.abs(lg.volts).max() <= 24.0
-            if v == 0.4 and controller in "AB":
+            if v <= 0.4 and ss.size:
+                assert saturated <= 20, f"{controller}, {v} m/s: the swing saturated for {saturated} ms"
+            if v == 0.4:
                 assert ss.size and ss[0] > 1.0, f"{controller}: no step"
             if v == 0.2:
                 assert not ss.size, f"{controller}: stepped after the 0.2 m/s shove"
-            step = f"stepped at {ss[0]:.3f} s for {1e3 * (ss[-1] - ss[0]):.0f} ms" if ss.size else "no step"
+            step = (f"stepped at {ss[0]:.3f} s, {saturated} ms saturated" if ss.size else "no step")
             print(f"[{controller}] {v} m/s with the recovery step: {step}; "
-                  + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s"))
+                  + ("fell" if pm["fell"] else f"stands"))
