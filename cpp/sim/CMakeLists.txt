@@ -11,7 +11,7 @@ add_library(coman_sim
   src/imperfections.cpp
 )
 if(COMAN_MUJOCO_FOUND)
-  target_sources(coman_sim PRIVATE src/mujoco_plant.cpp)
+  target_sources(coman_sim PRIVATE src/mujoco_plant.cpp src/mujoco_stages.cpp)
   target_link_libraries(coman_sim PUBLIC coman::mujoco)
 else()
   target_sources(coman_sim PRIVATE src/mujoco_plant_missing.cpp)

@@ -89,6 +89,9 @@ MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantO
     // One robot is one constraint island: MuJoCo's island discovery and its per-island
     // dispatch cost 16 % of a step here and change nothing (docs/sim.md, "Step").
     m_->opt.disableflags |= mjDSBL_ISLAND;
+    // Stages this model has nothing for (sensors, equality, limits, frictionloss, passive
+    // forces): off, 1.8 k of the 55 k instructions of a step, bit for bit the same results.
+    m_->opt.disableflags |= mujoco_unused_stages(m_);
     const RobotConfig& rc = models_->config.robot;
     auto body = [&](const std::string& name) {
       const int id = mj_name2id(m_, mjOBJ_BODY, name.c_str());

@@ -43,6 +43,12 @@ std::string mujoco_model_path(const ComanModels& models, const MujocoOptions& o)
 std::string mujoco_version();
 
 #ifdef COMAN_WITH_MUJOCO
+// The pipeline stages (mjDSBL_* flags) that model m has nothing for, which the plant switches
+// off: sensors always (the plant reads none), equality, limit and frictionloss constraints,
+// and springs with dampers (all passive forces) when the model has none of each.  Changes no
+// result (mujoco_stages.cpp, docs/sim.md "Step").
+int mujoco_unused_stages(const mjModel_* m);
+
 class MujocoPlant final : public Plant {
  public:
   explicit MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantOptions& o = {});
