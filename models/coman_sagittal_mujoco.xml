@@ -9,7 +9,7 @@
     <joint damping="0" armature="0"/>
   </default>
   <worldbody>
-    <geom name="floor" type="plane" size="5 5 0.1" contype="0" conaffinity="1" friction="0.9 0 0" solref="0.01 1" rgba="0.8 0.8 0.8 1"/>
+    <geom name="floor" type="plane" size="5 5 0.1" rgba="0.8 0.8 0.8 1"/>
     <body name="upper_body" pos="0 0 0">
       <joint name="root_x" type="slide" axis="1 0 0"/>
       <joint name="root_z" type="slide" axis="0 0 1"/>
@@ -30,8 +30,8 @@
             <inertial pos="0 0 -0.043" mass="0.63" diaginertia="0.0005 0.0012 0.0009"/>
             <site name="l_sole" pos="0 0 -0.062" size="0.005"/>
             <site name="l_ft_sensor" pos="0 0 -0.065" size="0.005"/>
-            <geom name="l_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
-            <geom name="l_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
+            <geom name="l_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" rgba="0.9 0.3 0.3 1"/>
+            <geom name="l_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" rgba="0.9 0.3 0.3 1"/>
           </body>
         </body>
       </body>
@@ -49,11 +49,17 @@
             <inertial pos="0 0 -0.043" mass="0.63" diaginertia="0.0005 0.0012 0.0009"/>
             <site name="r_sole" pos="0 0 -0.062" size="0.005"/>
             <site name="r_ft_sensor" pos="0 0 -0.065" size="0.005"/>
-            <geom name="r_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
-            <geom name="r_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
+            <geom name="r_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" rgba="0.9 0.3 0.3 1"/>
+            <geom name="r_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" rgba="0.9 0.3 0.3 1"/>
           </body>
         </body>
       </body>
     </body>
   </worldbody>
+  <contact>
+    <pair geom1="floor" geom2="l_heel" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+    <pair geom1="floor" geom2="l_toe" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+    <pair geom1="floor" geom2="r_heel" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+    <pair geom1="floor" geom2="r_toe" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+  </contact>
 </mujoco>

@@ -95,3 +95,25 @@ def test_locked_robot_tipping_over_matches_mujoco(urdf_path):
           f"max |dx| = {1e3 * err[0]:.1f} mm, |dz| = {1e3 * err[1]:.1f} mm, |dpitch| = {err[2]:.4f} rad")
     assert ours[-1, 2] - ours[0, 2] > 0.4                  # it really fell
     assert err[0] < 0.01 and err[1] < 0.01 and err[2] < 0.03
+
+
+def test_contact_pairs_give_the_dynamic_collisions_run_to_the_bit(tmp_path, urdf_path):
+    """The generated model's four floor-sphere <pair>s (no broadphase over the link geoms,
+    docs/sim.md "Step") are the contacts MuJoCo's dynamic collision made from contype /
+    conaffinity before: the same MuJoCo-plant run to the bit, through a push that lifts the
+    heels (the contact set changes) into a fall."""
+    dyn = tmp_path / "dynamic_collision.xml"
+    dyn.write_text(mujoco_model.generate(urdf_path, contact_pairs=False))
+    assert "<pair" not in dyn.read_text() and 'conaffinity="1"' in dyn.read_text()
+    logs_ = []
+    for o in ({"model": str(dyn)}, {}):
+        p = sim.make_plant("mujoco", mujoco=o)
+        pd = sim.BaselineMotorPd(p)
+        pd.add_setpoint([-0.3, 0.3, 0.3, 0.3, 0.3, -0.3], t=0.1)
+        p.add_push(100.0, [1.0, 0.0], 0.3, 0.15)
+        logs_.append(p.simulate(pd, 0.8))
+    cop = np.asarray(logs_[1]["cop_x"])
+    assert np.nanmin(cop) < 0.0 < 0.08 < np.nanmax(cop)   # from the heels' side onto the toes
+    for k in ("q", "qdot", "theta", "ft_left", "ft_right", "upper_body", "com", "com_vel", "cop_x"):
+        assert np.array_equal(logs_[0][k], logs_[1][k], equal_nan=True), k
+

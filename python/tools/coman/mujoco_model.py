@@ -72,9 +72,12 @@ def _parse_urdf(path: Path):
 def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0.05,
              toe_x: float = 0.09, feet=("l_foot", "r_foot"), soles=("l_sole", "r_sole"),
              friction: float = 0.9, timestep: float = 1e-4, solref=(0.01, 1.0),
-             locked: dict | None = None) -> str:
+             locked: dict | None = None, contact_pairs: bool = True) -> str:
     """The MJCF text.  locked: {joint name: angle} bakes those joints in (all leg joints
-    must be given); None keeps them as hinges."""
+    must be given); None keeps them as hinges.  contact_pairs: the four sole spheres touch
+    the floor through explicit <contact><pair>s and no geom takes part in MuJoCo's dynamic
+    collision (no broadphase over the link geoms; docs/sim.md, "MuJoCo plant"); False: the
+    same contacts from contype / conaffinity (the model before, bench/run_plant's reference)."""
     urdf = Path(urdf)
     links, joints = _parse_urdf(urdf)
     children = {}
@@ -98,8 +101,17 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
            '    <joint damping="0" armature="0"/>',
            '  </default>',
            '  <worldbody>',
-           f'    <geom name="floor" type="plane" size="5 5 0.1" contype="0" conaffinity="1" '
-           f'friction="{friction:.10g} 0 0" solref="{_fmt(*solref)}" rgba="0.8 0.8 0.8 1"/>']
+           ]
+    # Contact parameters: on each pair, or (dynamic collision) on the geoms, whose mix for
+    # equal geoms is the pair's (friction: tangential, tangential, torsional, rolling x 2).
+    geom_contact = f'friction="{friction:.10g} 0 0" solref="{_fmt(*solref)}"'
+    pair_contact = f'condim="3" friction="{_fmt(friction, friction, 0, 0, 0)}" solref="{_fmt(*solref)}"'
+    floor = 'name="floor" type="plane" size="5 5 0.1"'
+    if contact_pairs:
+        out.append(f'    <geom {floor} rgba="0.8 0.8 0.8 1"/>')
+    else:
+        out.append(f'    <geom {floor} contype="0" conaffinity="1" {geom_contact} rgba="0.8 0.8 0.8 1"/>')
+    spheres = []
 
     def body(link: str, pos, indent: int, joint: dict | None):
         sp = " " * indent
@@ -142,10 +154,11 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
                 raise ValueError(f"foot '{link}' has no sole frame")
             side = link.split("_")[0]
             for name, x in (("heel", heel_x), ("toe", toe_x)):
+                spheres.append(f"{side}_{name}")
+                collide = "" if contact_pairs else f' contype="1" conaffinity="0" condim="3" {geom_contact}'
                 out.append(f'{sp}  <geom name="{side}_{name}" type="sphere" size="{SPHERE_RADIUS}" '
-                           f'pos="{_fmt(so[0] + x, so[1], so[2] + SPHERE_RADIUS)}" contype="1" '
-                           f'conaffinity="0" condim="3" friction="{friction:.10g} 0 0" '
-                           f'solref="{_fmt(*solref)}" rgba="0.9 0.3 0.3 1"/>')
+                           f'pos="{_fmt(so[0] + x, so[1], so[2] + SPHERE_RADIUS)}"{collide} '
+                           f'rgba="0.9 0.3 0.3 1"/>')
         out.append(f"{sp}</body>")
 
     if locked is not None:
@@ -153,7 +166,12 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
         if missing:
             raise ValueError(f"locked: no angle for {missing}")
     body(root_link, [0.0, 0.0, 0.0], 4, None)
-    out += ['  </worldbody>', '</mujoco>', '']
+    out.append('  </worldbody>')
+    if contact_pairs:
+        out.append('  <contact>')
+        out += [f'    <pair geom1="floor" geom2="{g}" {pair_contact}/>' for g in spheres]
+        out.append('  </contact>')
+    out += ['</mujoco>', '']
     return "\n".join(out)
 
 
