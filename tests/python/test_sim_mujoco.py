@@ -117,3 +117,27 @@ def test_contact_pairs_give_the_dynamic_collisions_run_to_the_bit(tmp_path, urdf
     for k in ("q", "qdot", "theta", "ft_left", "ft_right", "upper_body", "com", "com_vel", "cop_x"):
         assert np.array_equal(logs_[0][k], logs_[1][k], equal_nan=True), k
 
+
+def test_truth_com_velocity_is_mujocos_subtree_velocity():
+    """The MuJoCo plant's true CoM velocity (its own sum over the bodies' cvel) against
+    MuJoCo's mj_subtreeVel of the same state, along a pushed Fig. 2 step."""
+    p = sim.make_plant("mujoco")
+    m = mujoco.MjModel.from_xml_path(p.model_path)
+    d = mujoco.MjData(m)
+    perm = [0, 1, 2] + mujoco_model.joint_order_to_drive(m)
+    ub = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "upper_body")
+    pd = sim.BaselineMotorPd(p)
+    pd.add_setpoint([-0.3, 0.3, 0.3, 0.3, 0.3, -0.3], t=0.05)
+    p.add_push(40.0, [1.0, 0.0], 0.1, 0.1)
+    worst = fastest = 0.0
+    for _ in range(6):
+        p.simulate(pd, 0.05)
+        d.qpos[perm], d.qvel[perm] = p.q, p.v
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        ref = d.subtree_linvel[ub][[0, 2]]
+        fastest = max(fastest, np.linalg.norm(ref))
+        worst = max(worst, np.abs(p.truth()["com_vel"] - ref).max())
+    print(f"MuJoCo plant CoM velocity vs mj_subtreeVel: max |d| {worst:.1e} m/s (up to {fastest:.3f} m/s)")
+    assert fastest > 0.02                                    # it moves
+    assert worst < 1e-12

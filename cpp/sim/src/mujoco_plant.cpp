@@ -113,6 +113,11 @@ MujocoPlant::MujocoPlant(std::shared_ptr<const ComanModels> models, const PlantO
       vadr_[i] = m_->jnt_dofadr[j];
     }
     ub_body_ = body(rc.upper_body);
+    for (int b = 1; b < m_->nbody; ++b) {   // the upper body and the bodies below it
+      int a = b;
+      while (a != 0 && a != ub_body_) a = m_->body_parentid[a];
+      if (a == ub_body_) robot_bodies_.push_back(b);
+    }
     const FootNames* feet[2] = {&rc.left, &rc.right};
     for (int f = 0; f < 2; ++f) {
       foot_body_[f] = body(feet[f]->foot);
@@ -195,6 +200,24 @@ MujocoPlant::~MujocoPlant() {
 }
 
 double MujocoPlant::body_pitch(int body) const { return pitch_of(d_->xmat + 9 * body); }
+
+// The robot's CoM velocity: sum of m_b v_b over the upper body's subtree over its mass, each
+// body's CoM velocity from MuJoCo's cvel of this state (rotation w, translation v about its
+// tree's subtree_com c): v + w x (x_ipos - c).  mj_subtreeVel's subtree_linvel to rounding,
+// without its per-body angular momenta (2.4 k instructions per tick; docs/sim.md "Step").
+Vec2 MujocoPlant::com_velocity() const {
+  double mv_x = 0.0, mv_z = 0.0;
+  for (const int b : robot_bodies_) {
+    const mjtNum* w = d_->cvel + 6 * b;
+    const mjtNum* c = d_->subtree_com + 3 * m_->body_rootid[b];
+    const mjtNum* x = d_->xipos + 3 * b;
+    const double r[3] = {x[0] - c[0], x[1] - c[1], x[2] - c[2]};
+    mv_x += m_->body_mass[b] * (w[3] + w[1] * r[2] - w[2] * r[1]);
+    mv_z += m_->body_mass[b] * (w[5] + w[0] * r[1] - w[1] * r[0]);
+  }
+  const double M = m_->body_subtreemass[ub_body_];
+  return Vec2(mv_x / M, mv_z / M);
+}
 
 void MujocoPlant::set_root(double x, double z, double pitch, double vx, double vz, double wpitch) {
   if (free_q_ >= 0) {
@@ -353,9 +376,8 @@ void MujocoPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
   tr = PlantTruth{};
   tr.time = time();
   tr.tick = st_.tick;
-  mj_subtreeVel(m_, d_);
   tr.com = Vec2(d_->subtree_com[3 * ub_body_], d_->subtree_com[3 * ub_body_ + 2]);
-  tr.com_vel = Vec2(d_->subtree_linvel[3 * ub_body_], d_->subtree_linvel[3 * ub_body_ + 2]);
+  tr.com_vel = com_velocity();
   tr.upper_body_pos = Vec2(d_->xpos[3 * ub_body_], d_->xpos[3 * ub_body_ + 2]);
   tr.upper_body_pitch = body_pitch(ub_body_);
 

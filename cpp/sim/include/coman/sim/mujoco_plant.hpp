@@ -82,6 +82,7 @@ class MujocoPlant final : public Plant {
   void read_state();   // st_.q, st_.v from qpos / qvel
   void set_root(double x, double z, double pitch, double vx, double vz, double wpitch);
   double body_pitch(int body) const;
+  Vec2 com_velocity() const;   // the robot's (the upper body's subtree's) CoM velocity
   // The imperfections' link mass, CoM and inertia errors (models_ against `nominal`) onto
   // the MJCF's bodies of the same names; OptionsError naming a link the model lacks.
   void apply_link_model_errors(const ComanModels& nominal, const std::string& path, mjModel_* m,
@@ -96,6 +97,7 @@ class MujocoPlant final : public Plant {
   int free_q_ = -1, free_v_ = -1;
   std::array<int, 3> root_q_{{-1, -1, -1}}, root_v_{{-1, -1, -1}};
   int ub_body_ = -1;
+  std::vector<int> robot_bodies_;                 // the upper body and the bodies below it
   std::array<int, 2> foot_body_{}, sole_site_{}, ft_site_{};
   std::array<double, 2> sole_x_local_{};          // sole site x in the foot body (heel / toe split)
   int state_spec_ = 0, state_size_ = 0;
