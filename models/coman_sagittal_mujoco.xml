@@ -16,15 +16,12 @@
       <joint name="root_pitch" type="hinge" axis="0 1 0"/>
       <inertial pos="0 0 0.14" mass="5.54" diaginertia="0.0253 0.0085 0.0216"/>
       <site name="upper_body_top" pos="0 0 0.301" size="0.005"/>
-      <geom type="capsule" fromto="0 0 0 0 0.0726 0" size="0.02"/>
       <body name="l_thigh" pos="0 0.0726 0">
         <joint name="l_hip_pitch" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 -0.133" mass="2.77" diaginertia="0.0144 0.0144 0.0007"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.226" size="0.02"/>
         <body name="l_shank" pos="0 0 -0.226">
           <joint name="l_knee_pitch" type="hinge" axis="0 1 0"/>
           <inertial pos="0 0 -0.125" mass="2.47" diaginertia="0.0154 0.0148 0.0012"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.201" size="0.02"/>
           <body name="l_foot" pos="0 0 -0.201">
             <joint name="l_ankle_pitch" type="hinge" axis="0 1 0"/>
             <inertial pos="0 0 -0.043" mass="0.63" diaginertia="0.0005 0.0012 0.0009"/>
@@ -35,15 +32,12 @@
           </body>
         </body>
       </body>
-      <geom type="capsule" fromto="0 0 0 0 -0.0726 0" size="0.02"/>
       <body name="r_thigh" pos="0 -0.0726 0">
         <joint name="r_hip_pitch" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 -0.133" mass="2.77" diaginertia="0.0144 0.0144 0.0007"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.226" size="0.02"/>
         <body name="r_shank" pos="0 0 -0.226">
           <joint name="r_knee_pitch" type="hinge" axis="0 1 0"/>
           <inertial pos="0 0 -0.125" mass="2.47" diaginertia="0.0154 0.0148 0.0012"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.201" size="0.02"/>
           <body name="r_foot" pos="0 0 -0.201">
             <joint name="r_ankle_pitch" type="hinge" axis="0 1 0"/>
             <inertial pos="0 0 -0.043" mass="0.63" diaginertia="0.0005 0.0012 0.0009"/>

@@ -9,7 +9,8 @@ The model mirrors the contact plant of coman_sim (docs/sim.md):
 - hinge joints about +y from the URDF (no joint limits: the contact plant has none);
 - inertias from the URDF (mass, CoM, diagonal inertia; only the pitch entry matters);
 - one small sphere at the heel and one at the toe of each sole (the contact plant's sole
-  points, default heel -0.05 m / toe +0.09 m from the ankle), touching a plane at z = 0;
+  points, default heel -0.05 m / toe +0.09 m from the ankle), touching a plane at z = 0,
+  the only geoms besides the plane (coman replay draws the links: replay_pose.render_model);
 - ``locked=q`` bakes a posture in (no leg joints at all): a rigid statue for the passive
   comparison with the contact plant's ``lock_joints`` option.
 
@@ -144,7 +145,8 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
                 elif j["type"] == "revolute":
                     if off != [0.0, 0.0, 0.0]:
                         raise ValueError(f"joint '{j['name']}' below a fixed frame is not supported")
-                    out.append(f'{sp}  <geom type="capsule" fromto="0 0 0 {_fmt(*p)}" size="0.02"/>')
+                    # no link geom: the plant collides only the sole spheres, and MuJoCo
+                    # would place every geom each step (replay_pose adds capsules to draw)
                     body(j["child"], p, indent + 2, j)
                 else:
                     raise ValueError(f"joint '{j['name']}': type {j['type']} not supported")

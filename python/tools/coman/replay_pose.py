@@ -57,6 +57,12 @@ def render_model(mujoco, size=(480, 360)):
     floor.set("material", "floor")
     floor.attrib.pop("rgba", None)
     bodies = {b.get("name"): b for b in world.iter("body")}
+    # The links: a capsule from each body's origin to each child's (the generated model has
+    # no link geoms, docs/sim.md "Step"), placed before the child as the generator once did.
+    for b in bodies.values():
+        for child in [c for c in b if c.tag == "body"]:
+            b.insert(list(b).index(child),
+                     ET.Element("geom", type="capsule", fromto=f"0 0 0 {child.get('pos')}", size="0.02"))
     ub = bodies["upper_body"]
     ET.SubElement(ub, "geom", type="box", rgba=TORSO_RGBA, pos=f"0 0 {TORSO['top'] / 2:g}",
                   size=f"{TORSO['half_x']:g} {TORSO['half_y']:g} {TORSO['top'] / 2:g}")
