@@ -98,13 +98,13 @@ def test_locked_robot_tipping_over_matches_mujoco(urdf_path):
 
 
 def test_contact_pairs_give_the_dynamic_collisions_run_to_the_bit(tmp_path, urdf_path):
-    """The generated model's four floor-sphere <pair>s (no broadphase over the link geoms,
-    docs/sim.md "Step") are the contacts MuJoCo's dynamic collision made from contype /
-    conaffinity before: the same MuJoCo-plant run to the bit, through a push that lifts the
-    heels (the contact set changes) into a fall."""
+    """The generated model's four floor-sphere <pair>s and no link geoms (docs/sim.md "Step")
+    against the model before (contacts from MuJoCo's dynamic collision through contype /
+    conaffinity, a capsule per link; bench/run_plant's reference): the same MuJoCo-plant run
+    to the bit, through a push that lifts the heels (the contact set changes) into a fall."""
     dyn = tmp_path / "dynamic_collision.xml"
-    dyn.write_text(mujoco_model.generate(urdf_path, contact_pairs=False))
-    assert "<pair" not in dyn.read_text() and 'conaffinity="1"' in dyn.read_text()
+    dyn.write_text(mujoco_model.generate(urdf_path, contact_pairs=False, link_capsules=True))
+    assert "<pair" not in dyn.read_text() and 'conaffinity="1"' in dyn.read_text() and "capsule" in dyn.read_text()
     logs_ = []
     for o in ({"model": str(dyn)}, {}):
         p = sim.make_plant("mujoco", mujoco=o)

@@ -73,12 +73,14 @@ def _parse_urdf(path: Path):
 def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0.05,
              toe_x: float = 0.09, feet=("l_foot", "r_foot"), soles=("l_sole", "r_sole"),
              friction: float = 0.9, timestep: float = 1e-4, solref=(0.01, 1.0),
-             locked: dict | None = None, contact_pairs: bool = True) -> str:
+             locked: dict | None = None, contact_pairs: bool = True, link_capsules: bool = False) -> str:
     """The MJCF text.  locked: {joint name: angle} bakes those joints in (all leg joints
     must be given); None keeps them as hinges.  contact_pairs: the four sole spheres touch
     the floor through explicit <contact><pair>s and no geom takes part in MuJoCo's dynamic
     collision (no broadphase over the link geoms; docs/sim.md, "MuJoCo plant"); False: the
-    same contacts from contype / conaffinity (the model before, bench/run_plant's reference)."""
+    same contacts from contype / conaffinity.  link_capsules: a capsule geom per link (drawn
+    only; coman replay adds its own).  Both False and True: the model before, bench/run_plant's
+    reference workload."""
     urdf = Path(urdf)
     links, joints = _parse_urdf(urdf)
     children = {}
@@ -145,8 +147,10 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
                 elif j["type"] == "revolute":
                     if off != [0.0, 0.0, 0.0]:
                         raise ValueError(f"joint '{j['name']}' below a fixed frame is not supported")
-                    # no link geom: the plant collides only the sole spheres, and MuJoCo
-                    # would place every geom each step (replay_pose adds capsules to draw)
+                    # by default no link geom: the plant collides only the sole spheres, and
+                    # MuJoCo would place every geom each step (replay_pose adds capsules)
+                    if link_capsules:
+                        out.append(f'{sp}  <geom type="capsule" fromto="0 0 0 {_fmt(*p)}" size="0.02"/>')
                     body(j["child"], p, indent + 2, j)
                 else:
                     raise ValueError(f"joint '{j['name']}': type {j['type']} not supported")
