@@ -9,51 +9,51 @@
     <joint damping="0" armature="0"/>
   </default>
   <worldbody>
-    <geom name="floor" type="plane" size="5 5 0.1" contype="0" conaffinity="1" friction="0.9 0 0" solref="0.01 1" rgba="0.8 0.8 0.8 1"/>
+    <geom name="floor" type="plane" size="5 5 0.1" rgba="0.8 0.8 0.8 1"/>
     <body name="upper_body" pos="0 0 0">
       <joint name="root_x" type="slide" axis="1 0 0"/>
       <joint name="root_z" type="slide" axis="0 0 1"/>
       <joint name="root_pitch" type="hinge" axis="0 1 0"/>
       <inertial pos="0 0 0.14" mass="5.54" diaginertia="0.0253 0.0085 0.0216"/>
       <site name="upper_body_top" pos="0 0 0.301" size="0.005"/>
-      <geom type="capsule" fromto="0 0 0 0 0.0726 0" size="0.02"/>
       <body name="l_thigh" pos="0 0.0726 0">
         <joint name="l_hip_pitch" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 -0.133" mass="2.77" diaginertia="0.0144 0.0144 0.0007"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.226" size="0.02"/>
         <body name="l_shank" pos="0 0 -0.226">
           <joint name="l_knee_pitch" type="hinge" axis="0 1 0"/>
           <inertial pos="0 0 -0.125" mass="2.47" diaginertia="0.0154 0.0148 0.0012"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.201" size="0.02"/>
           <body name="l_foot" pos="0 0 -0.201">
             <joint name="l_ankle_pitch" type="hinge" axis="0 1 0"/>
             <inertial pos="0 0 -0.043" mass="0.63" diaginertia="0.0005 0.0012 0.0009"/>
             <site name="l_sole" pos="0 0 -0.062" size="0.005"/>
             <site name="l_ft_sensor" pos="0 0 -0.065" size="0.005"/>
-            <geom name="l_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
-            <geom name="l_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
+            <geom name="l_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" rgba="0.9 0.3 0.3 1"/>
+            <geom name="l_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" rgba="0.9 0.3 0.3 1"/>
           </body>
         </body>
       </body>
-      <geom type="capsule" fromto="0 0 0 0 -0.0726 0" size="0.02"/>
       <body name="r_thigh" pos="0 -0.0726 0">
         <joint name="r_hip_pitch" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 -0.133" mass="2.77" diaginertia="0.0144 0.0144 0.0007"/>
-        <geom type="capsule" fromto="0 0 0 0 0 -0.226" size="0.02"/>
         <body name="r_shank" pos="0 0 -0.226">
           <joint name="r_knee_pitch" type="hinge" axis="0 1 0"/>
           <inertial pos="0 0 -0.125" mass="2.47" diaginertia="0.0154 0.0148 0.0012"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.201" size="0.02"/>
           <body name="r_foot" pos="0 0 -0.201">
             <joint name="r_ankle_pitch" type="hinge" axis="0 1 0"/>
             <inertial pos="0 0 -0.043" mass="0.63" diaginertia="0.0005 0.0012 0.0009"/>
             <site name="r_sole" pos="0 0 -0.062" size="0.005"/>
             <site name="r_ft_sensor" pos="0 0 -0.065" size="0.005"/>
-            <geom name="r_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
-            <geom name="r_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" contype="1" conaffinity="0" condim="3" friction="0.9 0 0" solref="0.01 1" rgba="0.9 0.3 0.3 1"/>
+            <geom name="r_heel" type="sphere" size="0.001" pos="-0.05 0 -0.061" rgba="0.9 0.3 0.3 1"/>
+            <geom name="r_toe" type="sphere" size="0.001" pos="0.09 0 -0.061" rgba="0.9 0.3 0.3 1"/>
           </body>
         </body>
       </body>
     </body>
   </worldbody>
+  <contact>
+    <pair geom1="floor" geom2="l_heel" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+    <pair geom1="floor" geom2="l_toe" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+    <pair geom1="floor" geom2="r_heel" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+    <pair geom1="floor" geom2="r_toe" condim="3" friction="0.9 0.9 0 0 0" solref="0.01 1"/>
+  </contact>
 </mujoco>

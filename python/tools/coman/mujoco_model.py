@@ -9,7 +9,8 @@ The model mirrors the contact plant of coman_sim (docs/sim.md):
 - hinge joints about +y from the URDF (no joint limits: the contact plant has none);
 - inertias from the URDF (mass, CoM, diagonal inertia; only the pitch entry matters);
 - one small sphere at the heel and one at the toe of each sole (the contact plant's sole
-  points, default heel -0.05 m / toe +0.09 m from the ankle), touching a plane at z = 0;
+  points, default heel -0.05 m / toe +0.09 m from the ankle), touching a plane at z = 0,
+  the only geoms besides the plane (coman replay draws the links: replay_pose.render_model);
 - ``locked=q`` bakes a posture in (no leg joints at all): a rigid statue for the passive
   comparison with the contact plant's ``lock_joints`` option.
 
@@ -72,9 +73,14 @@ def _parse_urdf(path: Path):
 def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0.05,
              toe_x: float = 0.09, feet=("l_foot", "r_foot"), soles=("l_sole", "r_sole"),
              friction: float = 0.9, timestep: float = 1e-4, solref=(0.01, 1.0),
-             locked: dict | None = None) -> str:
+             locked: dict | None = None, contact_pairs: bool = True, link_capsules: bool = False) -> str:
     """The MJCF text.  locked: {joint name: angle} bakes those joints in (all leg joints
-    must be given); None keeps them as hinges."""
+    must be given); None keeps them as hinges.  contact_pairs: the four sole spheres touch
+    the floor through explicit <contact><pair>s and no geom takes part in MuJoCo's dynamic
+    collision (no broadphase over the link geoms; docs/sim.md, "MuJoCo plant"); False: the
+    same contacts from contype / conaffinity.  link_capsules: a capsule geom per link (drawn
+    only; coman replay adds its own).  Both False and True: the model before, bench/run_plant's
+    reference workload."""
     urdf = Path(urdf)
     links, joints = _parse_urdf(urdf)
     children = {}
@@ -98,8 +104,17 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
            '    <joint damping="0" armature="0"/>',
            '  </default>',
            '  <worldbody>',
-           f'    <geom name="floor" type="plane" size="5 5 0.1" contype="0" conaffinity="1" '
-           f'friction="{friction:.10g} 0 0" solref="{_fmt(*solref)}" rgba="0.8 0.8 0.8 1"/>']
+           ]
+    # Contact parameters: on each pair, or (dynamic collision) on the geoms, whose mix for
+    # equal geoms is the pair's (friction: tangential, tangential, torsional, rolling x 2).
+    geom_contact = f'friction="{friction:.10g} 0 0" solref="{_fmt(*solref)}"'
+    pair_contact = f'condim="3" friction="{_fmt(friction, friction, 0, 0, 0)}" solref="{_fmt(*solref)}"'
+    floor = 'name="floor" type="plane" size="5 5 0.1"'
+    if contact_pairs:
+        out.append(f'    <geom {floor} rgba="0.8 0.8 0.8 1"/>')
+    else:
+        out.append(f'    <geom {floor} contype="0" conaffinity="1" {geom_contact} rgba="0.8 0.8 0.8 1"/>')
+    spheres = []
 
     def body(link: str, pos, indent: int, joint: dict | None):
         sp = " " * indent
@@ -132,7 +147,10 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
                 elif j["type"] == "revolute":
                     if off != [0.0, 0.0, 0.0]:
                         raise ValueError(f"joint '{j['name']}' below a fixed frame is not supported")
-                    out.append(f'{sp}  <geom type="capsule" fromto="0 0 0 {_fmt(*p)}" size="0.02"/>')
+                    # by default no link geom: the plant collides only the sole spheres, and
+                    # MuJoCo would place every geom each step (replay_pose adds capsules)
+                    if link_capsules:
+                        out.append(f'{sp}  <geom type="capsule" fromto="0 0 0 {_fmt(*p)}" size="0.02"/>')
                     body(j["child"], p, indent + 2, j)
                 else:
                     raise ValueError(f"joint '{j['name']}': type {j['type']} not supported")
@@ -142,10 +160,11 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
                 raise ValueError(f"foot '{link}' has no sole frame")
             side = link.split("_")[0]
             for name, x in (("heel", heel_x), ("toe", toe_x)):
+                spheres.append(f"{side}_{name}")
+                collide = "" if contact_pairs else f' contype="1" conaffinity="0" condim="3" {geom_contact}'
                 out.append(f'{sp}  <geom name="{side}_{name}" type="sphere" size="{SPHERE_RADIUS}" '
-                           f'pos="{_fmt(so[0] + x, so[1], so[2] + SPHERE_RADIUS)}" contype="1" '
-                           f'conaffinity="0" condim="3" friction="{friction:.10g} 0 0" '
-                           f'solref="{_fmt(*solref)}" rgba="0.9 0.3 0.3 1"/>')
+                           f'pos="{_fmt(so[0] + x, so[1], so[2] + SPHERE_RADIUS)}"{collide} '
+                           f'rgba="0.9 0.3 0.3 1"/>')
         out.append(f"{sp}</body>")
 
     if locked is not None:
@@ -153,7 +172,12 @@ def generate(urdf: str | Path, root_link: str = "upper_body", heel_x: float = -0
         if missing:
             raise ValueError(f"locked: no angle for {missing}")
     body(root_link, [0.0, 0.0, 0.0], 4, None)
-    out += ['  </worldbody>', '</mujoco>', '']
+    out.append('  </worldbody>')
+    if contact_pairs:
+        out.append('  <contact>')
+        out += [f'    <pair geom1="floor" geom2="{g}" {pair_contact}/>' for g in spheres]
+        out.append('  </contact>')
+    out += ['</mujoco>', '']
     return "\n".join(out)
 
 
