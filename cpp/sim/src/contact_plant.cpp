@@ -29,27 +29,6 @@ ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const Plan
   reset(InitialState{});
 }
 
-namespace {
-
-// Adds the damping cz jz jz^T + cx jx jx^T of a contact point's two Jacobian rows (sparse:
-// columns cols, values jz, jx; a zero coefficient adds nothing) -- only the entries
-// fb_factor reads: B(cols[b], cols[a]) for b >= a (cols runs from the root down one chain,
-// so cols[b] is the deeper coordinate), which is 21 of the 36.  Each entry gets the same
-// operations in the same order as the full symmetric sum did (z row first), so the factor
-// is the same to the bit; the other triangle of B keeps M's values (nothing reads it).
-inline void add_point_damping(Mat9& B, const int* cols, const double* jz, const double* jx, int n, double cz,
-                              double cx) {
-  const bool z = cz > 0.0, x = cx > 0.0;
-  for (int b = 0; b < n; ++b)
-    for (int a = 0; a <= b; ++a) {
-      double& e = B(cols[b], cols[a]);
-      if (z) e += cz * jz[b] * jz[a];
-      if (x) e += cx * jx[b] * jx[a];
-    }
-}
-
-}  // namespace
-
 void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double b_scale) {
   const ContactOptions& c = opt_.contact;
   for (int i = 0; i < kPoints; ++i) {
@@ -70,21 +49,10 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double
       const double trial = -c.tangential_stiffness * u - c.tangential_damping * rv[0];
       F = Vec2(clamp(trial, -cap, cap), fn);
       sliding = std::abs(trial) > cap;
-      if (B) {
-        // Point Jacobian rows: x -> [1 0 | (r - p_j)_z], z -> [0 1 | -(r - p_j)_x].
-        int cols[6];
-        double jx[6], jz[6];
-        int n = 0;
-        cols[n] = 0, jx[n] = 1.0, jz[n] = 0.0, ++n;
-        cols[n] = 1, jx[n] = 0.0, jz[n] = 1.0, ++n;
-        for (int k = 0; k < fbm_.chain_len[body]; ++k) {
-          const int jb = fbm_.chain[body][k];
-          const Vec2 rr = r - fbd_.origin[jb];
-          cols[n] = fbm_.bodies[jb].coord, jx[n] = rr[1], jz[n] = -rr[0], ++n;
-        }
+      if (B) {   // only the triangle fb_factor reads (fb_add_point_damping)
         const double cn = fn > 0.0 ? b_scale * c.stiffness * depth * c.damping : 0.0;   // -dF_n/dzdot
         const double ct = sliding ? 0.0 : b_scale * c.tangential_damping;                // -dF_t/dxdot
-        if (cn > 0.0 || ct > 0.0) add_point_damping(*B, cols, jz, jx, n, cn, ct);
+        if (cn > 0.0 || ct > 0.0) fb_add_point_damping(fbm_, fbd_, body, r, cn, ct, *B);
       }
       if (commit && c.tangential_stiffness * std::abs(u) > cap)   // slip: drag the anchor
         anchor_[i] = r[0] - std::copysign(cap / c.tangential_stiffness, u);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <stdexcept>
 
 #include "coman/core/errors.hpp"
 #include "coman/core/sensor_frame.hpp"
@@ -45,6 +46,71 @@ FloatingBody lumped_body(const RobotDescription& r, const std::string& link,
     b.inertia += l->inertia(1, 1) + l->mass * (off + xz(l->com) - b.com).squaredNorm();
   }
   return b;
+}
+
+// The tree build_floating_base_model makes, at compile time (it checks its own against
+// these), so that the per-step routines below run with constant indices in fully unrolled
+// loops: the same operations in the same order as the loops over the model's tables, so
+// the same results to the bit, without the index loads and loop control.
+// Bodies: 0 upper body, 1-3 left thigh, shank, foot, 4-6 right; coordinates in drive order.
+constexpr int kParent[kFloatBodies] = {-1, 0, 1, 2, 0, 4, 5};
+constexpr int kCoord[kFloatBodies] = {2, 3 + kLH, 3 + kLK, 3 + kLA, 3 + kRH, 3 + kRK, 3 + kRA};
+constexpr int kChainLen[kFloatBodies] = {1, 2, 3, 4, 2, 3, 4};
+constexpr int kChain[kFloatBodies][4] = {{0}, {0, 1}, {0, 1, 2}, {0, 1, 2, 3}, {0, 4}, {0, 4, 5}, {0, 4, 5, 6}};
+// Coordinate tree: x <- z <- pitch <- hip <- knee <- ankle on each side.
+constexpr int kLeafFirst[kFloatDof] = {3 + kLA, 3 + kRA, 3 + kLK, 3 + kRK, 3 + kLH, 3 + kRH, 2, 1, 0};
+constexpr int kNumAbove[kFloatDof] = {0, 1, 2, 5, 4, 3, 3, 4, 5};
+constexpr int kAbove[kFloatDof][5] = {{},
+                                      {0},
+                                      {1, 0},
+                                      {3 + kLK, 3 + kLH, 2, 1, 0},
+                                      {3 + kLH, 2, 1, 0},
+                                      {2, 1, 0},
+                                      {2, 1, 0},
+                                      {3 + kRH, 2, 1, 0},
+                                      {3 + kRK, 3 + kRH, 2, 1, 0}};
+
+void check_compiled_tree(const FloatingBaseModel& m) {
+  bool same = true;
+  for (int b = 0; b < kFloatBodies; ++b) {
+    same = same && m.bodies[b].parent == kParent[b] && m.bodies[b].coord == kCoord[b] &&
+           m.chain_len[b] == kChainLen[b];
+    for (int i = 0; i < m.chain_len[b] && same; ++i) same = m.chain[b][i] == kChain[b][i];
+  }
+  for (int i = 0; i < kFloatDof; ++i) {
+    same = same && m.leaf_first[i] == kLeafFirst[i] && m.num_above[i] == kNumAbove[i];
+    for (int a = 0; a < m.num_above[i] && same; ++a) same = m.above[i][a] == kAbove[i][a];
+  }
+  if (!same) throw std::logic_error("build_floating_base_model: the tree differs from floating_base.cpp's compiled one");
+}
+
+// Eliminates coordinate K from its ancestors (Featherstone's LTDL step, RBDA sec. 6.5).
+template <int K>
+inline void eliminate(Mat9& H, bool& ok) {
+  constexpr int n = kNumAbove[K];
+  const double hkk = H(K, K);
+  if (!(hkk > 0.0) || !std::isfinite(hkk)) ok = false;
+  const double inv = 1.0 / hkk;
+#pragma GCC unroll 8
+  for (int a = 0; a < n; ++a) {
+    const int i = kAbove[K][a];
+    const double f = H(K, i) * inv;
+#pragma GCC unroll 8
+    for (int b = a; b < n; ++b) H(i, kAbove[K][b]) -= f * H(K, kAbove[K][b]);   // i and the coordinates above it
+    H(K, i) = f;   // L_Ki
+  }
+}
+
+// L^T y = b step of coordinate K, and L x = z step (fb_solve).
+template <int K>
+inline void solve_up(const Mat9& H, Vec9& x) {
+#pragma GCC unroll 8
+  for (int a = 0; a < kNumAbove[K]; ++a) x[kAbove[K][a]] -= H(K, kAbove[K][a]) * x[K];
+}
+template <int K>
+inline void solve_down(const Mat9& H, Vec9& x) {
+#pragma GCC unroll 8
+  for (int a = 0; a < kNumAbove[K]; ++a) x[K] -= H(K, kAbove[K][a]) * x[kAbove[K][a]];
 }
 
 }  // namespace
@@ -125,68 +191,87 @@ FloatingBaseModel build_floating_base_model(const ComanModels& models) {
   for (int i = 0; i < kFloatDof; ++i) m.leaf_first[i] = i;
   std::stable_sort(m.leaf_first.begin(), m.leaf_first.end(),
                    [&](int a, int b) { return depth[a] > depth[b]; });
+  check_compiled_tree(m);
   return m;
 }
 
-bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d) {
+bool fb_factor(const FloatingBaseModel&, const Mat9& A, FloatingBaseData& d) {
   Mat9& H = d.factor;
   H = A;
   bool ok = true;
-  for (int k : m.leaf_first) {   // eliminate k from its ancestors (its descendants are done)
-    const double hkk = H(k, k);
-    if (!(hkk > 0.0) || !std::isfinite(hkk)) ok = false;
-    const double inv = 1.0 / hkk;
-    const auto& up = m.above[k];
-    const int n = m.num_above[k];
-    for (int a = 0; a < n; ++a) {
-      const int i = up[a];
-      const double f = H(k, i) * inv;
-      for (int b = a; b < n; ++b) H(i, up[b]) -= f * H(k, up[b]);   // i and the coordinates above it
-      H(k, i) = f;   // L_ki
-    }
-  }
+  // kLeafFirst's order: each coordinate after its descendants.
+  eliminate<3 + kLA>(H, ok);
+  eliminate<3 + kRA>(H, ok);
+  eliminate<3 + kLK>(H, ok);
+  eliminate<3 + kRK>(H, ok);
+  eliminate<3 + kLH>(H, ok);
+  eliminate<3 + kRH>(H, ok);
+  eliminate<2>(H, ok);
+  eliminate<1>(H, ok);
+  eliminate<0>(H, ok);
   return ok;
 }
 
-Vec9 fb_solve(const FloatingBaseModel& m, const FloatingBaseData& d, const Vec9& b) {
+Vec9 fb_solve(const FloatingBaseModel&, const FloatingBaseData& d, const Vec9& b) {
   const Mat9& H = d.factor;
   Vec9 x = b;
-  for (int k : m.leaf_first)   // L^T y = b: y_k is final once its descendants are subtracted
-    for (int a = 0; a < m.num_above[k]; ++a) x[m.above[k][a]] -= H(k, m.above[k][a]) * x[k];
+  // L^T y = b, leaf first: y_k is final once its descendants are subtracted.
+  solve_up<3 + kLA>(H, x);
+  solve_up<3 + kRA>(H, x);
+  solve_up<3 + kLK>(H, x);
+  solve_up<3 + kRK>(H, x);
+  solve_up<3 + kLH>(H, x);
+  solve_up<3 + kRH>(H, x);
+  solve_up<2>(H, x);
+  solve_up<1>(H, x);
   for (int k = 0; k < kFloatDof; ++k) x[k] /= H(k, k);   // D
-  for (int n = kFloatDof - 1; n >= 0; --n) {   // L x = z, root first
-    const int k = m.leaf_first[n];
-    for (int a = 0; a < m.num_above[k]; ++a) x[k] -= H(k, m.above[k][a]) * x[m.above[k][a]];
-  }
+  // L x = z, root first.
+  solve_down<1>(H, x);
+  solve_down<2>(H, x);
+  solve_down<3 + kRH>(H, x);
+  solve_down<3 + kLH>(H, x);
+  solve_down<3 + kRK>(H, x);
+  solve_down<3 + kLK>(H, x);
+  solve_down<3 + kRA>(H, x);
+  solve_down<3 + kLA>(H, x);
   return x;
 }
 
+namespace {
+
+// Body b's trig, CoM and CoM velocity once its origin, pitch and rates are set.
+inline void body_rest(const FloatingBody& fb, FloatingBaseData& d, int b) {
+  const double phi = d.phi[b];   // one cos/sin per body (parents come first)
+  const double c = std::cos(phi), s = std::sin(phi);
+  d.cos_phi[b] = c;
+  d.sin_phi[b] = s;
+  d.com[b] = d.origin[b] + fb_rotate(d, b, fb.com);
+  d.com_vel[b] = d.origin_vel[b] + d.omega[b] * perp(d.com[b] - d.origin[b]);
+}
+
+}  // namespace
+
 void fb_kinematics(const FloatingBaseModel& m, FloatingBaseData& d, const Vec9& q, const Vec9& v) {
-  for (int b = 0; b < kFloatBodies; ++b) {
+  d.origin[0] = Vec2(q[0], q[1]);
+  d.origin_vel[0] = Vec2(v[0], v[1]);
+  d.phi[0] = q[2];
+  d.omega[0] = v[2];
+  body_rest(m.bodies[0], d, 0);
+#pragma GCC unroll 8
+  for (int b = 1; b < kFloatBodies; ++b) {
     const FloatingBody& fb = m.bodies[b];
-    if (fb.parent < 0) {
-      d.origin[b] = Vec2(q[0], q[1]);
-      d.origin_vel[b] = Vec2(v[0], v[1]);
-      d.phi[b] = q[2];
-      d.omega[b] = v[2];
-    } else {
-      const int p = fb.parent;
-      d.origin[b] = d.origin[p] + fb_rotate(d, p, fb.joint_in_parent);
-      d.origin_vel[b] = d.origin_vel[p] + d.omega[p] * perp(d.origin[b] - d.origin[p]);
-      d.phi[b] = d.phi[p] + q[fb.coord];
-      d.omega[b] = d.omega[p] + v[fb.coord];
-    }
-    const double phi = d.phi[b];   // one cos/sin per body (parents come first)
-    const double c = std::cos(phi), s = std::sin(phi);
-    d.cos_phi[b] = c;
-    d.sin_phi[b] = s;
-    d.com[b] = d.origin[b] + fb_rotate(d, b, fb.com);
-    d.com_vel[b] = d.origin_vel[b] + d.omega[b] * perp(d.com[b] - d.origin[b]);
+    const int p = kParent[b];
+    d.origin[b] = d.origin[p] + fb_rotate(d, p, fb.joint_in_parent);
+    d.origin_vel[b] = d.origin_vel[p] + d.omega[p] * perp(d.origin[b] - d.origin[p]);
+    d.phi[b] = d.phi[p] + q[kCoord[b]];
+    d.omega[b] = d.omega[p] + v[kCoord[b]];
+    body_rest(fb, d, b);
   }
 }
 
 const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
   const Vec2 p0 = d.origin[0];
+#pragma GCC unroll 8
   for (int b = 0; b < kFloatBodies; ++b) {
     const FloatingBody& fb = m.bodies[b];
     const Vec2 r = d.com[b] - p0;
@@ -194,8 +279,9 @@ const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
     d.sub_mr[b] = fb.mass * r;
     d.sub_rot[b] = fb.inertia + fb.mass * r.squaredNorm();
   }
+#pragma GCC unroll 8
   for (int b = kFloatBodies - 1; b > 0; --b) {
-    const int p = m.bodies[b].parent;
+    const int p = kParent[b];
     d.sub_mass[p] += d.sub_mass[b];
     d.sub_mr[p] += d.sub_mr[b];
     d.sub_rot[p] += d.sub_rot[b];
@@ -203,16 +289,18 @@ const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
   Mat9& M = d.M;
   M.setZero();
   M(0, 0) = M(1, 1) = d.sub_mass[0];
+#pragma GCC unroll 8
   for (int k = 0; k < kFloatBodies; ++k) {
-    const int ck = m.bodies[k].coord;
+    const int ck = kCoord[k];
     const Vec2 rk = d.origin[k] - p0;
     const Vec2 h = d.sub_mr[k] - d.sub_mass[k] * rk;
     const double K = d.sub_rot[k] - 2.0 * rk.dot(d.sub_mr[k]) + d.sub_mass[k] * rk.squaredNorm();
     M(0, ck) = M(ck, 0) = h[1];
     M(1, ck) = M(ck, 1) = -h[0];
-    for (int i = 0; i < m.chain_len[k]; ++i) {
-      const int jb = m.chain[k][i];
-      const int cj = m.bodies[jb].coord;
+#pragma GCC unroll 4
+    for (int i = 0; i < kChainLen[k]; ++i) {
+      const int jb = kChain[k][i];
+      const int cj = kCoord[jb];
       const double val = K + h.dot(rk - (d.origin[jb] - p0));
       M(ck, cj) = M(cj, ck) = val;
     }
@@ -222,12 +310,12 @@ const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
 
 const Vec9& fb_bias(const FloatingBaseModel& m, FloatingBaseData& d) {
   const Vec2 p0 = d.origin[0];
+  d.acc[0] = Vec2(0.0, m.gravity);   // gravity as an upward base acceleration
+#pragma GCC unroll 8
   for (int b = 0; b < kFloatBodies; ++b) {
     const FloatingBody& fb = m.bodies[b];
-    if (fb.parent < 0) {
-      d.acc[b] = Vec2(0.0, m.gravity);   // gravity as an upward base acceleration
-    } else {
-      const int p = fb.parent;
+    if (b > 0) {
+      const int p = kParent[b > 0 ? b : 1];
       d.acc[b] = d.acc[p] - d.omega[p] * d.omega[p] * (d.origin[b] - d.origin[p]);
     }
     const Vec2 rc = d.com[b] - d.origin[b];
@@ -235,15 +323,17 @@ const Vec9& fb_bias(const FloatingBaseModel& m, FloatingBaseData& d) {
     d.sub_f[b] = f;
     d.sub_n[b] = perp(d.com[b] - p0).dot(f);
   }
+#pragma GCC unroll 8
   for (int b = kFloatBodies - 1; b > 0; --b) {
-    const int p = m.bodies[b].parent;
+    const int p = kParent[b];
     d.sub_f[p] += d.sub_f[b];
     d.sub_n[p] += d.sub_n[b];
   }
   d.bias[0] = d.sub_f[0][0];
   d.bias[1] = d.sub_f[0][1];
+#pragma GCC unroll 8
   for (int k = 0; k < kFloatBodies; ++k)
-    d.bias[m.bodies[k].coord] = d.sub_n[k] - perp(d.origin[k] - p0).dot(d.sub_f[k]);
+    d.bias[kCoord[k]] = d.sub_n[k] - perp(d.origin[k] - p0).dot(d.sub_f[k]);
   return d.bias;
 }
 
@@ -273,13 +363,78 @@ Vec2 fb_com_velocity(const FloatingBaseModel& m, const FloatingBaseData& d) {
   return s / m.total_mass;
 }
 
-void fb_add_point_force(const FloatingBaseModel& m, const FloatingBaseData& d, int body,
-                        const Vec2& r, const Vec2& F, Vec9& gen) {
+namespace {
+
+template <int Body>
+inline void add_point_force(const FloatingBaseData& d, const Vec2& r, const Vec2& F, Vec9& gen) {
   gen[0] += F[0];
   gen[1] += F[1];
-  for (int i = 0; i < m.chain_len[body]; ++i) {
-    const int jb = m.chain[body][i];
-    gen[m.bodies[jb].coord] += perp(r - d.origin[jb]).dot(F);
+#pragma GCC unroll 4
+  for (int i = 0; i < kChainLen[Body]; ++i) {
+    const int jb = kChain[Body][i];
+    gen[kCoord[jb]] += perp(r - d.origin[jb]).dot(F);
+  }
+}
+
+// Point Jacobian rows of body Body at world point r: x -> [1 0 | (r - p_j)_z],
+// z -> [0 1 | -(r - p_j)_x] over the columns cols (the root's x, z, then the chain's
+// coordinates root first), and their damping cz jz jz^T + cx jx jx^T added to the entries
+// B(cols[b], cols[a]), b >= a (a zero coefficient adds nothing).  Each entry gets the same
+// operations in the same order as the contact plant's loops over the model's chain did.
+template <int Body>
+inline void add_point_damping(const FloatingBaseData& d, const Vec2& r, double cz, double cx, Mat9& B) {
+  constexpr int n = 2 + kChainLen[Body];
+  constexpr std::array<int, 6> cols = [] {
+    std::array<int, 6> c{0, 1, 0, 0, 0, 0};
+    for (int k = 0; k < kChainLen[Body]; ++k) c[2 + k] = kCoord[kChain[Body][k]];
+    return c;
+  }();
+  double jx[n], jz[n];
+  jx[0] = 1.0, jz[0] = 0.0;
+  jx[1] = 0.0, jz[1] = 1.0;
+#pragma GCC unroll 4
+  for (int k = 0; k < kChainLen[Body]; ++k) {
+    const Vec2 rr = r - d.origin[kChain[Body][k]];
+    jx[2 + k] = rr[1], jz[2 + k] = -rr[0];
+  }
+  const bool z = cz > 0.0, x = cx > 0.0;
+#pragma GCC unroll 6
+  for (int b = 0; b < n; ++b)
+#pragma GCC unroll 6
+    for (int a = 0; a <= b; ++a) {
+      double& e = B(cols[b], cols[a]);
+      if (z) e += cz * jz[b] * jz[a];
+      if (x) e += cx * jx[b] * jx[a];
+    }
+}
+
+}  // namespace
+
+void fb_add_point_damping(const FloatingBaseModel&, const FloatingBaseData& d, int body, const Vec2& r,
+                          double cz, double cx, Mat9& B) {
+  switch (body) {
+    case 3: return add_point_damping<3>(d, r, cz, cx, B);
+    case 6: return add_point_damping<6>(d, r, cz, cx, B);
+    case 0: return add_point_damping<0>(d, r, cz, cx, B);
+    case 1: return add_point_damping<1>(d, r, cz, cx, B);
+    case 2: return add_point_damping<2>(d, r, cz, cx, B);
+    case 4: return add_point_damping<4>(d, r, cz, cx, B);
+    case 5: return add_point_damping<5>(d, r, cz, cx, B);
+    default: throw std::out_of_range("fb_add_point_damping: no body " + std::to_string(body));
+  }
+}
+
+void fb_add_point_force(const FloatingBaseModel&, const FloatingBaseData& d, int body,
+                        const Vec2& r, const Vec2& F, Vec9& gen) {
+  switch (body) {   // the feet (the contacts) and the upper body (pushes) first
+    case 3: return add_point_force<3>(d, r, F, gen);
+    case 6: return add_point_force<6>(d, r, F, gen);
+    case 0: return add_point_force<0>(d, r, F, gen);
+    case 1: return add_point_force<1>(d, r, F, gen);
+    case 2: return add_point_force<2>(d, r, F, gen);
+    case 4: return add_point_force<4>(d, r, F, gen);
+    case 5: return add_point_force<5>(d, r, F, gen);
+    default: throw std::out_of_range("fb_add_point_force: no body " + std::to_string(body));
   }
 }
 
