@@ -174,18 +174,24 @@ void CopLayer::swing_foot(const SensorFrame& s, double dt, JointReference& r) {
   for (int i = 0; i < 6; ++i)
     if (swing < 0 || i < swing || i >= swing + 3) swing_foot_[i] -= a * swing_foot_[i];
   if (swing >= 0) {
-    // e = pose(q) - pose(q_r); o' = -k J^-1 e with J = d pose / d q_swing at q_r (by differences).
+    // e = pose(q) - pose(q_r); o' = -k J^-1 e with J = d pose / d q_swing at q_r, from the
+    // kinematics of q_r (frame_jacobian_after_kinematics) through the drives' map to the
+    // model's joints: d q_m / d q = (S^T S)^-1 S^T (to_model_coordinates).
     const Eigen::Vector3d p_r = swing_sole_pose(r.q);
-    const Eigen::Vector3d e = swing_sole_pose(s.q) - p_r;
-    Eigen::Matrix3d J;
-    for (int c = 0; c < 3; ++c) {
-      Vec6 q = r.q;
-      q[swing + c] += kJacobianStep;
-      J.col(c) = (swing_sole_pose(q) - p_r) / kJacobianStep;
-    }
-    const Eigen::Vector3d rate = -swing_gain_ * J.partialPivLu().solve(e);
+    const FlexibleJointModel& fm = frame_model();
+    const FrameJacobian Jm = frame_jacobian_after_kinematics(fm.rigid, frame_data(), fm.swing_sole_frame);
+    Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
     for (int c = 0; c < 3; ++c)
-      swing_foot_[swing + c] = std::clamp(swing_foot_[swing + c] + dt * rate[c], -max_swing_, max_swing_);
+      for (int j = 0; j < fm.nq(); ++j)
+        if (fm.S(swing + c, j) != 0.0) J.col(c) += Jm.col(j) * (fm.S(swing + c, j) / fm.S.col(j).sum());
+    const Eigen::Vector3d e = swing_sole_pose(s.q) - p_r;
+    const Eigen::Vector3d rate = -swing_gain_ * J.partialPivLu().solve(e);
+    // A straight swing leg (hip, knee and ankle in line) makes J singular: no rate is
+    // defined there, the offsets are held (the differences' truncation error had hidden it
+    // behind huge finite rates that drove the offsets to their clamp).
+    if (rate.allFinite())
+      for (int c = 0; c < 3; ++c)
+        swing_foot_[swing + c] = std::clamp(swing_foot_[swing + c] + dt * rate[c], -max_swing_, max_swing_);
   }
   r.q += swing_foot_;
 }

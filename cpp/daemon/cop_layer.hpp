@@ -107,7 +107,6 @@ class CopLayer {
   PostureOffsetValues applied_;
   static constexpr double kLegBlendTime = 0.05;     // s, a leg's lean in and out at a switch
   static constexpr double kRateFilterTime = 0.005;  // s, the offsets' rates into qd
-  static constexpr double kJacobianStep = 1e-5;     // rad, the swing sole Jacobian by differences
   CopFeedbackOutput out_;
   // The plant's CoM against the model's, from the CoP standing (walking, before the first
   // lift-off), then held: com_offset_time_ 0 turns it off.

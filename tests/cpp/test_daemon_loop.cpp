@@ -457,6 +457,8 @@ TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
       r.run_as_the_runner(100);
       lean_walk = std::max(lean_walk, std::abs(r.loop->cop_layer().state().lean));
       swing_walk = std::max(swing_walk, r.loop->cop_layer().swing_foot_offsets().cwiseAbs().maxCoeff());
+      // This walk's first single-support tick has a straight swing leg: J singular, offsets held.
+      ASSERT_TRUE(r.loop->cop_layer().swing_foot_offsets().allFinite()) << "k " << k;
     }
     Vec6 sp;
     sp << -0.1, 0.2, -0.1, -0.1, 0.2, -0.1;   // the CoM ahead of the ankles: not the desired CoP

@@ -110,6 +110,35 @@ TEST(Mirror, LeftSupportEqualsRightSupportInModelCoordinates) {
     }
 }
 
+// frame_jacobian_after_kinematics: d (x, z, pitch) / dq of every frame of the model against
+// central differences of frame_position / frame_pitch.
+TEST_P(EachPhase, FrameJacobianIsTheDerivativeOfThePose) {
+  const PlanarModel& m = phase(GetParam()).rigid;
+  PlanarData d(m), dd(m);
+  std::mt19937_64 rng(7);
+  double worst = 0.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const VecN q = random_q(m, rng);
+    for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) {
+      forward_kinematics(m, d, q);
+      const FrameJacobian J = frame_jacobian_after_kinematics(m, d, f);
+      ASSERT_EQ(J.cols(), m.nq);
+      for (int k = 0; k < m.nq; ++k) {
+        const double h = 1e-6;
+        VecN qp = q, qm = q;
+        qp[k] += h;
+        qm[k] -= h;
+        Eigen::Vector3d fd;
+        fd << (frame_position(m, dd, qp, f) - frame_position(m, dd, qm, f)) / (2 * h),
+            (frame_pitch(m, dd, qp, f) - frame_pitch(m, dd, qm, f)) / (2 * h);
+        worst = std::max(worst, (J.col(k) - fd).cwiseAbs().maxCoeff());
+      }
+    }
+  }
+  EXPECT_LT(worst, 1e-8);
+  EXPECT_GT(m.frames.size(), 0u);
+}
+
 TEST(DoubleSupport, EqualsSingleSupportConstrainedToEqualLegs) {
   // With the right leg's angles equal to the left's, the swing foot of the LSS model sits
   // flat on the ground at the support foot: the DS model is LSS restricted to q = S_m q0.

@@ -255,6 +255,18 @@ Vec2 frame_position_after_kinematics(const PlanarModel& model, const PlanarData&
   return d.origin[f.body] + rotate(d.phi[f.body], f.pos);
 }
 
+FrameJacobian frame_jacobian_after_kinematics(const PlanarModel& model, const PlanarData& d, int frame) {
+  FrameJacobian J = FrameJacobian::Zero(3, model.nq);
+  const PlanarFrame& f = model.frames[frame];
+  if (f.body < 0) return J;
+  const Vec2 x = frame_position_after_kinematics(model, d, frame);
+  for (int k = f.body; k >= 0; k = model.bodies[k].parent) {   // the path, frame's body first
+    const double s = model.bodies[k].sign;
+    J.col(k) << s * perp(x - d.joint_pos[k]), s;
+  }
+  return J;
+}
+
 Vec2 frame_position(const PlanarModel& model, PlanarData& d, const VecN& q, int frame) {
   if (model.frames[frame].body >= 0) forward_kinematics(model, d, q);
   return frame_position_after_kinematics(model, d, frame);

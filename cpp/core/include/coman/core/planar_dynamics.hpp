@@ -88,6 +88,12 @@ Vec2 frame_position(const PlanarModel& model, PlanarData& data, const VecN& q, i
 double frame_pitch(const PlanarModel& model, PlanarData& data, const VecN& q, int frame);
 // frame_position on the kinematics already in data (forward_kinematics of the same q).
 Vec2 frame_position_after_kinematics(const PlanarModel& model, const PlanarData& data, int frame);
+// d (x, z, pitch) / dq of a frame on the kinematics already in data (forward_kinematics of
+// q), 3 x nq: a joint k on the path from the base to the frame's body moves the frame's
+// point x as a rotation about its joint point, column s_k (E (x - p_k), 1) with
+// E r = (r_z, -r_x); every other column is zero.
+using FrameJacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxDof>;
+FrameJacobian frame_jacobian_after_kinematics(const PlanarModel& model, const PlanarData& data, int frame);
 
 // Planar rotation by a pitch angle about +y acting on (x, z).
 inline Vec2 rotate(double phi, const Vec2& r) {
