@@ -153,7 +153,8 @@ void ref_add_point_force(const FloatingBaseModel& m, const FloatingBaseData& d, 
   }
 }
 
-// The contact plant's damping of one point (its loops over the model's chain).
+// The contact plant's damping of one point (its loops over the model's chain, every term
+// added, zeros and all).
 void ref_add_point_damping(const FloatingBaseModel& m, const FloatingBaseData& d, int body, const Vec2& r,
                            double cz, double cx, Mat9& B) {
   int cols[6];
@@ -223,13 +224,18 @@ TEST(FloatingBaseToTheBit, KinematicsMassMatrixBiasFactorSolveAndPointForces) {
       }
     // The damping as the contact plant adds it (sliding points: no tangential part).
     Mat9 Bd = M, Bd_r = M;
-    for (int f = 0; f < 2; ++f)
-      for (int pt = 0; pt < 2; ++pt) {
-        const Vec2 p = fb_point(d, m.foot[f], m.sole[f] + Vec2(u(rng) * 0.1, 0.0));
-        const double cz = 2e-4 * 4e3 * (1.0 + u(rng)), cx = (k + pt) % 4 == 0 ? 0.0 : 2e-4 * 1.9e3;
-        fb_add_point_damping(m, d, m.foot[f], p, cz, cx, Bd);
-        ref_add_point_damping(m, r, m.foot[f], p, cz, cx, Bd_r);
+    for (int f = 0; f < 2; ++f) {
+      const int np = (k + f) % 3;   // 0, 1 or 2 loaded points on this foot
+      Vec2 p[2];
+      double cz[2], cx[2];
+      for (int pt = 0; pt < np; ++pt) {
+        p[pt] = fb_point(d, m.foot[f], m.sole[f] + Vec2(u(rng) * 0.1, 0.0));
+        cz[pt] = (k + pt) % 5 == 1 ? 0.0 : 2e-4 * 4e3 * (1.0 + u(rng));
+        cx[pt] = (k + pt) % 4 == 0 ? 0.0 : 2e-4 * 1.9e3;
+        ref_add_point_damping(m, r, m.foot[f], p[pt], cz[pt], cx[pt], Bd_r);
       }
+      fb_add_points_damping(m, d, m.foot[f], np, p, cz, cx, Bd);
+    }
     mismatches += bit_mismatches(Bd, Bd_r);
     compared += 81;
     Mat9 H;

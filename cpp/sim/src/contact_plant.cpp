@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "coman/sim/ft.hpp"
 
@@ -29,8 +30,24 @@ ContactPlant::ContactPlant(std::shared_ptr<const ComanModels> models, const Plan
   reset(InitialState{});
 }
 
+void ContactPlant::kinematics(const Vec9& q, const Vec9& v) {
+  // The step's first pass is at the state the last synthesise passed (the same bits):
+  // fbd_'s kinematics are still those (nothing else writes them).
+  if (kin_valid_ && std::memcmp(q.data(), kin_q_.data(), sizeof(double) * kFloatDof) == 0 &&
+      std::memcmp(v.data(), kin_v_.data(), sizeof(double) * kFloatDof) == 0)
+    return;
+  fb_kinematics(fbm_, fbd_, q, v);
+  kin_q_ = q;
+  kin_v_ = v;
+  kin_valid_ = true;
+}
+
 void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double b_scale) {
   const ContactOptions& c = opt_.contact;
+  // The damping of a foot's loaded points goes into B in one pass after its toe.
+  Vec2 dr[2];
+  double dz[2], dx[2];
+  int nd = 0;
   for (int i = 0; i < kPoints; ++i) {
     const int body = fbm_.foot[i / 2];
     const Vec2 r = fb_point(fbd_, body, local_[i]);
@@ -49,16 +66,20 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double
       const double trial = -c.tangential_stiffness * u - c.tangential_damping * rv[0];
       F = Vec2(clamp(trial, -cap, cap), fn);
       sliding = std::abs(trial) > cap;
-      if (B) {   // only the triangle fb_factor reads (fb_add_point_damping)
+      if (B) {   // only the triangle fb_factor reads (fb_add_points_damping)
         const double cn = fn > 0.0 ? b_scale * c.stiffness * depth * c.damping : 0.0;   // -dF_n/dzdot
         const double ct = sliding ? 0.0 : b_scale * c.tangential_damping;                // -dF_t/dxdot
-        if (cn > 0.0 || ct > 0.0) fb_add_point_damping(fbm_, fbd_, body, r, cn, ct, *B);
+        if (cn > 0.0 || ct > 0.0) dr[nd] = r, dz[nd] = cn, dx[nd] = ct, ++nd;
       }
       if (commit && c.tangential_stiffness * std::abs(u) > cap)   // slip: drag the anchor
         anchor_[i] = r[0] - std::copysign(cap / c.tangential_stiffness, u);
       if (gen) fb_add_point_force(fbm_, fbd_, body, r, F, *gen);
     } else if (commit) {
       anchored_[i] = false;
+    }
+    if (i % 2 == 1 && nd > 0) {
+      fb_add_points_damping(fbm_, fbd_, body, nd, dr, dz, dx, *B);
+      nd = 0;
     }
     if (record) {
       ContactPoint& p = cp_[i];
@@ -75,7 +96,7 @@ void ContactPlant::contacts(bool commit, Vec9* gen, Mat9* B, bool record, double
 void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& th,
                             const Vec6& thd, const Vec6& V, bool commit, double implicit_h,
                             Vec9& vdot, Vec6& thdd) {
-  fb_kinematics(fbm_, fbd_, q, v);
+  kinematics(q, v);
   Mat9 M = fb_mass_matrix(fbm_, fbd_);
   Vec9 gen = -fb_bias(fbm_, fbd_);
   // The series-elastic drives (sea_drive.hpp): the link torque on each joint now, the
@@ -183,7 +204,7 @@ void ContactPlant::reset(const InitialState& s) {
   }
   q[2] = -sum_q;
   v[2] = -sum_v;
-  fb_kinematics(fbm_, fbd_, q, v);
+  kinematics(q, v);
   // Static contact: the weight (DS: half per foot) on the placed foot's heel and toe by
   // the lever rule about the CoM (clamped to the sole), each point sunk by F / k, the foot
   // pitched by the difference (a few fixed-point passes: the pitch moves the CoM).  Exact
@@ -200,7 +221,7 @@ void ContactPlant::reset(const InitialState& s) {
       const double beta = (d_toe - d_heel) / (c.toe_x - c.heel_x);
       z_sole = -d_heel + beta * c.heel_x;
       q[2] = pitch0 + beta;
-      fb_kinematics(fbm_, fbd_, q, v);
+      kinematics(q, v);
     }
   }
   const Vec2 sole = fb_point(fbd_, fb, fbm_.sole[foot]);
@@ -241,7 +262,7 @@ void ContactPlant::perturb_velocity(const Vec6& dqdot, const Vec3& dbase) {
 }
 
 double ContactPlant::energy() {
-  fb_kinematics(fbm_, fbd_, st_.q, st_.v);
+  kinematics(st_.q, st_.v);
   const Vec6 defl = backlash_theta(drives_, st_.theta, st_.q.segment<6>(3)) - st_.q.segment<6>(3);
   double e = fb_kinetic_energy(fbm_, fbd_) + fb_potential_energy(fbm_, fbd_) +
              0.5 * st_.theta_dot.dot(drive_.J.cwiseProduct(st_.theta_dot)) +
@@ -262,7 +283,7 @@ double ContactPlant::energy() {
 }
 
 void ContactPlant::synthesise(SensorFrame& f, PlantTruth& tr) {
-  fb_kinematics(fbm_, fbd_, st_.q, st_.v);
+  kinematics(st_.q, st_.v);
   contacts(false, nullptr, nullptr, true);
   tr = PlantTruth{};
   tr.time = time();

@@ -376,51 +376,87 @@ inline void add_point_force(const FloatingBaseData& d, const Vec2& r, const Vec2
   }
 }
 
-// Point Jacobian rows of body Body at world point r: x -> [1 0 | (r - p_j)_z],
-// z -> [0 1 | -(r - p_j)_x] over the columns cols (the root's x, z, then the chain's
-// coordinates root first), and their damping cz jz jz^T + cx jx jx^T added to the entries
-// B(cols[b], cols[a]), b >= a (a zero coefficient adds nothing).  Each entry gets the same
-// operations in the same order as the contact plant's loops over the model's chain did.
-template <int Body>
-inline void add_point_damping(const FloatingBaseData& d, const Vec2& r, double cz, double cx, Mat9& B) {
-  constexpr int n = 2 + kChainLen[Body];
-  constexpr std::array<int, 6> cols = [] {
-    std::array<int, 6> c{0, 1, 0, 0, 0, 0};
-    for (int k = 0; k < kChainLen[Body]; ++k) c[2 + k] = kCoord[kChain[Body][k]];
+// The implicit damping of np points of body Body (world points r[p], coefficients cz[p],
+// cx[p]): per point, B += cz jz jz^T + cx jx jx^T with the point's Jacobian rows
+// x -> [1 0 | (r - p_j)_z], z -> [0 1 | -(r - p_j)_x] over the columns (the root's x, z,
+// then the chain's coordinates root first), only the entries fb_factor reads (B(i, j), i
+// the deeper).  Each entry gets the points' terms in point order, each term as the loop
+// over the full rows formed it (cz jz_b jz_a, then cx jx_b jx_a), except the terms that
+// are exactly zero (a 0 entry of the x or z column), which are not added, and the factors
+// 1, which are not multiplied: the same sums for finite values (up to the sign of an
+// exactly zero entry of M).
+// NP points; All: every coefficient > 0 (the common case, no per-term tests).
+template <int Body, int NP, bool All>
+inline void points_damping(const FloatingBaseData& d, const Vec2* r, const double* cz, const double* cx, Mat9& B) {
+  constexpr int nc = kChainLen[Body];
+  constexpr std::array<int, 4> col = [] {
+    std::array<int, 4> c{};
+    for (int k = 0; k < nc; ++k) c[k] = kCoord[kChain[Body][k]];
     return c;
   }();
-  double jx[n], jz[n];
-  jx[0] = 1.0, jz[0] = 0.0;
-  jx[1] = 0.0, jz[1] = 1.0;
+  double jx[NP][nc], jz[NP][nc];
+  bool z[NP], x[NP];
+#pragma GCC unroll 2
+  for (int p = 0; p < NP; ++p) {
 #pragma GCC unroll 4
-  for (int k = 0; k < kChainLen[Body]; ++k) {
-    const Vec2 rr = r - d.origin[kChain[Body][k]];
-    jx[2 + k] = rr[1], jz[2 + k] = -rr[0];
-  }
-  const bool z = cz > 0.0, x = cx > 0.0;
-#pragma GCC unroll 6
-  for (int b = 0; b < n; ++b)
-#pragma GCC unroll 6
-    for (int a = 0; a <= b; ++a) {
-      double& e = B(cols[b], cols[a]);
-      if (z) e += cz * jz[b] * jz[a];
-      if (x) e += cx * jx[b] * jx[a];
+    for (int k = 0; k < nc; ++k) {
+      const Vec2 rr = r[p] - d.origin[kChain[Body][k]];
+      jx[p][k] = rr[1], jz[p][k] = -rr[0];
     }
+    z[p] = All || cz[p] > 0.0;
+    x[p] = All || cx[p] > 0.0;
+  }
+#pragma GCC unroll 2
+  for (int p = 0; p < NP; ++p) {   // x, z rows: jx = (1, 0), jz = (0, 1) there
+    if (x[p]) B(0, 0) += cx[p];
+    if (z[p]) B(1, 1) += cz[p];
+  }
+#pragma GCC unroll 4
+  for (int b = 0; b < nc; ++b) {
+    double& ex = B(col[b], 0);
+    double& ez = B(col[b], 1);
+#pragma GCC unroll 2
+    for (int p = 0; p < NP; ++p) {
+      if (x[p]) ex += cx[p] * jx[p][b];
+      if (z[p]) ez += cz[p] * jz[p][b];
+    }
+#pragma GCC unroll 4
+    for (int a = 0; a <= b; ++a) {
+      double& e = B(col[b], col[a]);
+#pragma GCC unroll 2
+      for (int p = 0; p < NP; ++p) {
+        if (z[p]) e += cz[p] * jz[p][b] * jz[p][a];
+        if (x[p]) e += cx[p] * jx[p][b] * jx[p][a];
+      }
+    }
+  }
+}
+
+template <int Body>
+inline void add_points_damping(const FloatingBaseData& d, int np, const Vec2* r, const double* cz,
+                               const double* cx, Mat9& B) {
+  bool all = true;
+  for (int p = 0; p < np; ++p) all = all && cz[p] > 0.0 && cx[p] > 0.0;
+  if (np == 2)
+    all ? points_damping<Body, 2, true>(d, r, cz, cx, B) : points_damping<Body, 2, false>(d, r, cz, cx, B);
+  else if (np == 1)
+    all ? points_damping<Body, 1, true>(d, r, cz, cx, B) : points_damping<Body, 1, false>(d, r, cz, cx, B);
 }
 
 }  // namespace
 
-void fb_add_point_damping(const FloatingBaseModel&, const FloatingBaseData& d, int body, const Vec2& r,
-                          double cz, double cx, Mat9& B) {
+void fb_add_points_damping(const FloatingBaseModel&, const FloatingBaseData& d, int body, int n,
+                           const Vec2* r, const double* cz, const double* cx, Mat9& B) {
+  if (n < 0 || n > 2) throw std::out_of_range("fb_add_points_damping: 0, 1 or 2 points");
   switch (body) {
-    case 3: return add_point_damping<3>(d, r, cz, cx, B);
-    case 6: return add_point_damping<6>(d, r, cz, cx, B);
-    case 0: return add_point_damping<0>(d, r, cz, cx, B);
-    case 1: return add_point_damping<1>(d, r, cz, cx, B);
-    case 2: return add_point_damping<2>(d, r, cz, cx, B);
-    case 4: return add_point_damping<4>(d, r, cz, cx, B);
-    case 5: return add_point_damping<5>(d, r, cz, cx, B);
-    default: throw std::out_of_range("fb_add_point_damping: no body " + std::to_string(body));
+    case 3: return add_points_damping<3>(d, n, r, cz, cx, B);
+    case 6: return add_points_damping<6>(d, n, r, cz, cx, B);
+    case 0: return add_points_damping<0>(d, n, r, cz, cx, B);
+    case 1: return add_points_damping<1>(d, n, r, cz, cx, B);
+    case 2: return add_points_damping<2>(d, n, r, cz, cx, B);
+    case 4: return add_points_damping<4>(d, n, r, cz, cx, B);
+    case 5: return add_points_damping<5>(d, n, r, cz, cx, B);
+    default: throw std::out_of_range("fb_add_points_damping: no body " + std::to_string(body));
   }
 }
 

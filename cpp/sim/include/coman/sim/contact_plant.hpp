@@ -87,8 +87,13 @@ class ContactPlant final : public Plant {
   void dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& th, const Vec6& thd,
                 const Vec6& V, bool commit, double implicit_h, Vec9& vdot, Vec6& thdd);
 
+  // fb_kinematics(fbm_, fbd_, q, v) unless fbd_ holds the kinematics of these very bits.
+  void kinematics(const Vec9& q, const Vec9& v);
+
   FloatingBaseModel fbm_;
   FloatingBaseData fbd_;
+  Vec9 kin_q_ = Vec9::Zero(), kin_v_ = Vec9::Zero();   // the state of fbd_'s kinematics
+  bool kin_valid_ = false;
   SeaDrive drive_;             // per drive (N: the physical joint's link friction)
   // Own state (saved by save_own): friction anchor x per point (LH LT RH RT) and whether it
   // is set; the held coordinates of lock_joints.

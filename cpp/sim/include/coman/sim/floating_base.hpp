@@ -116,12 +116,13 @@ bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d);
 // A^{-1} b with the factor of the last fb_factor.
 Vec9 fb_solve(const FloatingBaseModel& m, const FloatingBaseData& d, const Vec9& b);
 
-// B += cz jz^T jz + cx jx^T jx for the Jacobian rows jx, jz of world point r of body b
-// (the implicit damping of a contact point's normal and tangential force, cz = -dF_z/dz_dot,
-// cx = -dF_x/dx_dot; a coefficient <= 0 adds nothing), only the entries fb_factor reads:
-// B(i, j) with i the deeper of i, j (the other triangle keeps its values).
-void fb_add_point_damping(const FloatingBaseModel& m, const FloatingBaseData& d, int body, const Vec2& r,
-                          double cz, double cx, Mat9& B);
+// B += sum_i cz_i jz_i^T jz_i + cx_i jx_i^T jx_i for the Jacobian rows jx_i, jz_i of the n
+// (0..2) world points r[i] of body b (the implicit damping of contact points' normal and
+// tangential forces, cz = -dF_z/dz_dot, cx = -dF_x/dx_dot; a coefficient <= 0 adds
+// nothing), only the entries fb_factor reads: B(i, j) with i the deeper of i, j (the other
+// triangle keeps its values).  Each entry gets point 0's terms, then point 1's.
+void fb_add_points_damping(const FloatingBaseModel& m, const FloatingBaseData& d, int body, int n,
+                           const Vec2* r, const double* cz, const double* cx, Mat9& B);
 // gen += J^T F for a world force F at world point r of body b.
 void fb_add_point_force(const FloatingBaseModel& m, const FloatingBaseData& d, int body,
                         const Vec2& r, const Vec2& F, Vec9& gen);
