@@ -165,3 +165,10 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the
                                   # swing leg's references (integral action; 0: off)
   max_swing_foot_offset: 0.1      # rad, its bound
+  # Walking, double support: the foot-force difference control (Kajita et al. 2010; load_split.hpp):
+  # f_right - f_left to the split of the planned ZMP between the ankles, through the legs'
+  # vertical references (the right sole dz/2 down, the left dz/2 up), so that the foot that
+  # lifts is unloaded by the switching window (docs/daemon.md "Walking")
+  load_split_gain: 0.0012         # m/(N s) of dz rate per N of force-difference error (0: off)
+  load_split_leak_time: 0.0       # s, dz returns to 0 (0: no leak)
+  max_load_split_offset: 0.012    # m, bound of |dz| (0.02-0.03: walks fall)

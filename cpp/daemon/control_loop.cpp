@@ -388,6 +388,8 @@ JointReference ControlLoop::walk_reference(std::int64_t now_us) {
       if (!switch_on_schedule_) {
         if (go) ++ft_switches_;
         else if (forced) ++forced_switches_;
+        if (sw.from == Phase::DS && go) ++ft_liftoffs_;
+        else if (sw.from == Phase::DS && forced) ++forced_liftoffs_;
       }
       go = go || forced;
       if (go) {
@@ -577,7 +579,7 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   // The outer level: the CoP / ZMP feedback modifies the reference of the mode.
   if (cop_layer_.on()) {
     if (mode_ == Mode::Walk && sample_ && frame_.all_finite())
-      cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r);
+      cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r, ds_right_share());
     else if (mode_ == Mode::Balance && frame_.all_finite() && !stepping_ && !settling_)
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else

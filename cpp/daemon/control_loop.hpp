@@ -88,6 +88,9 @@ class ControlLoop {
   // triggered inside the window, and those forced at its end (t_d + max_switch_delay).
   std::int64_t ft_switches() const { return ft_switches_; }
   std::int64_t forced_switches() const { return forced_switches_; }
+  // ... of them the lift-offs (DS -> SS).
+  std::int64_t ft_liftoffs() const { return ft_liftoffs_; }
+  std::int64_t forced_liftoffs() const { return forced_liftoffs_; }
   // The last switch's raw jump split into its parts (switch_jump.hpp), per drive.
   const SwitchJumpTerms& last_switch_terms() const { return terms_; }
   // Ticks the least_jump rule (walk.switch_instant) has held switches back, over the run.
@@ -207,6 +210,7 @@ class ControlLoop {
   double cop_prev_ = std::numeric_limits<double>::quiet_NaN(), v_cop_ = 0.0, v_cop_max_ = 0.0;
   double eps_ = 0.0, margin_ = 0.0, last_jump_ = 0.0, max_jump_ = 0.0, weight_ = 0.0;
   std::int64_t switch_count_ = 0, violations_ = 0, ft_switches_ = 0, forced_switches_ = 0;
+  std::int64_t ft_liftoffs_ = 0, forced_liftoffs_ = 0;
   ControlOutput other_, from_out_, to_out_;
   SwitchJumpTerms terms_;
   std::int64_t deferred_ticks_ = 0;

@@ -27,15 +27,16 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
   com_offset_time_ = cfg.cop_com_offset_time;
   swing_gain_ = cfg.cop_swing_foot_gain;
   max_swing_ = cfg.cop_max_swing_foot_offset;
+  split_ = cfg.cop_load_split;
   gravity_ = models_->lss.rigid.gravity;
   offsets_ = posture_offsets(models_->lss.rigid);
   lss_data_ = std::make_unique<PlanarData>(models_->lss.rigid);
   rss_data_ = std::make_unique<PlanarData>(models_->rss.rigid);
 }
 
-Eigen::Vector3d CopLayer::swing_sole_pose(const Vec6& q) {
-  const FlexibleJointModel& fm = frame_model();
-  PlanarData& d = frame_data();
+Eigen::Vector3d CopLayer::sole_pose(bool rss, const Vec6& q) {
+  const FlexibleJointModel& fm = rss ? models_->rss : models_->lss;
+  PlanarData& d = rss ? *rss_data_ : *lss_data_;
   // One forward-kinematics pass for the position and the pitch (the swing sole is on a body).
   const PlanarFrame& f = fm.rigid.frames[static_cast<std::size_t>(fm.swing_sole_frame)];
   forward_kinematics(fm.rigid, d, to_model_coordinates(fm, q));
@@ -50,7 +51,10 @@ void CopLayer::set_phase(Phase p) {
   if (p == Phase::LSS) right_frame_ = false;
   if (p == Phase::RSS) right_frame_ = true;
   frame_changed_ = frame_changed_ || right_frame_ != before;
-  if (p != Phase::DS) calibrating_ = false;   // the first lift-off: the CoM offset is held
+  if (p != Phase::DS) {
+    calibrating_ = false;   // the first lift-off: the CoM offset is held
+    dirs_fresh_ = false;    // the next double support takes its own leg directions
+  }
   phase_ = p;
 }
 
@@ -136,7 +140,7 @@ void CopLayer::step(double p_ref, double xi_ref, double v_cop, double dt,
 }
 
 void CopLayer::walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt,
-                    JointReference& r) {
+                    JointReference& r, double plan_share_right) {
   const double sole_x = right_frame_ ? smp.right_sole_x : smp.left_sole_x;
   // The reference's DCM from its own joint motion through the same model as the
   // measurement's: a model error common to both cancels.
@@ -154,7 +158,61 @@ void CopLayer::walk(const SensorFrame& s, const TrajectorySample& smp, double v_
   if (com_offset_time_ > 0.0 && calibrating_ && cop_.valid)
     com_offset_ += std::min(1.0, dt / com_offset_time_) * ((cop_.x - x) - (p_ref - x_ref) - com_offset_);
   step(p_ref + com_offset_, xi_ref, v_cop, dt, true, r);
+  load_split(smp, plan_share_right, dt, r);
   swing_foot(s, dt, r);
+}
+
+void CopLayer::leg_length_directions(const Vec6& q) {
+  // Each leg's sole from the pelvis: in the model rooted at the other foot, that leg's three
+  // drives move only its own sole.  d = J^-1 (0, -1, 0): down by 1 m, x and pitch kept, as
+  // damped least squares, J^T (J J^T + l^2 I)^-1 (Wampler 1986, "Manipulator inverse kinematic
+  // solutions based on vector formulations and damped least-squares methods", IEEE SMC), so
+  // that a straight leg (no length to give) gets a bounded direction instead of a huge one.
+  const auto direction = [&](bool rss, int first, Vec6& dir) {
+    const Eigen::Vector3d p0 = sole_pose(rss, q);
+    Eigen::Matrix3d J;
+    for (int c = 0; c < 3; ++c) {
+      Vec6 qc = q;
+      qc[first + c] += kJacobianStep;
+      J.col(c) = (sole_pose(rss, qc) - p0) / kJacobianStep;
+    }
+    const Eigen::Matrix3d JJt = J * J.transpose() + kLegDamping * kLegDamping * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d u = J.transpose() * JJt.partialPivLu().solve(Eigen::Vector3d(0.0, -1.0, 0.0));
+    dir.setZero();
+    for (int c = 0; c < 3; ++c) dir[first + c] = u[c];
+  };
+  direction(true, 0, dir_left_);     // rooted at the right foot: the left leg, drives 0..2
+  direction(false, 3, dir_right_);   // rooted at the left foot: the right leg, drives 3..5
+}
+
+void CopLayer::load_split(const TrajectorySample& smp, double plan_share_right, double dt, JointReference& r) {
+  // At the end of a double support the foot that lifts next still carries about half the
+  // weight under the DS law's equal torque split (docs/daemon.md, "Walking"): the foot-force
+  // difference control (load_split.hpp) moves the load to the planned split by lengthening
+  // one leg and shortening the other.  In single support the support leg's lengthening lets
+  // go over the leg blend time, the lifted leg's over kSwingRelease (the plan lifts it;
+  // letting it go at once would put it back on the ground).
+  if (!(split_.gain > 0.0)) return;
+  if (phase_ == Phase::DS) {
+    if (!dirs_fresh_) {
+      leg_length_directions(r.q);
+      dirs_fresh_ = true;
+    }
+    const double share = planned_right_share(smp.zmp_x, smp.left_sole_x, smp.right_sole_x, plan_share_right,
+                                             split_.min_spread);
+    const double dz = lengthen_right_ - lengthen_left_;
+    const double rate = load_split_rate(split_, share, cop_.fz_left, cop_.fz_right, dz);
+    const double mean = 0.5 * (lengthen_left_ + lengthen_right_) * (1.0 - std::min(1.0, dt / kLegBlendTime));
+    const double next = std::clamp(dz + dt * rate, -split_.max_offset, split_.max_offset);
+    lengthen_right_ = mean + 0.5 * next;
+    lengthen_left_ = mean - 0.5 * next;
+  } else {
+    const double support = std::min(1.0, dt / kLegBlendTime), lifted = std::min(1.0, dt / kSwingRelease);
+    lengthen_left_ -= (phase_ == Phase::LSS ? support : lifted) * lengthen_left_;
+    lengthen_right_ -= (phase_ == Phase::RSS ? support : lifted) * lengthen_right_;
+  }
+  split_offsets_ = lengthen_left_ * dir_left_ + lengthen_right_ * dir_right_;
+  r.q += split_offsets_;
 }
 
 void CopLayer::swing_foot(const SensorFrame& s, double dt, JointReference& r) {

@@ -12,6 +12,7 @@
 #include "coman/core/coman_models.hpp"
 #include "coman/core/cop.hpp"
 #include "coman/core/cop_feedback.hpp"
+#include "coman/core/load_split.hpp"
 #include "coman/core/sensor_frame.hpp"
 #include "daemon_config.hpp"
 #include "trajectory_file.hpp"
@@ -37,14 +38,17 @@ class CopLayer {
 
   // Walking: track the trajectory's ZMP (sample `smp`, frame foot's sole at sole_x in the
   // world).  Balance: the desired CoP `cfg.cop_feedback.balance_cop_x` under the ankles.
-  // v_cop: the CoP speed bound of eq. (25).  r is modified in place.
-  void walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt, JointReference& r);
+  // v_cop: the CoP speed bound of eq. (25).  r is modified in place.  plan_share_right: the
+  // loop's planned right share of the load, the load split's target where the ankles are too
+  // close for the ZMP to give one (load_split.hpp).
+  void walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt, JointReference& r,
+            double plan_share_right = 0.5);
   void balance(const SensorFrame& s, double v_cop, double dt, JointReference& r);
   // r with the offsets as applied now (no update): what the controllers see this tick,
   // for the bumpless transfer at a switch.
   void apply_current(JointReference& r) const {
     apply_posture_offsets(offsets_, applied_, r);
-    r.q += swing_foot_;
+    r.q += swing_foot_ + split_offsets_;
   }
   // Hold and every mode change: offsets back to zero (hold takes the measured posture).
   void reset() {
@@ -54,6 +58,8 @@ class CopLayer {
     calibrating_ = true;
     balance_shift_ = 0.0;
     swing_foot_.setZero();
+    lengthen_left_ = lengthen_right_ = 0.0;
+    split_offsets_.setZero();
   }
 
   const CopFeedbackState& state() const { return state_; }
@@ -71,6 +77,10 @@ class CopLayer {
   // The swing-foot offsets on the swing leg's references, drive order (walking; see
   // swing_foot()), rad.
   const Vec6& swing_foot_offsets() const { return swing_foot_; }
+  // The load split's leg lengthenings (right minus left: dz of load_split.hpp), m, and its
+  // offsets on the references, drive order, rad.
+  double load_split_dz() const { return lengthen_right_ - lengthen_left_; }
+  const Vec6& load_split_offsets() const { return split_offsets_; }
 
  private:
   const FlexibleJointModel& frame_model() const { return right_frame_ ? models_->rss : models_->lss; }
@@ -84,7 +94,15 @@ class CopLayer {
   // in the support foot's model) through the swing leg's references; r.q += the offsets.
   void swing_foot(const SensorFrame& s, double dt, JointReference& r);
   // The swing sole's x, z, pitch in the frame foot's model, q in drive order.
-  Eigen::Vector3d swing_sole_pose(const Vec6& q);
+  Eigen::Vector3d swing_sole_pose(const Vec6& q) { return sole_pose(right_frame_, q); }
+  // The same in the model rooted at the right foot (rss: the left sole) or the left (the right sole).
+  Eigen::Vector3d sole_pose(bool rss, const Vec6& q);
+  // Walking, double support: the foot-force difference control (load_split.hpp) through the
+  // legs' lengths; r.q += the offsets.
+  void load_split(const TrajectorySample& smp, double plan_share_right, double dt, JointReference& r);
+  // Each leg's drive offsets per m of lengthening (its sole down from the pelvis, its x and
+  // pitch kept) at posture q, by differences.
+  void leg_length_directions(const Vec6& q);
 
   std::shared_ptr<const ComanModels> models_;
   bool on_ = false, ds_legs_ = true;
@@ -116,6 +134,14 @@ class CopLayer {
   // The swing foot's pose (cop_feedback.swing_foot_gain): offsets on the swing leg's drives.
   double swing_gain_ = 0.0, max_swing_ = 0.1;
   Vec6 swing_foot_ = Vec6::Zero();
+  // The load split (cop_feedback.load_split_gain): each leg's lengthening, m, its drive
+  // offsets per m (computed on entering each double support) and the offsets they give.
+  LoadSplitGains split_;
+  double lengthen_left_ = 0.0, lengthen_right_ = 0.0;
+  Vec6 dir_left_ = Vec6::Zero(), dir_right_ = Vec6::Zero(), split_offsets_ = Vec6::Zero();
+  bool dirs_fresh_ = false;   // dir_* are this double support's
+  static constexpr double kSwingRelease = 0.2;   // s, the lifted leg's lengthening lets go (the plan lifts it)
+  static constexpr double kLegDamping = 0.005;   // m/rad, the damped least squares of the leg directions
 };
 
 }  // namespace coman::daemon

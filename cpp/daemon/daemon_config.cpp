@@ -179,7 +179,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
                                       "balance_hip_edge_excess", "com_offset_time", "recovery_step",
                                       "step_trigger_margin", "step_time", "step_min_length",
                                       "step_max_length", "step_height", "step_pin_time", "step_max_rate", "swing_foot_gain",
-                                      "max_swing_foot_offset"});
+                                      "max_swing_foot_offset", "load_split_gain", "load_split_leak_time",
+                                      "max_load_split_offset"});
   d.cop_feedback = text(c, child(c, cf, "cop_feedback", "enabled"), "cop_feedback.enabled");
   d.cop_ds_legs = boolean(c, child(c, cf, "cop_feedback", "ds_legs"), "cop_feedback.ds_legs");
   auto cfnum = [&](const char* k) {
@@ -210,6 +211,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.recovery_step.max_rate = cfnum("step_max_rate");
   d.cop_swing_foot_gain = cfnum("swing_foot_gain");
   d.cop_max_swing_foot_offset = cfnum("max_swing_foot_offset");
+  d.cop_load_split.gain = cfnum("load_split_gain");
+  d.cop_load_split.leak_time = cfnum("load_split_leak_time");
+  d.cop_load_split.max_offset = cfnum("max_load_split_offset");
   const YAML::Node lg = child(c, r, "", "log");
   check_known(c, lg, "log", {"path", "max_bytes"});
   d.log_path = resolve_path(path, text(c, child(c, lg, "log", "path"), "log.path", true));
@@ -321,6 +325,9 @@ void validate(const DaemonConfig& d) {
   range("cop_feedback.step_max_rate", st.max_rate, 0.0, 100.0, s);
   range("cop_feedback.swing_foot_gain", d.cop_swing_foot_gain, 0.0, 1000.0, s);
   range("cop_feedback.max_swing_foot_offset", d.cop_max_swing_foot_offset, 0.0, 0.3, s);
+  range("cop_feedback.load_split_gain", d.cop_load_split.gain, 0.0, 0.1, s);
+  range("cop_feedback.load_split_leak_time", d.cop_load_split.leak_time, 0.0, 100.0, s);
+  range("cop_feedback.max_load_split_offset", d.cop_load_split.max_offset, 0.0, 0.03, s);
   range("walk.unload_fraction", d.unload_fraction, 0.0, 1.0, s);
   range("walk.load_fraction", d.load_fraction, 0.0, 1.0, s);
   if (d.load_fraction <= d.unload_fraction)
@@ -452,7 +459,10 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  step_height: " << d.recovery_step.height << "\n  step_pin_time: " << d.recovery_step.pin_time
     << "\n  step_max_rate: " << d.recovery_step.max_rate
     << "\n  swing_foot_gain: " << d.cop_swing_foot_gain
-    << "\n  max_swing_foot_offset: " << d.cop_max_swing_foot_offset << "\n"
+    << "\n  max_swing_foot_offset: " << d.cop_max_swing_foot_offset
+    << "\n  load_split_gain: " << d.cop_load_split.gain
+    << "\n  load_split_leak_time: " << d.cop_load_split.leak_time
+    << "\n  max_load_split_offset: " << d.cop_load_split.max_offset << "\n"
     << "log:\n  path: \"" << d.log_path << "\"\n  max_bytes: " << static_cast<long long>(d.log_max_bytes) << "\n"
     << "# command line only\nduration: " << d.duration << "\ntrajectory: \"" << d.trajectory << "\"\n";
   return o.str();

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "coman/core/cop_feedback.hpp"
+#include "coman/core/load_split.hpp"
 #include "coman/hal/calibration.hpp"
 #include "config_choice.hpp"
 #include "registry_key.hpp"
@@ -126,6 +127,8 @@ struct DaemonConfig {
   // ankle's reference, 1/s (0: off), and the offset's bound, rad.
   double cop_swing_foot_gain = 5.0;
   double cop_max_swing_foot_offset = 0.1;
+  // Walking, double support: the foot-force difference control (load_split.hpp; gain 0: off).
+  LoadSplitGains cop_load_split;
   // Command line only.
   std::int64_t run_id = 0;         // --run-id: this run's id (0: a random one at start)
   double duration = 0.0;           // s of loop time to run, 0 = until SIGINT/SIGTERM

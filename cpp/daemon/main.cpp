@@ -543,14 +543,16 @@ void print_summary(const DaemonConfig& cfg, const RunResult& rr, const ControlLo
                "coman_daemon: stopped after %lld ticks (%s HAL, %s), %lld deadline misses, "
                "%lld messages rejected, %lld records dropped, %lld published; %s; "
                "%lld phase switches (largest voltage jump %.3f V, %lld switching-condition "
-               "violations; %lld on the FT sensors, %lld forced at the window's end)\n",
+               "violations; %lld on the FT sensors, %lld forced at the window's end; lift-offs: %lld on the FT "
+               "sensors, %lld forced)\n",
                static_cast<long long>(rr.ticks), hal.name(), paced ? "paced" : "unpaced",
                static_cast<long long>(rr.misses), static_cast<long long>(queues.rejected.load()),
                static_cast<long long>(queues.dropped_records.load()),
                static_cast<long long>(io.published()), log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()),
-               static_cast<long long>(loop.ft_switches()), static_cast<long long>(loop.forced_switches()));
+               static_cast<long long>(loop.ft_switches()), static_cast<long long>(loop.forced_switches()),
+               static_cast<long long>(loop.ft_liftoffs()), static_cast<long long>(loop.forced_liftoffs()));
   // Paced on its own clock: how late each tick started after its deadline (whole us, rounded
   // down as cyclictest counts them; bench/run_daemon_timing reads this line) and the loop
   // thread's CPU time (realtime.wakeup_spin_us spends it spinning).

@@ -9,6 +9,7 @@
 #include "coman/core/controller.hpp"
 #include "coman/core/cop_feedback.hpp"
 #include "coman/core/ds_legs.hpp"
+#include "coman/core/load_split.hpp"
 #include "coman/core/gains.hpp"
 #include "coman/core/planar_dynamics.hpp"
 #include "test_support.hpp"
@@ -343,4 +344,25 @@ TEST(CopFeedback, NoLeanTowardsAnExcessThePolygonCannotTake) {
   for (int k = 0; k < 100; ++k) cop_feedback_step(g, in, 1e-3, s, out);
   ASSERT_EQ(out.cop_desired, out.cop_command);
   EXPECT_GT(s.lean, 0.0);
+}
+
+// The foot-force difference control (load_split.hpp, Kajita et al. 2010): the planned share is
+// the lever rule of the planned ZMP between the ankles (clamped; the fallback with the feet
+// side by side), and dz moves towards the foot that carries less than its share.
+TEST(LoadSplit, ShareIsTheLeverRuleAndDzMovesTheLoadTowardsIt) {
+  // Left ankle at 0, right 0.12 ahead: the ZMP 0.03 ahead of the left is a quarter on the right.
+  EXPECT_NEAR(planned_right_share(0.03, 0.0, 0.12, 0.5, 0.05), 0.25, 1e-12);
+  EXPECT_EQ(planned_right_share(0.14, 0.0, 0.12, 0.5, 0.05), 1.0);    // past the right ankle
+  EXPECT_EQ(planned_right_share(0.13, 0.12, 0.0, 0.5, 0.05), 0.0);    // right behind, p past the left ankle
+  EXPECT_EQ(planned_right_share(0.02, 0.0, 0.01, 0.3, 0.05), 0.3);    // side by side: the fallback
+  LoadSplitGains g;
+  g.gain = 1e-3;
+  // All the load on the left, the plan wants all on the right: dz grows (right sole down).
+  EXPECT_NEAR(load_split_rate(g, 1.0, 170.0, 0.0, 0.0), 1e-3 * 340.0, 1e-12);
+  // On its share: no rate; the leak only pulls dz back.
+  EXPECT_EQ(load_split_rate(g, 0.25, 75.0, 25.0, 0.0), 0.0);
+  g.leak_time = 0.5;
+  EXPECT_NEAR(load_split_rate(g, 0.25, 75.0, 25.0, 0.004), -0.008, 1e-12);
+  // A right foot over its share: dz shrinks.
+  EXPECT_LT(load_split_rate(g, 0.25, 50.0, 50.0, 0.0), 0.0);
 }

@@ -244,6 +244,24 @@ TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   EXPECT_NE(refusal(d).find(": cop_feedback.step_max_rate: expected a value in"), std::string::npos);
 }
 
+// The load split's keys (cop_feedback.load_split_*, load_split.hpp): read from the file,
+// printed by --print-config, a bad value refused naming the key.
+TEST(DaemonConfig, LoadSplitKeysAreReadAndABadOneNamesItsKey) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_GT(d.cop_load_split.gain, 0.0);
+  EXPECT_GT(d.cop_load_split.max_offset, 0.0);
+  EXPECT_EQ(refusal(d), "");
+  EXPECT_NE(to_yaml(d).find("load_split_gain: "), std::string::npos);
+  d.cop_load_split.gain = -1e-3;
+  EXPECT_NE(refusal(d).find(": cop_feedback.load_split_gain: expected a value in"), std::string::npos);
+  d.cop_load_split.gain = 1e-3;
+  d.cop_load_split.max_offset = 0.5;
+  EXPECT_NE(refusal(d).find(": cop_feedback.max_load_split_offset: expected a value in"), std::string::npos);
+  d.cop_load_split.max_offset = 0.01;
+  d.cop_load_split.leak_time = std::nan("");
+  EXPECT_NE(refusal(d).find(": cop_feedback.load_split_leak_time: expected a value in"), std::string::npos);
+}
+
 // walk.gain_blend (issue 13, gain_blend.hpp): an optional number of seconds, 0 (off) when
 // absent; outside [0, 1] s or not a number it is refused naming file and key.
 TEST(DaemonConfig, GainBlendIsAnOptionalDurationRefusedOutsideZeroToOneSecond) {

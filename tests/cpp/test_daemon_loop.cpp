@@ -449,7 +449,7 @@ TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
   r.loop->set_trajectory(&traj);
   r.run(0.05);
   long n = 0;
-  double lean_walk = 0.0, lean_balance = 0.0, swing_walk = 0.0;
+  double lean_walk = 0.0, lean_balance = 0.0, swing_walk = 0.0, split_walk = 0.0;
   {
     coman::test::AllocCounter c;
     r.loop->set_mode_local(Mode::Walk, r.now);
@@ -457,6 +457,7 @@ TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
       r.run_as_the_runner(100);
       lean_walk = std::max(lean_walk, std::abs(r.loop->cop_layer().state().lean));
       swing_walk = std::max(swing_walk, r.loop->cop_layer().swing_foot_offsets().cwiseAbs().maxCoeff());
+      split_walk = std::max(split_walk, std::abs(r.loop->cop_layer().load_split_dz()));
     }
     Vec6 sp;
     sp << -0.1, 0.2, -0.1, -0.1, 0.2, -0.1;   // the CoM ahead of the ankles: not the desired CoP
@@ -470,6 +471,8 @@ TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
   EXPECT_EQ(r.loop->switch_count(), 2);   // DS -> LSS -> DS
   EXPECT_GT(lean_walk, 0.0);
   EXPECT_GT(swing_walk, 0.0);             // single support: the swing foot's pose acted
+  EXPECT_GT(split_walk, 0.0);             // double support: the load split acted (straight legs: its
+                                          // directions are near zero, the walk unchanged)
   EXPECT_GT(lean_balance, 0.0);           // standing CoP 0: the legs lean to put it there
 }
 

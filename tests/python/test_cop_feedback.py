@@ -138,20 +138,49 @@ def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
         assert fell is not None
 
 
-def test_touchdowns_switch_on_the_ft_sensors(tmp_path, paper):
-    """walk.switch_on forces: the touchdowns (SS -> DS) are the swing foot's contact seen by
-    its FT sensor inside the window, all but the first (the 70 mm half step lands with less
-    than 8 N, under load_fraction's 10 N, through its window); the lift-offs are forced at its
-    end (on this plant the lifting foot still carries about half the weight there:
-    docs/daemon.md, "Walking").  Before, with 0.2 / 0.3 of the weight, 5 of 20 were FT events."""
+def switch_counts(tmp_path, paper, controller, *extra):
+    """The daemon's closing line of the paper walk on the contact plant: eq. (27) violations,
+    switches on the FT sensors and forced at the window's end, and the same for the lift-offs."""
     import re
     r = subprocess.run([str(daemon_binary()), "--lcm-url", "memq://", "--plant", "contact", "--mode", "walk",
-                        "--trajectory", paper, "--controller", "A", "--log", tmp_path / "w.lcmlog"],
+                        "--trajectory", paper, "--controller", controller, *map(str, extra)],
                        capture_output=True, text=True, timeout=600, check=True)
-    ft, forced = map(int, re.search(r"(\d+) on the FT sensors, (\d+) forced", r.stderr).groups())
-    print(f"switches: {ft} on the FT sensors, {forced} forced at the window's end")
-    assert ft + forced == 20
-    assert ft >= 9             # nine of the ten touchdowns
+    m = re.search(r"(\d+) switching-condition violations; (\d+) on the FT sensors, (\d+) forced at the "
+                  r"window's end; lift-offs: (\d+) on the FT sensors, (\d+) forced", r.stderr)
+    assert m, r.stderr
+    assert "fell" not in r.stderr, r.stderr
+    return dict(zip(("violations", "ft", "forced", "lift_ft", "lift_forced"), map(int, m.groups())))
+
+
+def test_touchdowns_switch_on_the_ft_sensors(tmp_path, paper):
+    """walk.switch_on forces: the touchdowns (SS -> DS) are the swing foot's contact seen by
+    its FT sensor inside the window (at most the first is forced: the 70 mm half step lands
+    with less than 8 N, under load_fraction's 10 N, through its window).  Before, with 0.2 /
+    0.3 of the weight, 5 of 20 switches were FT events."""
+    n = switch_counts(tmp_path, paper, "A")
+    print(f"switches: {n['ft']} on the FT sensors, {n['forced']} forced at the window's end")
+    assert n["ft"] + n["forced"] == 20
+    assert n["ft"] - n["lift_ft"] >= 9        # nine of the ten touchdowns
+
+
+@pytest.mark.parametrize("controller", "ABC")
+def test_lift_offs_switch_on_the_ft_sensors(tmp_path, paper, repo, controller):
+    """The load split in double support (cop_feedback.load_split_gain, the foot-force
+    difference control): the foot that lifts is unloaded inside the switching window, so the
+    lift-offs (DS -> SS) are FT events instead of forced at t_d + 51 ms, and the forced ones'
+    eq. (27) violations go.  Without it (gain 0) every lift-off is forced: at the end of a
+    double support the lifting foot still carries about half the weight (docs/daemon.md)."""
+    off = switch_counts(tmp_path, paper, controller, "--config", config(tmp_path, repo, load_split_gain=0.0))
+    on = switch_counts(tmp_path, paper, controller)
+    paper_robot = switch_counts(tmp_path, paper, controller, "--bumpless", "off")   # coman experiment's setting
+    print(f"[{controller}] lift-offs on the FT sensors of 10 / eq. (27) violations: without the load split "
+          f"{off['lift_ft']} / {off['violations']}, with it {on['lift_ft']} / {on['violations']}, "
+          f"and with --bumpless off {paper_robot['lift_ft']} / {paper_robot['violations']}")
+    assert off["lift_ft"] == 0 and off["lift_forced"] == 10
+    assert on["lift_ft"] + on["lift_forced"] == 10
+    assert on["lift_ft"] >= 6
+    assert on["violations"] < off["violations"]
+    assert paper_robot["lift_ft"] == 10 and paper_robot["violations"] == 0
 
 
 def test_sixty_second_walk_reaches_its_end(tmp_path):
