@@ -98,7 +98,9 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
     lg, fell = walk(paper, tmp_path / "lumped.lcmlog", "A", "--config", config(tmp_path, repo, ds_legs="false"))
     print(f"lumped DS law: fell at {fell}")
     assert fell is not None
-    lg, fell = walk(paper, tmp_path / "legs.lcmlog", "A")
+    # The load split off: its leg-length offsets are references the closed chain does not
+    # follow by design (they load one foot), so they are no tracking error of the per-leg law.
+    lg, fell = walk(paper, tmp_path / "legs.lcmlog", "A", "--config", config(tmp_path, repo, load_split_gain=0.0))
     assert fell is None
     # Double support with the feet apart: the samples between steps.
     ds = (lg.phase == 0) & (lg.mode == 3)
@@ -129,13 +131,17 @@ def test_paper_walk_with_the_plant_model_off(tmp_path, paper, repo, mass, com):
         m = assert_walked_to_the_end(lg, fell, 20, f"{c}, masses x {1 + mass}, CoMs {com:+} m")
         print(f"    max joint error {max(m['joint_error_rad'].values()):.4f} rad")
     if (mass, com) == (0.1, 0.01):
-        # What carries the CoMs ahead: the swing foot's pose kept on the plan (without it the
-        # support leg's sag pitches the swing toe onto the ground early and A falls).
-        cfg = config(tmp_path, repo, swing_foot_gain=0.0)
+        # What carries the CoMs ahead: the swing foot's pose kept on the plan (without it, and
+        # without the load split, the support leg's sag pitches the swing toe onto the ground
+        # early and A falls; with the load split on A walks without it too).
+        cfg = config(tmp_path, repo, swing_foot_gain=0.0, load_split_gain=0.0)
         lg, fell = walk(paper, tmp_path / "no_swing_A.lcmlog", "A", "--plant-model-error", f"{mass},{com}",
                         "--config", cfg)
-        print(f"[A] without the swing-foot pose (swing_foot_gain 0): fell at {fell}")
+        print(f"[A] without the swing-foot pose and the load split: fell at {fell}")
         assert fell is not None
+        _, fell_split = walk(paper, tmp_path / "no_swing_split_A.lcmlog", "A", "--plant-model-error",
+                             f"{mass},{com}", "--config", config(tmp_path, repo, swing_foot_gain=0.0))
+        print(f"[A] without the swing-foot pose, the load split on: fell at {fell_split}")
 
 
 def switch_counts(tmp_path, paper, controller, *extra):
