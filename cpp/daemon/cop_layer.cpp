@@ -189,9 +189,10 @@ void CopLayer::load_split(const TrajectorySample& smp, double plan_share_right, 
   // At the end of a double support the foot that lifts next still carries about half the
   // weight under the DS law's equal torque split (docs/daemon.md, "Walking"): the foot-force
   // difference control (load_split.hpp) moves the load to the planned split by lengthening
-  // one leg and shortening the other.  In single support the support leg's lengthening lets
-  // go over the leg blend time, the lifted leg's over kSwingRelease (the plan lifts it;
-  // letting it go at once would put it back on the ground).
+  // one leg and shortening the other.  In single support both legs' lengthenings let go over
+  // kSplitRelease: the lifted leg's at once would put the foot back on the ground (the plan
+  // lifts it slowly), the support leg's over the 50 ms leg blend stepped the motors' voltage
+  // by 0.6 V per tick after the lift-off (the joints then follow the offset).
   if (!(split_.gain > 0.0)) return;
   if (phase_ == Phase::DS) {
     if (!dirs_fresh_) {
@@ -207,7 +208,7 @@ void CopLayer::load_split(const TrajectorySample& smp, double plan_share_right, 
     lengthen_right_ = mean + 0.5 * next;
     lengthen_left_ = mean - 0.5 * next;
   } else {
-    const double support = std::min(1.0, dt / kLegBlendTime), lifted = std::min(1.0, dt / kSwingRelease);
+    const double support = std::min(1.0, dt / kSupportRelease), lifted = std::min(1.0, dt / kSplitRelease);
     lengthen_left_ -= (phase_ == Phase::LSS ? support : lifted) * lengthen_left_;
     lengthen_right_ -= (phase_ == Phase::RSS ? support : lifted) * lengthen_right_;
   }

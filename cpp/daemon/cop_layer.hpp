@@ -140,7 +140,8 @@ class CopLayer {
   double lengthen_left_ = 0.0, lengthen_right_ = 0.0;
   Vec6 dir_left_ = Vec6::Zero(), dir_right_ = Vec6::Zero(), split_offsets_ = Vec6::Zero();
   bool dirs_fresh_ = false;   // dir_* are this double support's
-  static constexpr double kSwingRelease = 0.2;   // s, the lifted leg's lengthening lets go (the plan lifts it)
+  static constexpr double kSplitRelease = 0.2;     // s, single support: the lifted leg's lengthening lets go
+  static constexpr double kSupportRelease = 0.1;   // s, ... and the support leg's
   static constexpr double kLegDamping = 0.005;   // m/rad, the damped least squares of the leg directions
 };
 
