@@ -160,19 +160,25 @@ def paper(tmp_path_factory):
     return switch_jumps.make_trajectory("paper", tmp_path_factory.mktemp("traj_paper"))
 
 
-def test_the_reduced_plants_ds_to_ss_errors_are_the_frozen_leg_difference(paper):
+def test_the_reduced_plants_ds_to_ss_errors_are_the_frozen_leg_difference(paper, repo, tmp_path):
     """docs/controllers.md "Switching jumps": the reduced plant keeps the legs' difference
     frozen over a DS while the paper walk's references change it (0.29 rad at the knees over
     each middle DS), so each knee ends that DS about half of it from its own reference, the two
     in opposite directions; on the contact plant (a closed chain through the ground) the same
-    switches have errors of a few mrad."""
+    switches have errors of a few mrad (with the load split off: its leg-length offsets are
+    references the chain does not follow by design, up to 0.066 rad at these switches)."""
     legs = switch_jumps.leg_difference_changes(paper)
     middle = [d for d in legs if abs(d["knee"]) > 0.2]
     assert len(middle) >= 6
     for d in middle:      # the knee's difference change against the ankle's and the hip's
         assert np.sign(d["ankle"]) == np.sign(d["hip"]) == -np.sign(d["knee"])
     reduced = switch_jumps.walk_switches("reduced", "A", paper)
-    contact = switch_jumps.walk_switches("contact", "A", paper)
+    stock = (repo / "config" / "daemon.yaml").read_text()
+    no_split = tmp_path / "daemon.yaml"
+    no_split.write_text(stock.replace("robot_config: coman.yaml", f"robot_config: {repo}/config/coman.yaml")
+                        .replace("gains: gains.yaml", f"gains: {repo}/config/gains.yaml")
+                        .replace("  load_split_gain: ", "  load_split_gain: 0.0  # was "))
+    contact = switch_jumps.walk_switches("contact", "A", paper, config=str(no_split))
     assert not reduced["fell"] and not contact["fell"]
     ds_ends = {round(d["t1"], 2): d for d in middle}
     checked = 0
