@@ -173,8 +173,8 @@ void CopLayer::leg_length_directions(const Vec6& q) {
     Eigen::Matrix3d J;
     for (int c = 0; c < 3; ++c) {
       Vec6 qc = q;
-      qc[first + c] += kJacobianStep;
-      J.col(c) = (sole_pose(rss, qc) - p0) / kJacobianStep;
+      qc[first + c] += kLegJacobianStep;
+      J.col(c) = (sole_pose(rss, qc) - p0) / kLegJacobianStep;
     }
     const Eigen::Matrix3d JJt = J * J.transpose() + kLegDamping * kLegDamping * Eigen::Matrix3d::Identity();
     const Eigen::Vector3d u = J.transpose() * JJt.partialPivLu().solve(Eigen::Vector3d(0.0, -1.0, 0.0));

@@ -142,6 +142,7 @@ class CopLayer {
   static constexpr double kSplitRelease = 0.2;     // s, single support: the lifted leg's lengthening lets go
   static constexpr double kSupportRelease = 0.1;   // s, ... and the support leg's
   static constexpr double kLegDamping = 0.005;   // m/rad, the damped least squares of the leg directions
+  static constexpr double kLegJacobianStep = 1e-5;   // rad, the legs' sole Jacobians by differences (once per DS)
 };
 
 }  // namespace coman::daemon
