@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -34,10 +37,13 @@ std::string replaced(std::string s, const std::string& from, const std::string& 
 }
 
 mjModel* load(const std::string& xml) {
-  const std::string path = ::testing::TempDir() + "/stages_model.xml";
+  // One file per process: ctest -j runs this file's tests as parallel processes, and a shared
+  // name let one overwrite the model while the other loaded it (a failure seen once at -j2).
+  const std::string path = ::testing::TempDir() + "/stages_model_" + std::to_string(::getpid()) + ".xml";
   std::ofstream(path) << xml;
   char err[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
+  std::remove(path.c_str());
   EXPECT_NE(m, nullptr) << err;
   return m;
 }
