@@ -113,6 +113,16 @@ def test_feet_apart_double_support_each_leg_through_its_own_drives(tmp_path, pap
     err = np.abs(lg.q - lg.q_d)[apart]
     print(f"feet-apart DS: {apart.sum()} ticks, max |q - q_d| per drive {np.round(err.max(axis=0), 4)}")
     assert err.max() < 0.03
+    # With the load split on (the default) the same samples carry its offsets: printed, and
+    # bounded by what its 12 mm bound can ask of a bent leg (docs/daemon.md, "Load split").
+    on, fell = walk(paper, tmp_path / "split.lcmlog", "A")
+    assert fell is None
+    t_on = np.round((on.t - on.t[np.nonzero(on.mode == 3)[0][0]]) * 1000).astype(int)
+    apart_on = ((on.phase == 0) & (on.mode == 3) & (t_on >= 0) & (t_on < len(apart_file))
+                & apart_file[np.clip(t_on, 0, len(apart_file) - 1)])
+    err_on = np.abs(on.q - on.q_d)[apart_on]
+    print(f"feet-apart DS, load split on: max |q - q_d| per drive {np.round(err_on.max(axis=0), 4)}")
+    assert err.max() < err_on.max() < 0.2
 
 
 # Masses x (1 + mass), CoMs moved com m along each link's x axis; the walks that fell with
