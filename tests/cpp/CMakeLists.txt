@@ -16,6 +16,7 @@ coman_test(test_cop_feedback test_cop_feedback.cpp)
 coman_test(test_ds_whole_body test_ds_whole_body.cpp)
 coman_test(test_feedforward_terms test_feedforward_terms.cpp)
 coman_test(test_model_coordinates test_model_coordinates.cpp)
+coman_test(test_feedforward_to_the_bit test_feedforward_to_the_bit.cpp)
 
 # coman_sim: the simulated plants.
 # (test_sim_common and test_sim_no_alloc run every plant of the registry, MuJoCo's too: a

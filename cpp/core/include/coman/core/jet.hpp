@@ -35,5 +35,15 @@ inline Jet2 cos(const Jet2& a) {
   const double s = std::sin(a.v), c = std::cos(a.v);
   return {c, -s * a.d, -s * a.dd - c * a.d * a.d};
 }
+// sin(a) and cos(a) from one sine and one cosine of the value (the same bits as the two
+// functions above, which each take both).
+inline void sin_cos(const Jet2& a, Jet2& sn, Jet2& cs) {
+  const double s = std::sin(a.v), c = std::cos(a.v);
+  sn = {s, c * a.d, c * a.dd - s * a.d * a.d};
+  cs = {c, -s * a.d, -s * a.dd - c * a.d * a.d};
+}
+// k a for a constant k: the product with Jet2(k) without its terms in k's zero derivatives
+// (k a.d + 0 a.v is k a.d; the two can differ only in the sign of an exact zero).
+inline Jet2 scaled(double k, const Jet2& a) { return {k * a.v, k * a.d, k * a.dd}; }
 
 }  // namespace coman
