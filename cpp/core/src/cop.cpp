@@ -5,9 +5,9 @@
 namespace coman {
 
 namespace {
-void foot(const Wrench& w, const Vec2& S, double pitch, double min_fz, double& x, double& fz,
+// F: the sensor's force in the world (rotate(pitch, (w_x, w_z)), pitch the foot's).
+void foot(const Wrench& w, const Vec2& S, const Vec2& F, double min_fz, double& x, double& fz,
           bool& loaded) {
-  const Vec2 F = rotate(pitch, Vec2(w[0], w[2]));   // foot frame -> world
   fz = F[1];
   loaded = std::isfinite(fz) && fz > min_fz;
   if (loaded) x = S[0] - (w[4] + S[1] * F[0]) / F[1];
@@ -22,17 +22,19 @@ CopEstimate estimate_cop(const FlexibleJointModel& fm, PlanarData& d, const Sens
   const int rf = fm.right_ft_frame >= 0 ? fm.right_ft_frame : lf;   // DS: feet together
   if (lf < 0) return c;
   forward_kinematics(m, d, q);   // once for both sensor frames
-  auto pose = [&](int frame, Vec2& pos, double& pitch) {
+  // Each sensor's position and its force in the world, the rotations with the pass's cos and
+  // sin of the foot's pitch (rotate(0, .) for a frame on the base: cos 1, sin 0).
+  auto pose = [&](int frame, const Wrench& w, Vec2& pos, Vec2& F) {
     const PlanarFrame& f = m.frames[frame];
-    pos = f.body < 0 ? Vec2(m.base_origin_world + f.pos) : Vec2(d.origin[f.body] + rotate(d.phi[f.body], f.pos));
-    pitch = f.body < 0 ? 0.0 : d.phi[f.body];
+    const Vec2 wf(w[0], w[2]);
+    pos = f.body < 0 ? Vec2(m.base_origin_world + f.pos) : Vec2(d.origin[f.body] + rotate_body(d, f.body, f.pos));
+    F = f.body < 0 ? rotate(0.0, wf) : rotate_body(d, f.body, wf);
   };
-  Vec2 Sl, Sr;
-  double pl, pr;
-  pose(lf, Sl, pl);
-  pose(rf, Sr, pr);
-  foot(s.ft_left, Sl, pl, min_fz, c.left_x, c.fz_left, c.left_loaded);
-  foot(s.ft_right, Sr, pr, min_fz, c.right_x, c.fz_right, c.right_loaded);
+  Vec2 Sl, Sr, Fl, Fr;
+  pose(lf, s.ft_left, Sl, Fl);
+  pose(rf, s.ft_right, Sr, Fr);
+  foot(s.ft_left, Sl, Fl, min_fz, c.left_x, c.fz_left, c.left_loaded);
+  foot(s.ft_right, Sr, Fr, min_fz, c.right_x, c.fz_right, c.right_loaded);
   double num = 0.0, den = 0.0;
   if (c.left_loaded) {
     num += c.left_x * c.fz_left;

@@ -252,7 +252,7 @@ Vec2 com_velocity(const PlanarModel& model, PlanarData& d, const VecN& q, const 
 Vec2 frame_position_after_kinematics(const PlanarModel& model, const PlanarData& d, int frame) {
   const PlanarFrame& f = model.frames[frame];
   if (f.body < 0) return model.base_origin_world + f.pos;
-  return d.origin[f.body] + rotate(d.phi[f.body], f.pos);
+  return d.origin[f.body] + rotate_body(d, f.body, f.pos);
 }
 
 FrameJacobian frame_jacobian_after_kinematics(const PlanarModel& model, const PlanarData& d, int frame) {

@@ -100,5 +100,11 @@ inline Vec2 rotate(double phi, const Vec2& r) {
   const double c = std::cos(phi), s = std::sin(phi);
   return Vec2(c * r[0] + s * r[1], -s * r[0] + c * r[1]);
 }
+// rotate(d.phi[body], r) with the body's cos and sin from the kinematic pass d holds (the
+// same products, no second cos/sin).
+inline Vec2 rotate_body(const PlanarData& d, int body, const Vec2& r) {
+  const double c = d.cos_phi[body], s = d.sin_phi[body];
+  return Vec2(c * r[0] + s * r[1], -s * r[0] + c * r[1]);
+}
 
 }  // namespace coman
