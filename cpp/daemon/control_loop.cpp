@@ -702,9 +702,12 @@ void ControlLoop::queue_records(std::int64_t now_us, const Vec6& cmd, std::uint8
     // The CoM uses the single-support model of the foot at the origin with both legs'
     // measured angles: in double support the feet may be apart, which the lumped DS model
     // cannot place (with equal legs the two agree, tests/cpp/test_dynamics.cpp).
+    // (The CoP layer's estimate has it when its frame was this model's, of this posture.)
     const Phase wp = phase_ == Phase::RSS ? Phase::RSS : Phase::LSS;
     const FlexibleJointModel& fm = models_->model(wp);
-    const Vec2 c = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, frame_.q));
+    Vec2 c;
+    if (!cop_layer_.on() || !cop_layer_.estimated_com(wp == Phase::RSS, frame_.q, c))
+      c = com_position(fm.rigid, *data_[static_cast<int>(wp)], to_model_coordinates(fm, frame_.q));
     rec.com_x = support_sole_x_ + c[0];
     rec.com_z = c[1];
   }

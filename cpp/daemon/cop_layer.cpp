@@ -34,15 +34,22 @@ CopLayer::CopLayer(const DaemonConfig& cfg, std::shared_ptr<const ComanModels> m
   rss_data_ = std::make_unique<PlanarData>(models_->rss.rigid);
 }
 
+namespace {
+// The swing sole's position and pitch from the kinematics d holds (the sole is on a body).
+Eigen::Vector3d sole_after_kinematics(const FlexibleJointModel& fm, const PlanarData& d) {
+  const PlanarFrame& f = fm.rigid.frames[static_cast<std::size_t>(fm.swing_sole_frame)];
+  const Vec2 x = d.origin[f.body] + rotate_body(d, f.body, f.pos);
+  return Eigen::Vector3d(x[0], x[1], d.phi[f.body]);
+}
+}  // namespace
+
 Eigen::Vector3d CopLayer::sole_pose(bool rss, const Vec6& q) {
   const FlexibleJointModel& fm = rss ? models_->rss : models_->lss;
   PlanarData& d = rss ? *rss_data_ : *lss_data_;
-  // One forward-kinematics pass for the position and the pitch (the swing sole is on a body).
-  const PlanarFrame& f = fm.rigid.frames[static_cast<std::size_t>(fm.swing_sole_frame)];
+  // One forward-kinematics pass for the position and the pitch.
   forward_kinematics(fm.rigid, d, to_model_coordinates(fm, q));
   kin_valid_ = false;   // d now holds this pose's kinematics, not the CoP estimate's (dcm_of)
-  const Vec2 x = d.origin[f.body] + rotate(d.phi[f.body], f.pos);
-  return Eigen::Vector3d(x[0], x[1], d.phi[f.body]);
+  return sole_after_kinematics(fm, d);
 }
 void CopLayer::set_phase(Phase p) {
   // In double support the frame stays on the foot that carried the robot last: it is flat
@@ -66,6 +73,12 @@ const CopEstimate& CopLayer::estimate(const SensorFrame& s, double min_fz) {
   kin_q_ = s.q;
   kin_right_ = right_frame_;
   kin_valid_ = fm.left_ft_frame >= 0;   // estimate_cop ran its pass
+  est_valid_ = kin_valid_ && fm.swing_sole_frame >= 0;
+  est_right_ = right_frame_;
+  if (est_valid_) {
+    est_sole_ = sole_after_kinematics(fm, d);
+    est_com_ = com_position_after_kinematics(fm.rigid, d);
+  }
   min_fz_ = min_fz;
   frame_changed_ = false;
   const bool frame_loaded = right_frame_ ? cop_.right_loaded : cop_.left_loaded;
@@ -243,7 +256,7 @@ void CopLayer::swing_foot(const SensorFrame& s, double dt, JointReference& r) {
     for (int c = 0; c < 3; ++c)
       for (int j = 0; j < fm.nq(); ++j)
         if (fm.S(swing + c, j) != 0.0) J.col(c) += Jm.col(j) * (fm.S(swing + c, j) / fm.S.col(j).sum());
-    const Eigen::Vector3d e = swing_sole_pose(s.q) - p_r;
+    const Eigen::Vector3d e = measured_swing_sole_pose(s.q) - p_r;   // the estimate's pass
     const Eigen::Vector3d rate = -swing_gain_ * J.partialPivLu().solve(e);
     // A straight swing leg (hip, knee and ankle in line) makes J singular: no rate is
     // defined there, the offsets are held (the differences' truncation error had hidden it

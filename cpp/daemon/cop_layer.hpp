@@ -35,6 +35,14 @@ class CopLayer {
   const CopEstimate& estimate(const SensorFrame& s, double min_fz);
   double heel() const { return heel_; }
   double toe() const { return toe_; }
+  // The CoM of the last estimate's posture q in the model rooted at the right foot (rss) or
+  // the left, from its kinematic pass (com_position to the bit); false when the last
+  // estimate was of another posture or frame, or made no pass.
+  bool estimated_com(bool rss, const Vec6& q, Vec2& com) const {
+    if (!est_valid_ || est_right_ != rss || !(q == kin_q_)) return false;
+    com = est_com_;
+    return true;
+  }
 
   // Walking: track the trajectory's ZMP (sample `smp`, frame foot's sole at sole_x in the
   // world).  Balance: the desired CoP `cfg.cop_feedback.balance_cop_x` under the ankles.
@@ -95,6 +103,11 @@ class CopLayer {
   void swing_foot(const SensorFrame& s, double dt, JointReference& r);
   // The swing sole's x, z, pitch in the frame foot's model, q in drive order.
   Eigen::Vector3d swing_sole_pose(const Vec6& q) { return sole_pose(right_frame_, q); }
+  // The same for the measured posture s.q: the estimate's pass when it was of s.q in this frame.
+  Eigen::Vector3d measured_swing_sole_pose(const Vec6& q) {
+    if (est_valid_ && est_right_ == right_frame_ && q == kin_q_) return est_sole_;
+    return swing_sole_pose(q);
+  }
   // The same in the model rooted at the right foot (rss: the left sole) or the left (the right sole).
   Eigen::Vector3d sole_pose(bool rss, const Vec6& q);
   // Walking, double support: the foot-force difference control (load_split.hpp) through the
@@ -116,6 +129,11 @@ class CopLayer {
   // The frame data holds the kinematics of posture kin_q_ in frame kin_right_ (estimate's
   // pass), which dcm_of reuses for the same posture.
   bool kin_valid_ = false, kin_right_ = false;
+  // What the last estimate's pass gave (posture kin_q_ in frame est_right_), kept past later
+  // passes on the frame data: the frame model's swing-sole pose and CoM.
+  bool est_valid_ = false, est_right_ = false;
+  Eigen::Vector3d est_sole_ = Eigen::Vector3d::Zero();
+  Vec2 est_com_ = Vec2::Zero();
   Vec6 kin_q_ = Vec6::Zero();
   double min_fz_ = 10.0;
   CopEstimate cop_;
