@@ -11,6 +11,7 @@
 #include <cstring>
 #include <random>
 
+#include "coman/core/feedforward.hpp"
 #include "coman/core/inverse_dynamics.hpp"
 #include "coman/core/jet.hpp"
 #include "test_support.hpp"
@@ -116,4 +117,33 @@ TEST(FeedforwardToTheBit, JetInverseDynamicsAsThePlainForm) {
   EXPECT_EQ(bit_diff, 0) << "of " << compared;   // every other entry's bits equal
   // The rest states do have exact zeros of either sign (else this test would not see them).
   EXPECT_GT(signed_zeros, 0);
+}
+
+// S q for q = to_model_coordinates(x): the controller and the motor reference read S's index
+// map (drive_side) instead of multiplying by the 6 x n S.  The means are never -0 (each sum
+// starts from +0), so the index read gives the product's bits, exact zeros included.
+TEST(FeedforwardToTheBit, DriveSideOfModelCoordinatesAsTheProduct) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  int compared = 0, bit_diff = 0, zeros = 0;
+  for (Phase ph : {Phase::DS, Phase::LSS, Phase::RSS}) {
+    const FlexibleJointModel& fm = stock_models()->model(ph);
+    ASSERT_TRUE(fm.S_is_selection);
+    for (int k = 0; k < 2000; ++k) {
+      Vec6 x;
+      for (int i = 0; i < kNumDrives; ++i) {
+        const int pick = static_cast<int>(rng() % 4);   // exact zeros of either sign, often
+        x[i] = pick == 0 ? 0.0 : pick == 1 ? -0.0 : u(rng);
+      }
+      const VecN q = to_model_coordinates(fm, x);
+      const Vec6 fast = drive_side(fm, q), product = fm.S * q;
+      for (int i = 0; i < kNumDrives; ++i) {
+        ++compared;
+        zeros += product[i] == 0.0 ? 1 : 0;
+        bit_diff += same_bits(fast[i], product[i]) ? 0 : 1;
+      }
+    }
+  }
+  EXPECT_GT(zeros, 1000);
+  EXPECT_EQ(bit_diff, 0) << "of " << compared;
 }

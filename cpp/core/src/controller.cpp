@@ -75,11 +75,12 @@ void GravityCompensationController::update(const SensorFrame& s, const JointRefe
   }
   motor_reference(model_, r, terms_, out.motor);
   const FlexibleJointModel& m = model_;
-  // Link feedback in drive coordinates: S q with q the model's link state.
-  const Vec6 Sq = m.S * to_model_coordinates(m, s.q);
-  const Vec6 Sqd = m.S * to_model_coordinates(m, s.qdot);
-  const Vec6 Sq_d = m.S * out.motor.q_link;
-  const Vec6 Sqd_d = (terms_ & kFfRates) ? Vec6(m.S * to_model_coordinates(m, r.qd)) : Vec6::Zero();
+  // Link feedback in drive coordinates: S q with q the model's link state (drive_side: S as
+  // its index map, the same bits as the product for these means, never -0).
+  const Vec6 Sq = drive_side(m, to_model_coordinates(m, s.q));
+  const Vec6 Sqd = drive_side(m, to_model_coordinates(m, s.qdot));
+  const Vec6 Sq_d = drive_side(m, out.motor.q_link);
+  const Vec6 Sqd_d = (terms_ & kFfRates) ? drive_side(m, to_model_coordinates(m, r.qd)) : Vec6::Zero();
   const PhaseGains& g = gains_;
   Vec6 v = g.K_m1.cwiseProduct(out.motor.theta - s.theta) + g.K_j1.cwiseProduct(Sq_d - Sq) +
            g.K_m2.cwiseProduct(out.motor.theta_dot - s.theta_dot) +

@@ -172,9 +172,10 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, un
     f1[i] = fi.d;
     f2[i] = fi.dd;
   }
-  const Vec6 Sq = fm.S * out.q_link;
-  const Vec6 Sqd = rates ? Vec6(fm.S * qd) : Vec6::Zero();
-  const Vec6 Sqdd = rates ? Vec6(fm.S * qdd) : Vec6::Zero();
+  // S q_d as S's index map (drive_side; the same bits as the product for these means).
+  const Vec6 Sq = drive_side(fm, out.q_link);
+  const Vec6 Sqd = rates ? drive_side(fm, qd) : Vec6::Zero();
+  const Vec6 Sqdd = rates ? drive_side(fm, qdd) : Vec6::Zero();
   const Vec6 defl = (fm.St_pinv * f0).cwiseQuotient(fm.P);   // theta_d - S q_d
   out.theta = Sq + defl;
   out.theta_dot = Sqd + (fm.St_pinv * f1).cwiseQuotient(fm.P);
