@@ -180,7 +180,7 @@ void ControlLoop::estimate_cop() {
   // The CoP uses the phase model: in double support both sensors at the DS model's common
   // foot, as the paper's DS model (feet together) assumes and the reduced plant reports.
   const FlexibleJointModel& fm = models_->model(phase_);
-  if (!frame_.all_finite()) {
+  if (!frame_finite_) {
     cop_.valid = false;   // no estimate from a bad frame (the records must not show a stale one)
     return;
   }
@@ -578,9 +578,9 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
                                               : walk_reference(now_us);
   // The outer level: the CoP / ZMP feedback modifies the reference of the mode.
   if (cop_layer_.on()) {
-    if (mode_ == Mode::Walk && sample_ && frame_.all_finite())
+    if (mode_ == Mode::Walk && sample_ && frame_finite_)
       cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r, ds_right_share());
-    else if (mode_ == Mode::Balance && frame_.all_finite() && !stepping_ && !settling_)
+    else if (mode_ == Mode::Balance && frame_finite_ && !stepping_ && !settling_)
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else
       cop_layer_.reset();
@@ -653,6 +653,7 @@ void ControlLoop::tick(std::int64_t now_us) {
   now_s_ = 1e-6 * static_cast<double>(now_us);
   jump_this_tick_ = 0.0;
   const std::uint8_t rs = hal_.read(frame_, now_us);
+  frame_finite_ = frame_.all_finite();   // the frame stays as read through the tick
   // Operator inbox: a bounded number of messages per tick.
   InboundMsg m;
   for (int k = 0; k < 16 && q_.inbox.pop(m); ++k) handle(m, now_us);
@@ -698,7 +699,7 @@ void ControlLoop::queue_records(std::int64_t now_us, const Vec6& cmd, std::uint8
   rec.q_d = used_ref_.q;
   rec.qd_d = used_ref_.qd;
   rec.com_x_d = com_x_d_;
-  if (frame_.all_finite()) {
+  if (frame_finite_) {
     // The CoM uses the single-support model of the foot at the origin with both legs'
     // measured angles: in double support the feet may be apart, which the lumped DS model
     // cannot place (with equal legs the two agree, tests/cpp/test_dynamics.cpp).

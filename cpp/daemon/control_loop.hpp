@@ -186,6 +186,7 @@ class ControlLoop {
   JointReference stream_ref_;
   bool have_stream_ref_ = false;
   SensorFrame frame_;
+  bool frame_finite_ = false;       // frame_.all_finite(), taken once per tick after the read
   Vec6 last_volts_ = Vec6::Zero();
   std::uint8_t last_sat_ = 0;
   ControlOutput out_;

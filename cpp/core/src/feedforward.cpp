@@ -80,18 +80,18 @@ VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& x) {
   // times per control tick); the same sums in IEEE arithmetic (the zero products of the
   // matrix form add nothing), up to the sign of an exactly zero mean.  A non-finite entry
   // takes the matrix form, which spreads it to every joint (0 x inf = NaN), as before.
+  // (The counts are the model's joint_drives: S's column sums, the same doubles.)
   if (fm.S_is_selection) {
-    double sum[kMaxDof] = {}, counts[kMaxDof] = {};
+    double sum[kMaxDof] = {};
     bool finite = true;
     for (int i = 0; i < kNumDrives; ++i) {
-      finite = finite && std::isfinite(x[i]);
+      finite &= static_cast<bool>(std::isfinite(x[i]));
       sum[fm.drive_joint[i]] += x[i];
-      counts[fm.drive_joint[i]] += 1.0;
     }
     if (finite) {
       const int n = fm.nq();
       VecN out(n);
-      for (int j = 0; j < n; ++j) out[j] = sum[j] / counts[j];
+      for (int j = 0; j < n; ++j) out[j] = sum[j] / fm.joint_drives[static_cast<std::size_t>(j)];
       return out;
     }
   }

@@ -48,6 +48,7 @@ FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, con
     if (nonzero != 1 || S(i, col) != 1.0) fm.S_is_selection = false;
     fm.drive_joint[i] = col < 0 ? 0 : col;
   }
+  for (int j = 0; j < S.cols(); ++j) fm.joint_drives[static_cast<std::size_t>(j)] = S.col(j).sum();
   return fm;
 }
 

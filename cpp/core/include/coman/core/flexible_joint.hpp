@@ -38,6 +38,7 @@ struct FlexibleJointModel {
   // mostly zeros.
   bool S_is_selection = false;
   std::array<int, kNumDrives> drive_joint{};
+  std::array<double, kMaxDof> joint_drives{};   // drives on each joint (S's column sums)
 
   int nq() const { return rigid.nq; }
   int nx() const { return rigid.nq + kNumDrives; }   // size of q_F = [q; theta]
