@@ -80,18 +80,18 @@ VecN to_model_coordinates(const FlexibleJointModel& fm, const Vec6& x) {
   // times per control tick); the same sums in IEEE arithmetic (the zero products of the
   // matrix form add nothing), up to the sign of an exactly zero mean.  A non-finite entry
   // takes the matrix form, which spreads it to every joint (0 x inf = NaN), as before.
+  // (The counts are the model's joint_drives: S's column sums, the same doubles.)
   if (fm.S_is_selection) {
-    double sum[kMaxDof] = {}, counts[kMaxDof] = {};
+    double sum[kMaxDof] = {};
     bool finite = true;
     for (int i = 0; i < kNumDrives; ++i) {
-      finite = finite && std::isfinite(x[i]);
+      finite &= static_cast<bool>(std::isfinite(x[i]));
       sum[fm.drive_joint[i]] += x[i];
-      counts[fm.drive_joint[i]] += 1.0;
     }
     if (finite) {
       const int n = fm.nq();
       VecN out(n);
-      for (int j = 0; j < n; ++j) out[j] = sum[j] / counts[j];
+      for (int j = 0; j < n; ++j) out[j] = sum[j] / fm.joint_drives[static_cast<std::size_t>(j)];
       return out;
     }
   }
@@ -172,9 +172,10 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, un
     f1[i] = fi.d;
     f2[i] = fi.dd;
   }
-  const Vec6 Sq = fm.S * out.q_link;
-  const Vec6 Sqd = rates ? Vec6(fm.S * qd) : Vec6::Zero();
-  const Vec6 Sqdd = rates ? Vec6(fm.S * qdd) : Vec6::Zero();
+  // S q_d as S's index map (drive_side; the same bits as the product for these means).
+  const Vec6 Sq = drive_side(fm, out.q_link);
+  const Vec6 Sqd = rates ? drive_side(fm, qd) : Vec6::Zero();
+  const Vec6 Sqdd = rates ? drive_side(fm, qdd) : Vec6::Zero();
   const Vec6 defl = (fm.St_pinv * f0).cwiseQuotient(fm.P);   // theta_d - S q_d
   out.theta = Sq + defl;
   out.theta_dot = Sqd + (fm.St_pinv * f1).cwiseQuotient(fm.P);
