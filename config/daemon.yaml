@@ -107,9 +107,11 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
   early_window: 0.05              # s before t_d a force-driven switch may happen
   max_switch_delay: 0.05          # s after t_d (the bound t_s of eq. 26); later switches are forced
   alpha_cop: 0.5                  # alpha_CoP of eq. (27)
-  bumpless_transfer: true         # the controller-output jump at a switch as a 50 ms decaying
+  bumpless_transfer: true         # the controller-output jump at a switch as a decaying
                                   # offset; false: the raw jump reaches the motors (the paper's
                                   # robot; --bumpless off)
+  bumpless_time_constant: 0.015   # s, the offset's decay (optional; 50 ms delayed touchdowns so
+                                  # that 3/1/3 of A/B/C's 10 lift-offs were forced, docs/daemon.md)
   switch_instant: first           # first: the first tick of the window the schedule / FT sensors
                                   # and eq. (27) allow; least_jump: the first such tick whose raw
                                   # controller jump is within switch_jump_target (the window's end

@@ -119,7 +119,7 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   status_every_ = std::max<std::int64_t>(1, std::llround(cfg.rate_hz / cfg.status_rate_hz));
   dt_ = 1.0 / cfg.rate_hz;
   period_us_ = 1e6 / cfg.rate_hz;
-  bump_decay_ = std::exp(-1.0 / (loop_constants::kBumpTimeConstant * cfg.rate_hz));
+  bump_decay_ = std::exp(-1.0 / (cfg.bumpless_time_constant * cfg.rate_hz));
   cop_speed_alpha_ = std::min(1.0, dt_ / loop_constants::kCopSpeedFilterTime);
   cop_speed_decay_ = std::exp(-dt_ / loop_constants::kCopSpeedBoundDecayTime);
   switch_on_schedule_ = !switch_on_forces(cfg);
@@ -234,8 +234,8 @@ double ControlLoop::transfer(Phase to, int slot, const JointReference& r) {
   }
   active_ = slot;
   // Bumpless transfer: the new controller starts from the old one's output (a controller
-  // with state from its activate, the rest through the offset, which decays with a 50 ms
-  // time constant, docs/daemon.md).
+  // with state from its activate, the rest through the offset, which decays with the
+  // walk.bumpless_time_constant, docs/daemon.md).
   active().activate(before + bump_);
   const Vec6 after = volts_of(phase_, active_, rm, to_out_, legs_to, wb_to, to_gains_);
   terms_ = decompose_switch_jump({&models_->model(from), &from_gains_, &from_out_, legs_from, wb_from},

@@ -158,7 +158,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   const YAML::Node wk = child(c, r, "", "walk");
   check_known(c, wk, "walk", {"switch_on", "unload_fraction", "load_fraction", "early_window",
                               "max_switch_delay", "alpha_cop", "bumpless_transfer", "switch_instant",
-                              "switch_jump_target", "ds_law", "ds_feedforward", "gain_blend"});
+                              "switch_jump_target", "ds_law", "ds_feedforward", "gain_blend",
+                              "bumpless_time_constant"});
   d.switch_on = text(c, child(c, wk, "walk", "switch_on"), "walk.switch_on");
   d.unload_fraction = number(c, child(c, wk, "walk", "unload_fraction"), "walk.unload_fraction");
   d.load_fraction = number(c, child(c, wk, "walk", "load_fraction"), "walk.load_fraction");
@@ -171,6 +172,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   if (wk["ds_law"]) d.ds_law = text(c, wk["ds_law"], "walk.ds_law");   // optional (auto)
   if (wk["ds_feedforward"]) d.ds_feedforward = text(c, wk["ds_feedforward"], "walk.ds_feedforward");   // optional (paper)
   if (wk["gain_blend"]) d.gain_blend = number(c, wk["gain_blend"], "walk.gain_blend");   // optional (0: off)
+  if (wk["bumpless_time_constant"])   // optional (0.015 s)
+    d.bumpless_time_constant = number(c, wk["bumpless_time_constant"], "walk.bumpless_time_constant");
   const YAML::Node cf = child(c, r, "", "cop_feedback");
   check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
@@ -295,6 +298,8 @@ void validate(const DaemonConfig& d) {
   choice("walk.ds_feedforward (--ds-feedforward)", d.ds_feedforward, s);
   // Seconds; a blend over more than a second would be a different gain schedule.
   range("walk.gain_blend (--gain-blend)", d.gain_blend, 0.0, 1.0, s);
+  // Seconds; at least a tick (a shorter one is no decay), at most the shortest phase.
+  range("walk.bumpless_time_constant", d.bumpless_time_constant, 1.0 / d.rate_hz, 0.2, s);
   choice("cop_feedback.enabled", d.cop_feedback, s);
   range("cop_feedback.balance_cop_x", d.cop_balance_x, kSoleHeelX, kSoleToeX, s);   // inside the sole
   range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
@@ -438,6 +443,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop
     << "\n  bumpless_transfer: " << (d.bumpless_transfer ? "true" : "false")
+    << "\n  bumpless_time_constant: " << d.bumpless_time_constant
     << "\n  switch_instant: " << d.switch_instant.name() << "\n  switch_jump_target: " << d.switch_jump_target
     << "\n  ds_law: " << d.ds_law.name() << "   # " << (ds_per_leg(d) ? "per_leg" : "paper")
     << "\n  ds_feedforward: " << d.ds_feedforward.name() << "\n  gain_blend: " << d.gain_blend << "\n"

@@ -105,9 +105,14 @@ struct DaemonConfig {
   // the switch jump is zero; 0 (the default, optional key): off, each phase its own gains.
   double gain_blend = 0.0;
   // Bumpless transfer: the controller-output jump at a switch carried as a decaying offset
-  // (50 ms) so the motors see no step; off: the raw jump reaches the motors, as on the paper's
+  // so the motors see no step; off: the raw jump reaches the motors, as on the paper's
   // robot, which kept it inside the stiction band by its gains (section 5.2).
   bool bumpless_transfer = true;
+  // The offset's time constant, s (optional key).  15 ms: with 50 ms the offset held the DS
+  // law's output on the new support leg long enough to delay the next touchdown, and the
+  // lift-off after a late touchdown found its foot still loaded (3 / 1 / 3 of A / B / C's 10
+  // lift-offs forced at the window's end; 15 ms: 10 / 10 / 10 on the FT sensors, docs/daemon.md).
+  double bumpless_time_constant = 0.015;
   // CoP / ZMP feedback above the joint controllers (cop_feedback.hpp, docs/daemon.md).
   // auto: on with free feet (contact and mujoco plants, robot), off on the reduced plant (the paper's
   // simulation, feet bolted down); off: the paper's pure joint tracking (--no-cop-feedback).

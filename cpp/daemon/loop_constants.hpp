@@ -4,8 +4,6 @@
 
 namespace coman::daemon::loop_constants {
 
-// Bumpless transfer: the offset a switch leaves decays with this time constant.
-inline constexpr double kBumpTimeConstant = 0.05;        // s
 // CoP speed for the switching condition (eq. 27): first-order filtered derivative ...
 inline constexpr double kCopSpeedFilterTime = 0.02;      // s
 // ... and its bound, a maximum that decays over this time.

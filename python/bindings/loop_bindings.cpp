@@ -269,11 +269,13 @@ class PyLoop {
     else if (k == "ds_feedforward") cfg_.ds_feedforward = s();
     else if (k == "gain_blend") cfg_.gain_blend = v.cast<double>();
     else if (k == "bumpless_transfer") cfg_.bumpless_transfer = v.cast<bool>();
+    else if (k == "bumpless_time_constant") cfg_.bumpless_time_constant = v.cast<double>();
     else if (k == "rate_hz") cfg_.rate_hz = v.cast<double>();
     else if (k == "initial_phase") cfg_.initial_phase = s();
     else throw py::key_error("ControlLoop: unknown option '" + k + "' (controller, feedforward, gains, plant, hal, "
                              "trajectory, switch_on, cop_feedback, switch_instant, switch_jump_target, "
-                             "ds_law, ds_feedforward, gain_blend, bumpless_transfer, rate_hz, initial_phase)");
+                             "ds_law, ds_feedforward, gain_blend, bumpless_transfer, bumpless_time_constant, rate_hz, "
+                             "initial_phase)");
   }
   InboundMsg op(std::int8_t cmd) const {
     InboundMsg m;

@@ -264,6 +264,32 @@ TEST(DaemonConfig, LoadSplitKeysAreReadAndABadOneNamesItsKey) {
 
 // walk.gain_blend (issue 13, gain_blend.hpp): an optional number of seconds, 0 (off) when
 // absent; outside [0, 1] s or not a number it is refused naming file and key.
+TEST(DaemonConfig, BumplessTimeConstantIsOptionalAndRefusedOutsideATickToTheShortestPhase) {
+  DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
+  EXPECT_EQ(d.bumpless_time_constant, 0.015);
+  EXPECT_NE(to_yaml(d).find("bumpless_time_constant: 0.015"), std::string::npos);
+  for (double bad : {0.0, 0.0005, 0.5, std::nan("")}) {
+    d.bumpless_time_constant = bad;
+    EXPECT_EQ(refusal(d).rfind(d.source + ": walk.bumpless_time_constant: expected a value in [", 0), 0u)
+        << bad << ": " << refusal(d);
+  }
+  const std::string stock = stock_config();
+  const std::string key = "  bumpless_time_constant: 0.015 ";
+  ASSERT_NE(stock.find(key), std::string::npos);
+  std::string without = stock;
+  without.replace(without.find(key), key.size(), "  # ");
+  EXPECT_EQ(load_daemon_config(write_stock_variant(without, "bump_tau_absent.yaml")).bumpless_time_constant, 0.015);
+  std::string bad = stock;
+  bad.replace(bad.find(key), key.size(), "  bumpless_time_constant: fast ");
+  const std::string path = write_stock_variant(bad, "bump_tau_bad.yaml");
+  try {
+    load_daemon_config(path);
+    ADD_FAILURE() << "walk.bumpless_time_constant: fast was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": walk.bumpless_time_constant"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DaemonConfig, GainBlendIsAnOptionalDurationRefusedOutsideZeroToOneSecond) {
   DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
   EXPECT_EQ(d.gain_blend, 0.0);

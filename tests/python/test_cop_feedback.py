@@ -189,14 +189,19 @@ def test_lift_offs_switch_on_the_ft_sensors(tmp_path, paper, repo, controller):
     off = switch_counts(tmp_path, paper, controller, "--config", config(tmp_path, repo, load_split_gain=0.0))
     on = switch_counts(tmp_path, paper, controller)
     paper_robot = switch_counts(tmp_path, paper, controller, "--bumpless", "off")   # coman experiment's setting
+    # The bumpless offset's old 50 ms time constant held the DS law's output on the new support
+    # leg long enough to delay the next touchdown; the lift-off after a late touchdown found its
+    # foot still loaded at the window's end (walk.bumpless_time_constant, docs/daemon.md).
+    slow = switch_counts(tmp_path, paper, controller, "--config", config(tmp_path, repo, bumpless_time_constant=0.05))
     print(f"[{controller}] lift-offs on the FT sensors of 10 / eq. (27) violations: without the load split "
           f"{off['lift_ft']} / {off['violations']}, with it {on['lift_ft']} / {on['violations']}, "
-          f"and with --bumpless off {paper_robot['lift_ft']} / {paper_robot['violations']}")
+          f"with --bumpless off {paper_robot['lift_ft']} / {paper_robot['violations']}, "
+          f"with a 50 ms bumpless offset {slow['lift_ft']} / {slow['violations']}")
     assert off["lift_ft"] == 0 and off["lift_forced"] == 10
-    assert on["lift_ft"] + on["lift_forced"] == 10
-    assert on["lift_ft"] >= 6
-    assert on["violations"] < off["violations"]
+    assert on["lift_ft"] == 10 and on["lift_forced"] == 0 and on["violations"] == 0
+    assert on["ft"] - on["lift_ft"] == 10 and on["forced"] == 0        # the touchdowns too
     assert paper_robot["lift_ft"] == 10 and paper_robot["violations"] == 0
+    assert slow["lift_ft"] < 10
 
 
 def test_sixty_second_walk_reaches_its_end(tmp_path):

@@ -76,7 +76,7 @@ class ControlLoop:
     name), ``feedforward``, ``gains``, ``plant`` (which plant the frames come from: decides
     the ``auto`` choices and, for ``reduced``, that a phase switch remaps its state),
     ``hal``, ``trajectory``, ``switch_on``, ``cop_feedback``, ``switch_instant``,
-    ``switch_jump_target``, ``ds_law``, ``ds_feedforward``, ``gain_blend``, ``bumpless_transfer``, ``rate_hz``,
+    ``switch_jump_target``, ``ds_law``, ``ds_feedforward``, ``gain_blend``, ``bumpless_transfer``, ``bumpless_time_constant``, ``rate_hz``,
     ``initial_phase``.
     ``mode``: the initial mode (idle, hold, balance, walk); ``setpoint``: the balance set-point;
     ``on_phase(name)``: called at each phase switch, before the tick's command is returned
