@@ -119,7 +119,7 @@ ControlLoop::ControlLoop(const DaemonConfig& cfg, std::shared_ptr<const ComanMod
   status_every_ = std::max<std::int64_t>(1, std::llround(cfg.rate_hz / cfg.status_rate_hz));
   dt_ = 1.0 / cfg.rate_hz;
   period_us_ = 1e6 / cfg.rate_hz;
-  bump_decay_ = std::exp(-1.0 / (cfg.bumpless_time_constant * cfg.rate_hz));
+  bump_decay_ = std::exp(-1.0 / (bumpless_time_constant(cfg) * cfg.rate_hz));
   cop_speed_alpha_ = std::min(1.0, dt_ / loop_constants::kCopSpeedFilterTime);
   cop_speed_decay_ = std::exp(-dt_ / loop_constants::kCopSpeedBoundDecayTime);
   switch_on_schedule_ = !switch_on_forces(cfg);

@@ -172,8 +172,13 @@ DaemonConfig load_daemon_config(const std::string& path) {
   if (wk["ds_law"]) d.ds_law = text(c, wk["ds_law"], "walk.ds_law");   // optional (auto)
   if (wk["ds_feedforward"]) d.ds_feedforward = text(c, wk["ds_feedforward"], "walk.ds_feedforward");   // optional (paper)
   if (wk["gain_blend"]) d.gain_blend = number(c, wk["gain_blend"], "walk.gain_blend");   // optional (0: off)
-  if (wk["bumpless_time_constant"])   // optional (0.015 s)
+  if (wk["bumpless_time_constant"] && !(wk["bumpless_time_constant"].IsScalar() &&
+                                        wk["bumpless_time_constant"].Scalar() == "auto"))   // optional (auto)
+  {
     d.bumpless_time_constant = number(c, wk["bumpless_time_constant"], "walk.bumpless_time_constant");
+    if (d.bumpless_time_constant == 0.0)   // 0 is how auto is kept: a written 0 is no time constant
+      c.fail("walk.bumpless_time_constant", "expected auto or seconds (at least a tick), got 0");
+  }
   const YAML::Node cf = child(c, r, "", "cop_feedback");
   check_known(c, cf, "cop_feedback", {"enabled", "ds_legs", "balance_cop_x", "balance_ankle_admittance", "k_dcm", "ankle_admittance",
                                       "ankle_leak_time", "max_lean", "hip_gain", "hip_leak_time",
@@ -299,7 +304,8 @@ void validate(const DaemonConfig& d) {
   // Seconds; a blend over more than a second would be a different gain schedule.
   range("walk.gain_blend (--gain-blend)", d.gain_blend, 0.0, 1.0, s);
   // Seconds; at least a tick (a shorter one is no decay), at most the shortest phase.
-  range("walk.bumpless_time_constant", d.bumpless_time_constant, 1.0 / d.rate_hz, 0.2, s);
+  if (d.bumpless_time_constant != 0.0)   // 0: auto
+    range("walk.bumpless_time_constant (auto or seconds)", d.bumpless_time_constant, 1.0 / d.rate_hz, 0.2, s);
   choice("cop_feedback.enabled", d.cop_feedback, s);
   range("cop_feedback.balance_cop_x", d.cop_balance_x, kSoleHeelX, kSoleToeX, s);   // inside the sole
   range("cop_feedback.balance_ankle_admittance", d.cop_balance_admittance, 0.0, 200.0, s);
@@ -380,6 +386,11 @@ bool switch_on_forces(const DaemonConfig& c) {
   return c.switch_on == SwitchOn::Forces;
 }
 
+double bumpless_time_constant(const DaemonConfig& c) {
+  if (c.bumpless_time_constant != 0.0) return c.bumpless_time_constant;
+  return switch_on_forces(c) ? 0.015 : 0.05;
+}
+
 bool cop_feedback_on(const DaemonConfig& c) {
   if (c.cop_feedback == CopFeedback::Auto) return c.hal == HalKind::Robot || plant_has_free_feet(c);
   return c.cop_feedback == CopFeedback::On;
@@ -443,7 +454,8 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  load_fraction: " << d.load_fraction << "\n  early_window: " << d.early_window
     << "\n  max_switch_delay: " << d.max_switch_delay << "\n  alpha_cop: " << d.alpha_cop
     << "\n  bumpless_transfer: " << (d.bumpless_transfer ? "true" : "false")
-    << "\n  bumpless_time_constant: " << d.bumpless_time_constant
+    << "\n  bumpless_time_constant: "
+    << (d.bumpless_time_constant == 0.0 ? "auto   # " : "") << bumpless_time_constant(d)
     << "\n  switch_instant: " << d.switch_instant.name() << "\n  switch_jump_target: " << d.switch_jump_target
     << "\n  ds_law: " << d.ds_law.name() << "   # " << (ds_per_leg(d) ? "per_leg" : "paper")
     << "\n  ds_feedforward: " << d.ds_feedforward.name() << "\n  gain_blend: " << d.gain_blend << "\n"

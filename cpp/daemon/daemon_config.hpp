@@ -108,11 +108,13 @@ struct DaemonConfig {
   // so the motors see no step; off: the raw jump reaches the motors, as on the paper's
   // robot, which kept it inside the stiction band by its gains (section 5.2).
   bool bumpless_transfer = true;
-  // The offset's time constant, s (optional key).  15 ms: with 50 ms the offset held the DS
-  // law's output on the new support leg long enough to delay the next touchdown, and the
+  // The offset's time constant, s (optional key; `auto`, kept here as 0, the default:
+  // bumpless_time_constant() below).  With FT switching 15 ms: with 50 ms the offset held the
+  // DS law's output on the new support leg long enough to delay the next touchdown, and the
   // lift-off after a late touchdown found its foot still loaded (3 / 1 / 3 of A / B / C's 10
-  // lift-offs forced at the window's end; 15 ms: 10 / 10 / 10 on the FT sensors, docs/daemon.md).
-  double bumpless_time_constant = 0.015;
+  // lift-offs forced at the window's end; 15 ms: 10 / 10 / 10 on the FT sensors,
+  // docs/daemon.md); on the schedule 50 ms, as before (the instants do not depend on it).
+  double bumpless_time_constant = 0.0;
   // CoP / ZMP feedback above the joint controllers (cop_feedback.hpp, docs/daemon.md).
   // auto: on with free feet (contact and mujoco plants, robot), off on the reduced plant (the paper's
   // simulation, feet bolted down); off: the paper's pure joint tracking (--no-cop-feedback).
@@ -154,6 +156,9 @@ bool paced(const DaemonConfig& c);
 // The effective choices of the `auto` values (hal and sim.plant decide).
 bool switch_on_forces(const DaemonConfig& c);
 bool cop_feedback_on(const DaemonConfig& c);
+// walk.bumpless_time_constant's effective value, s (auto: 0.015 with FT switching, 0.05 on
+// the schedule).
+double bumpless_time_constant(const DaemonConfig& c);
 // walk.ds_law's effective choice: the per-leg DS law (per_leg, or auto with the CoP layer
 // and cop_feedback.ds_legs) or the paper's lumped one.
 bool ds_per_leg(const DaemonConfig& c);

@@ -264,21 +264,43 @@ TEST(DaemonConfig, LoadSplitKeysAreReadAndABadOneNamesItsKey) {
 
 // walk.gain_blend (issue 13, gain_blend.hpp): an optional number of seconds, 0 (off) when
 // absent; outside [0, 1] s or not a number it is refused naming file and key.
-TEST(DaemonConfig, BumplessTimeConstantIsOptionalAndRefusedOutsideATickToTheShortestPhase) {
+TEST(DaemonConfig, BumplessTimeConstantIsAutoOrSecondsFromATickToTheShortestPhase) {
   DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
-  EXPECT_EQ(d.bumpless_time_constant, 0.015);
-  EXPECT_NE(to_yaml(d).find("bumpless_time_constant: 0.015"), std::string::npos);
-  for (double bad : {0.0, 0.0005, 0.5, std::nan("")}) {
+  EXPECT_EQ(d.bumpless_time_constant, 0.0);   // auto
+  d.plant = "contact";                         // FT switching (switch_on auto = forces)
+  EXPECT_TRUE(switch_on_forces(d));
+  EXPECT_EQ(bumpless_time_constant(d), 0.015);
+  EXPECT_NE(to_yaml(d).find("bumpless_time_constant: auto   # 0.015"), std::string::npos) << to_yaml(d);
+  d.plant = "reduced";                         // the schedule
+  EXPECT_FALSE(switch_on_forces(d));
+  EXPECT_EQ(bumpless_time_constant(d), 0.05);
+  d.bumpless_time_constant = 0.03;
+  EXPECT_EQ(bumpless_time_constant(d), 0.03);
+  EXPECT_EQ(refusal(d), "");
+  for (double bad : {-0.01, 0.0005, 0.5, std::nan("")}) {
     d.bumpless_time_constant = bad;
-    EXPECT_EQ(refusal(d).rfind(d.source + ": walk.bumpless_time_constant: expected a value in [", 0), 0u)
+    EXPECT_EQ(refusal(d).rfind(d.source + ": walk.bumpless_time_constant (auto or seconds): expected a value in [", 0), 0u)
         << bad << ": " << refusal(d);
   }
   const std::string stock = stock_config();
-  const std::string key = "  bumpless_time_constant: 0.015 ";
+  const std::string key = "  bumpless_time_constant: auto ";
   ASSERT_NE(stock.find(key), std::string::npos);
   std::string without = stock;
   without.replace(without.find(key), key.size(), "  # ");
-  EXPECT_EQ(load_daemon_config(write_stock_variant(without, "bump_tau_absent.yaml")).bumpless_time_constant, 0.015);
+  EXPECT_EQ(load_daemon_config(write_stock_variant(without, "bump_tau_absent.yaml")).bumpless_time_constant, 0.0);
+  std::string set = stock;
+  set.replace(set.find(key), key.size(), "  bumpless_time_constant: 0.02 ");
+  EXPECT_EQ(load_daemon_config(write_stock_variant(set, "bump_tau_set.yaml")).bumpless_time_constant, 0.02);
+  std::string zero = stock;
+  zero.replace(zero.find(key), key.size(), "  bumpless_time_constant: 0 ");
+  const std::string zpath = write_stock_variant(zero, "bump_tau_zero.yaml");
+  try {
+    load_daemon_config(zpath);
+    ADD_FAILURE() << "walk.bumpless_time_constant: 0 was accepted (it would read as auto)";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(zpath + ": walk.bumpless_time_constant: expected auto or seconds"),
+              std::string::npos) << e.what();
+  }
   std::string bad = stock;
   bad.replace(bad.find(key), key.size(), "  bumpless_time_constant: fast ");
   const std::string path = write_stock_variant(bad, "bump_tau_bad.yaml");
