@@ -111,8 +111,9 @@ walk:                             # phase switching (paper Fig. 6) and eqs. (24)
                                   # offset; false: the raw jump reaches the motors (the paper's
                                   # robot; --bumpless off)
   bumpless_time_constant: auto    # s, the offset's decay (optional); auto: 0.015 with FT
-                                  # switching (50 ms delayed touchdowns so that 3/1/3 of A/B/C's
-                                  # 10 lift-offs were forced, docs/daemon.md), 0.05 on the schedule
+                                  # switching and the CoP layer (50 ms delayed touchdowns so that
+                                  # 3/1/3 of A/B/C's 10 lift-offs were forced, docs/daemon.md),
+                                  # else 0.05
   switch_instant: first           # first: the first tick of the window the schedule / FT sensors
                                   # and eq. (27) allow; least_jump: the first such tick whose raw
                                   # controller jump is within switch_jump_target (the window's end

@@ -388,7 +388,10 @@ bool switch_on_forces(const DaemonConfig& c) {
 
 double bumpless_time_constant(const DaemonConfig& c) {
   if (c.bumpless_time_constant != 0.0) return c.bumpless_time_constant;
-  return switch_on_forces(c) ? 0.015 : 0.05;
+  // 15 ms only where the lift-offs wait for the load split's unloading (FT switching with the
+  // CoP layer); without the layer they are forced anyway and the long walk with the layer off
+  // fell with 15 ms (bench_walk contact_no_cop/A).
+  return switch_on_forces(c) && cop_feedback_on(c) ? 0.015 : 0.05;
 }
 
 bool cop_feedback_on(const DaemonConfig& c) {

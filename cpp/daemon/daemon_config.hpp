@@ -156,8 +156,8 @@ bool paced(const DaemonConfig& c);
 // The effective choices of the `auto` values (hal and sim.plant decide).
 bool switch_on_forces(const DaemonConfig& c);
 bool cop_feedback_on(const DaemonConfig& c);
-// walk.bumpless_time_constant's effective value, s (auto: 0.015 with FT switching, 0.05 on
-// the schedule).
+// walk.bumpless_time_constant's effective value, s (auto: 0.015 with FT switching and the
+// CoP layer, else 0.05).
 double bumpless_time_constant(const DaemonConfig& c);
 // walk.ds_law's effective choice: the per-leg DS law (per_leg, or auto with the CoP layer
 // and cop_feedback.ds_legs) or the paper's lumped one.

@@ -271,6 +271,9 @@ TEST(DaemonConfig, BumplessTimeConstantIsAutoOrSecondsFromATickToTheShortestPhas
   EXPECT_TRUE(switch_on_forces(d));
   EXPECT_EQ(bumpless_time_constant(d), 0.015);
   EXPECT_NE(to_yaml(d).find("bumpless_time_constant: auto   # 0.015"), std::string::npos) << to_yaml(d);
+  d.cop_feedback = CopFeedback::Off;           // FT switching without the layer's load split
+  EXPECT_EQ(bumpless_time_constant(d), 0.05);
+  d.cop_feedback = CopFeedback::Auto;
   d.plant = "reduced";                         // the schedule
   EXPECT_FALSE(switch_on_forces(d));
   EXPECT_EQ(bumpless_time_constant(d), 0.05);
