@@ -40,6 +40,26 @@ std::string write_stock_variant(std::string text, const std::string& name) {
   std::ofstream(path) << text;
   return path;
 }
+
+// The stock file with the line starting `line` (e.g. "  gain_blend: 0.0 ") replaced by `with`,
+// written as `name`: its path.
+std::string stock_with(const std::string& line, const std::string& with, const std::string& name) {
+  std::string text = stock_config();
+  const auto at = text.find(line);
+  EXPECT_NE(at, std::string::npos) << line;
+  if (at != std::string::npos) text.replace(at, line.size(), with);
+  return write_stock_variant(text, name);
+}
+
+// Loading `path` is refused with a message that starts its reason with `path: what`.
+void expect_refused(const std::string& path, const std::string& what) {
+  try {
+    load_daemon_config(path);
+    ADD_FAILURE() << path << " was accepted (expected: " << what << ")";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": " + what), std::string::npos) << e.what();
+  }
+}
 }  // namespace
 
 TEST(DaemonConfig, ChoicesAreEnumsAndABadOneNamesItsKey) {
@@ -285,34 +305,14 @@ TEST(DaemonConfig, BumplessTimeConstantIsAutoOrSecondsFromATickToTheShortestPhas
     EXPECT_EQ(refusal(d).rfind(d.source + ": walk.bumpless_time_constant (auto or seconds): expected a value in [", 0), 0u)
         << bad << ": " << refusal(d);
   }
-  const std::string stock = stock_config();
   const std::string key = "  bumpless_time_constant: auto ";
-  ASSERT_NE(stock.find(key), std::string::npos);
-  std::string without = stock;
-  without.replace(without.find(key), key.size(), "  # ");
-  EXPECT_EQ(load_daemon_config(write_stock_variant(without, "bump_tau_absent.yaml")).bumpless_time_constant, 0.0);
-  std::string set = stock;
-  set.replace(set.find(key), key.size(), "  bumpless_time_constant: 0.02 ");
-  EXPECT_EQ(load_daemon_config(write_stock_variant(set, "bump_tau_set.yaml")).bumpless_time_constant, 0.02);
-  std::string zero = stock;
-  zero.replace(zero.find(key), key.size(), "  bumpless_time_constant: 0 ");
-  const std::string zpath = write_stock_variant(zero, "bump_tau_zero.yaml");
-  try {
-    load_daemon_config(zpath);
-    ADD_FAILURE() << "walk.bumpless_time_constant: 0 was accepted (it would read as auto)";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find(zpath + ": walk.bumpless_time_constant: expected auto or seconds"),
-              std::string::npos) << e.what();
-  }
-  std::string bad = stock;
-  bad.replace(bad.find(key), key.size(), "  bumpless_time_constant: fast ");
-  const std::string path = write_stock_variant(bad, "bump_tau_bad.yaml");
-  try {
-    load_daemon_config(path);
-    ADD_FAILURE() << "walk.bumpless_time_constant: fast was accepted";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find(path + ": walk.bumpless_time_constant"), std::string::npos) << e.what();
-  }
+  EXPECT_EQ(load_daemon_config(stock_with(key, "  # ", "bump_tau_absent.yaml")).bumpless_time_constant, 0.0);
+  EXPECT_EQ(load_daemon_config(stock_with(key, "  bumpless_time_constant: 0.02 ", "bump_tau_set.yaml")).bumpless_time_constant,
+            0.02);
+  // 0 is how auto is kept: a written 0 would read as auto.
+  expect_refused(stock_with(key, "  bumpless_time_constant: 0 ", "bump_tau_zero.yaml"),
+                 "walk.bumpless_time_constant: expected auto or seconds");
+  expect_refused(stock_with(key, "  bumpless_time_constant: fast ", "bump_tau_bad.yaml"), "walk.bumpless_time_constant");
 }
 
 TEST(DaemonConfig, GainBlendIsAnOptionalDurationRefusedOutsideZeroToOneSecond) {
