@@ -14,17 +14,24 @@
 using namespace coman;
 using namespace coman::daemon;
 
+namespace {
+// The trigger of the tests below: 20 mm beyond the edge, the CoP pinned there for 0.1 s.
+RecoveryStepConfig pinned_trigger() {
+  RecoveryStepConfig c;
+  c.enabled = true;
+  c.trigger_margin = -0.02;
+  c.pin_time = 0.1;
+  return c;
+}
+}  // namespace
+
 // The trigger with step_pin_time: the capture point beyond the edge steps only once the
 // measured CoP has sat on that edge for pin_time (a short shove's foot rolls briefly and in-place
 // balance recovers it); a bounce off the edge shorter than EdgePin::kGap keeps the count, a
 // longer one restarts it.
 TEST(RecoveryStep, TriggersOnlyWithTheCopPinnedOnThatEdge) {
   const auto models = test::stock_models();
-  RecoveryStepConfig c;
-  c.enabled = true;
-  c.trigger_margin = -0.02;
-  c.pin_time = 0.1;
-  RecoveryStep st(c, models->lss, models->rss);
+  RecoveryStep st(pinned_trigger(), models->lss, models->rss);
   EXPECT_FALSE(st.wanted(0.08, -0.05, 0.09, 0.099, 0.0));
   EXPECT_TRUE(st.wanted(0.08, -0.05, 0.09, 0.1, 0.0));
   EXPECT_FALSE(st.wanted(0.06, -0.05, 0.09, 1.0, 0.0));    // the capture point inside: no step
@@ -47,11 +54,7 @@ TEST(RecoveryStep, TriggersOnlyWithTheCopPinnedOnThatEdge) {
 // then falls back inside the sole while the robot tips over), and the trigger takes the peak.
 TEST(RecoveryStep, ThePinKeepsThePeakCapturePointOfItsStretch) {
   const auto models = test::stock_models();
-  RecoveryStepConfig c;
-  c.enabled = true;
-  c.trigger_margin = -0.02;
-  c.pin_time = 0.1;
-  RecoveryStep st(c, models->lss, models->rss);
+  RecoveryStep st(pinned_trigger(), models->lss, models->rss);
   EdgePin pin;
   const double dt = 1e-3;
   pin.update(false, dt, 0.2);
