@@ -140,8 +140,10 @@ void IoThread::emit(const std::string& channel, const M& m, bool closing) {
   const int n = m.getEncodedSize();
   if (enc_.size() < static_cast<std::size_t>(n)) enc_.resize(static_cast<std::size_t>(n));
   m.encode(enc_.data(), 0, n);
-  lcm_->publish(channel, enc_.data(), static_cast<unsigned int>(n));
-  published_.fetch_add(1, std::memory_order_relaxed);
+  if (lcm_->publish(channel, enc_.data(), static_cast<unsigned int>(n)) == 0)
+    published_.fetch_add(1, std::memory_order_relaxed);
+  else
+    publish_failures_.fetch_add(1, std::memory_order_relaxed);   // the transport refused it
   if (log_) log_->write(wall_utime(), channel, enc_.data(), static_cast<std::size_t>(n), log_waits_, closing);
 }
 

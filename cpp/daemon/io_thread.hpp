@@ -40,6 +40,8 @@ class IoThread {
   void stop_and_flush();
 
   std::int64_t published() const { return published_.load(); }
+  // Messages LCM's publish refused (its send failed): not on the bus, though not the loop's fault.
+  std::int64_t publish_failures() const { return publish_failures_.load(); }
   // The log's counters (all zero, state Off, without a log).
   LogCounts log_counts() const { return log_ ? log_->counts() : LogCounts{}; }
 
@@ -85,6 +87,7 @@ class IoThread {
   Origin origin_;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> published_{0};
+  std::atomic<std::int64_t> publish_failures_{0};
 };
 
 }  // namespace coman::daemon

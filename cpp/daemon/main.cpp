@@ -541,14 +541,15 @@ void print_summary(const DaemonConfig& cfg, const RunResult& rr, const ControlLo
                 std::to_string(lc.unwritten) + " not written (cap or write failure)";
   std::fprintf(stderr,
                "coman_daemon: stopped after %lld ticks (%s HAL, %s), %lld deadline misses, "
-               "%lld messages rejected, %lld records dropped, %lld published; %s; "
+               "%lld messages rejected, %lld records dropped, %lld published (%lld refused by the transport); %s; "
                "%lld phase switches (largest voltage jump %.3f V, %lld switching-condition "
                "violations; %lld on the FT sensors, %lld forced at the window's end; lift-offs: %lld on the FT "
                "sensors, %lld forced)\n",
                static_cast<long long>(rr.ticks), hal.name(), paced ? "paced" : "unpaced",
                static_cast<long long>(rr.misses), static_cast<long long>(queues.rejected.load()),
                static_cast<long long>(queues.dropped_records.load()),
-               static_cast<long long>(io.published()), log_summary.c_str(),
+               static_cast<long long>(io.published()), static_cast<long long>(io.publish_failures()),
+               log_summary.c_str(),
                static_cast<long long>(loop.switch_count()), loop.max_switch_jump(),
                static_cast<long long>(loop.switch_violations()),
                static_cast<long long>(loop.ft_switches()), static_cast<long long>(loop.forced_switches()),

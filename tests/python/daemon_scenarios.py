@@ -85,10 +85,18 @@ def stand_in_robot(state):
         time.sleep(max(0.0, t_next - time.monotonic()))
 
 
+def udp_rcvbuf_errors():
+    """Datagrams this network namespace's kernel dropped because a receiving socket's buffer
+    was full (/proc/net/snmp, Udp RcvbufErrors): every LCM socket here, the daemon's included."""
+    rows = [line.split() for line in Path("/proc/net/snmp").read_text().splitlines() if line.startswith("Udp:")]
+    return int(rows[1][rows[0].index("RcvbufErrors")])
+
+
 def rate():
-    raw = []
+    raw, raw_status = [], []
     with Bus() as bus:
         bus.lc.subscribe("COMAN_STATE", lambda ch, data: raw.append(data))   # decode later
+        bus.lc.subscribe("COMAN_STATUS", lambda ch, data: raw_status.append(data))
         time.sleep(0.3)
         d = start_daemon("--realtime", "on", "--duration", "10", "--mode", "hold")
         out, err = d.communicate(timeout=60)
@@ -96,14 +104,26 @@ def rate():
     msgs = [joint_state_t.decode(b) for b in raw]
     seqs, utimes = [m.seq for m in msgs], [m.utime for m in msgs]
     gaps = sum(1 for a, b in zip(seqs, seqs[1:]) if b != a + 1)
+    lost = sum(b - a - 1 for a, b in zip(seqs, seqs[1:]) if b > a + 1)
     span = (utimes[-1] - utimes[0]) * 1e-6 if len(utimes) > 1 else 0
     intervals = sorted(b - a for a, b in zip(utimes, utimes[1:]))
     # The loop skips (and counts) the deadlines a stall made it miss rather than bursting to
     # catch up, so ticks + counted misses, not ticks alone, fill the span on a stalling VM.
     m = re.search(r"(\d+) deadline misses", err)
+    refused = re.search(r"\((\d+) refused by the transport\)", err)
+    # Where the time went: the slots the long intervals (over 1.5 periods) cover, the longest one.
+    long_slots = sum(round(i / 1000.0) - 1 for i in intervals if i > 1500)
+    status = [controller_status_t.decode(b) for b in raw_status]
+    compute_p50 = sorted(st.compute_p50_us for st in status)
     return {"rc": d.returncode, "n": len(seqs), "gaps": gaps, "first_seq": seqs[0] if seqs else None,
+            "last_seq": seqs[-1] if seqs else None, "lost": lost,
+            "publish_refused": int(refused.group(1)) if refused else None,
+            "udp_rcvbuf_errors": udp_rcvbuf_errors(),
+            "status_misses_last": status[-1].deadline_misses if status else None,
+            "compute_p50_us_median": compute_p50[len(compute_p50) // 2] if status else None,
             "span_s": span, "rate_hz": (len(seqs) - 1) / span if span else 0,
             "median_interval_us": intervals[len(intervals) // 2] if intervals else 0,
+            "long_interval_slots": long_slots, "longest_interval_us": intervals[-1] if intervals else 0,
             "deadline_misses": int(m.group(1)) if m else None, "stderr": err[-500:]}
 
 

@@ -17,7 +17,7 @@ from coman.daemon_proc import daemon_binary
 from coman.msgs import controller_status_t
 
 HERE = Path(__file__).resolve().parent
-SUMMARY = re.compile(r"stopped after (\d+) ticks .* (\d+) records dropped, (\d+) published; "
+SUMMARY = re.compile(r"stopped after (\d+) ticks .* (\d+) records dropped, (\d+) published \((\d+) refused by the transport\); "
                      r"log (\S+): (\d+) events, (\d+) bytes written, (\d+) events dropped \(log ring full\), "
                      r"(\d+) not written \(cap or write failure\)")
 
@@ -32,8 +32,9 @@ def scenario(name, env, timeout=180):
 def summary(stderr):
     m = SUMMARY.search(stderr)
     assert m, stderr
-    ticks, dropped, published, path, events, nbytes, log_dropped, unwritten = m.groups()
+    ticks, dropped, published, refused, path, events, nbytes, log_dropped, unwritten = m.groups()
     return {"ticks": int(ticks), "dropped_records": int(dropped), "published": int(published),
+            "refused": int(refused),
             "path": path, "log_events": int(events), "log_bytes": int(nbytes),
             "log_events_dropped": int(log_dropped), "log_events_unwritten": int(unwritten)}
 
@@ -46,6 +47,7 @@ def test_paced_30s_over_udp_logs_every_tick_during_an_inbound_storm(tmp_path):
     s = summary(r["stderr"])
     print(r["stderr"].strip().splitlines()[-1])
     assert s["dropped_records"] == 0 and s["log_events_dropped"] == 0 and s["log_events_unwritten"] == 0
+    assert s["refused"] == 0
     d = _core.read_daemon_log(str(log))
     n = s["ticks"]
     assert n >= 30000
