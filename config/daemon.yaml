@@ -164,6 +164,9 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
                                   # the 0.2 m/s shove pins the toe for at most 84 ms in place)
   step_max_rate: 5.0              # rad/s, the swing stretched so that no drive's reference is faster
                                   # (no-load speed at 24 V: K_VT V / D = 5.8 rad/s; 0: off)
+  step_knee_lift: 0.6             # rad, > 0: the lift made by the swing knee bending this much more
+                                  # at mid-swing (step_height unused; touchdown ~0.34 s after the
+                                  # trigger instead of ~0.5 s); 0: step_height's lift in z
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the

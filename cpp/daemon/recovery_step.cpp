@@ -17,6 +17,7 @@ namespace {
 // end, while still descending (with the symmetric 64 s^3 (1 - s)^3 and step_max_rate, more
 // landings tripped the FT-range and link-acceleration checks: docs/experiments.md, "Pushes").
 constexpr double kReach = 0.995;   // the legs' hip-ankle distance at most this of their length
+constexpr double kPi = 3.14159265358979323846;
 double blend(double s) { return s * s * s * (10.0 + s * (-15.0 + 6.0 * s)); }
 double bump(double s) {
   const double u = 1.0 - s, u2 = u * u;
@@ -126,11 +127,24 @@ double RecoveryStep::swing_sole_x(const Vec6& q) const {
   return frame_position(lss_->rigid, *data_, to_model_coordinates(*lss_, q), lss_->swing_sole_frame)[0];
 }
 
+double RecoveryStep::knee_lift_height(double hip_x, double hip_z, double sole_x, double s) const {
+  const double l1 = thigh_, l2 = shank_;
+  const double ux = hip_x - sole_x, uz0 = hip_z - foot_;
+  // The ground-level leg's knee (straight if the ground is out of reach), then bent further.
+  const double c0 = (ux * ux + uz0 * uz0 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+  const double sn = std::sin(kPi * s);
+  const double k = std::acos(std::clamp(c0, -1.0, 1.0)) + cfg_.knee_lift * sn * sn;
+  // The hip-ankle distance with that knee, the ankle straight below the same x.
+  const double d2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(k);
+  return uz0 - std::sqrt(std::max(d2 - ux * ux, 0.0));
+}
+
 Vec6 RecoveryStep::posture(double s) const {
   const double b = blend(s);
   const double hx = hip0_x_ + b * (hip1_x_ - hip0_x_), hz = hip0_z_ + b * (hip1_z_ - hip0_z_);
   const Eigen::Vector3d l = leg(hx, hz, 0.0, 0.0);
-  const Eigen::Vector3d r = leg(hx, hz, b * length_, cfg_.height * bump(s));
+  const double lift = cfg_.knee_lift > 0.0 ? knee_lift_height(hx, hz, b * length_, s) : cfg_.height * bump(s);
+  const Eigen::Vector3d r = leg(hx, hz, b * length_, lift);
   Vec6 q;
   q << l[0], l[1], l[2], r[2], r[1], r[0];
   return q + (1.0 - b) * offset0_;

@@ -58,6 +58,12 @@ struct RecoveryStepConfig {
   // cop_feedback.step_max_rate: the drives' no-load speed at 24 V is K_VT V / D = 5.8 rad/s
   // (config/coman.yaml), and a reference faster than about that saturates them.
   double max_rate = 0.0;
+  // > 0: the swing foot's lift made by the swing knee instead (rad, cop_feedback.step_knee_lift):
+  // the knee bends this much beyond the ground-level leg's knee at mid-swing, k_lift sin^2(pi s),
+  // and the sole rises as far as that shortens the leg (height is then unused).  A lift in z
+  // from a nearly straight leg asks the knee for a rate that grows as 1 / sqrt of the leg's
+  // slack (dz = l k^2 / 4), which the rate bound turns into a swing of about 1 s.
+  double knee_lift = 0.0;
 };
 
 class RecoveryStep {
@@ -103,6 +109,9 @@ class RecoveryStep {
 
  private:
   Vec6 posture(double s) const;   // s in [0, 1]
+  // The swing sole's height at s that bends the swing knee by knee_lift sin^2(pi s) beyond
+  // the knee of the leg with the sole on the ground at sole_x (hip at hip_x, hip_z).
+  double knee_lift_height(double hip_x, double hip_z, double sole_x, double s) const;
   // Plans length and hip path for the swing time T (the capture point at touchdown).
   void plan_for(double T, const Vec6& q0, double xi, double p, double omega);
   // The largest |dq/ds| of the planned posture over the swing, rad per unit s.

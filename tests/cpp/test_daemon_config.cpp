@@ -262,6 +262,11 @@ TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   EXPECT_NE(to_yaml(d).find("step_max_rate: "), std::string::npos);
   d.recovery_step.max_rate = -1.0;
   EXPECT_NE(refusal(d).find(": cop_feedback.step_max_rate: expected a value in"), std::string::npos);
+  d.recovery_step.max_rate = 5.0;
+  EXPECT_GT(d.recovery_step.knee_lift, 0.0);
+  EXPECT_NE(to_yaml(d).find("step_knee_lift: "), std::string::npos);
+  d.recovery_step.knee_lift = 1.5;
+  EXPECT_NE(refusal(d).find(": cop_feedback.step_knee_lift: expected a value in"), std::string::npos);
 }
 
 // The load split's keys (cop_feedback.load_split_*, load_split.hpp): read from the file,

@@ -140,3 +140,49 @@ TEST(RecoveryStep, StartsAtTheSetpointAndLandsTheFootWhereTheCapturePointWillBe)
   st.plan(Vec6::Zero(), -0.06, -0.05, omega);
   EXPECT_LE(st.length(), -c.min_length);
 }
+
+// step_knee_lift: the swing foot's lift made by the swing knee (k_lift sin^2(pi s) beyond the
+// ground-level leg's knee) instead of a lift in z.  From the nearly straight standing legs a lift
+// in z asks the knee for a rate that grows as the leg's slack shrinks (dz = l k^2 / 4), so under
+// the same rate bound the knee-lift swing is shorter; the sole still clears the ground in the
+// swing and lands on it, flat, where planned.
+TEST(RecoveryStep, TheKneeLiftSwingIsShorterUnderTheRateBoundAndClearsTheGround) {
+  const auto models = test::stock_models();
+  RecoveryStepConfig c;
+  c.enabled = true;
+  c.time = 0.2;
+  c.min_length = 0.18;
+  c.max_length = 0.2;
+  c.height = 0.03;
+  c.max_rate = 5.0;
+  Vec6 q0;
+  q0 << -0.03, -0.03, -0.25, -0.25, -0.03, -0.03;   // the trunk pitched by the hip strategy
+  RecoveryStep z_lift(c, models->lss, models->rss);
+  z_lift.plan(q0, 0.1, 0.09, 5.26);
+  c.knee_lift = 0.6;
+  RecoveryStep knee(c, models->lss, models->rss);
+  knee.plan(q0, 0.1, 0.09, 5.26);
+  EXPECT_LT(knee.time(), 0.8 * z_lift.time());
+  PlanarData d(models->lss.rigid);
+  const auto sole = [&](const Vec6& q) {
+    return frame_position(models->lss.rigid, d, to_model_coordinates(models->lss, q), models->lss.swing_sole_frame);
+  };
+  JointReference r;
+  double peak_rate = 0.0, lowest_mid = 1.0;
+  for (int i = 1; i < 200; ++i) {
+    const double s = i / 200.0;
+    knee.reference(s * knee.time(), r);
+    peak_rate = std::max(peak_rate, r.qd.cwiseAbs().maxCoeff());
+    if (s > 0.2 && s < 0.8) lowest_mid = std::min(lowest_mid, sole(r.q)[1]);
+  }
+  EXPECT_LE(peak_rate, 1.02 * c.max_rate);
+  EXPECT_GT(lowest_mid, 0.003);   // off the ground through the middle of the swing
+  knee.reference(knee.time(), r);
+  EXPECT_NEAR(sole(r.q)[1], 0.0, 1e-9);
+  EXPECT_NEAR(knee.swing_sole_x(r.q), knee.length(), 1e-6);
+  EXPECT_NEAR(r.q[5] + r.q[4] + r.q[3], 0.0, 1e-9);   // the swing sole flat
+  // Half-way, where the knee is bent furthest, the sole is over 10 mm up.
+  knee.reference(0.5 * knee.time(), r);
+  const Vec2 s_mid = sole(r.q);
+  EXPECT_GT(s_mid[1], 0.01);
+}
