@@ -158,3 +158,38 @@ def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
             step = (f"stepped at {ss[0]:.3f} s, {saturated} ms saturated" if ss.size else "no step")
             print(f"[{controller}] {v} m/s with the recovery step: {step}; "
                   + ("fell" if pm["fell"] else f"stands"))
+
+
+
+def test_the_knee_lift_swing_lands_sooner_and_stands_after_more_shoves(tmp_path, forces):
+    """cop_feedback.step_knee_lift (stock 0.6 rad; docs/daemon.md, "Recovery step"): the swing
+    foot's lift made by the swing knee instead of a lift in z from nearly straight legs, whose
+    knee rate the step_max_rate stretch turned into a swing of about 1 s.  After the 0.4 m/s
+    shove each controller's swing foot lands sooner after the trigger than with the lift in z
+    (step_knee_lift 0), its drives off 24 V; and over shoves of 50-70 N (every other force of
+    bench/push_sweep's grid, 6 s runs) the robot stands after more of them with it than with
+    the lift in z.  0.4 m/s still falls with each (docs/experiments.md, "Pushes")."""
+    cfg = step_config(tmp_path, recovery_step="true")
+    z_lift = tmp_path / "z_lift"
+    z_lift.mkdir()
+    cfg_z = step_config(z_lift, recovery_step="true", step_knee_lift="0.0")
+
+    def touchdown_s(lg, within_drives=False):
+        ph = np.asarray(lg.phase)
+        swing = np.flatnonzero(ph != 0)
+        assert swing.size and swing[-1] + 1 < len(ph), "no step, or no touchdown"
+        if within_drives:   # the lift in z touches 24 V for a few ms with B (bench/push_sweep)
+            assert not (np.abs(lg.volts[swing]) >= 24.0 - 1e-9).any()
+        return lg.t[swing[-1] + 1] - lg.t[swing[0]]
+
+    for controller in "ABC":
+        knee = touchdown_s(shove_run(tmp_path, controller, forces[0.4][0], "--config", cfg)[0], True)
+        z = touchdown_s(shove_run(z_lift, controller, forces[0.4][0], "--config", cfg_z)[0])
+        print(f"[{controller}] 0.4 m/s: touchdown {knee:.3f} s after the trigger (lift in z: {z:.3f} s)")
+        assert knee < 0.8 * z
+    stands = {}
+    for name, c, d in (("knee lift", cfg, tmp_path), ("lift in z", cfg_z, z_lift)):
+        stands[name] = sum(not shove_run(d, controller, f, "--config", c)[1]["fell"]
+                           for controller in "ABC" for f in (50.0, 55.0, 60.0, 65.0, 70.0))
+    print(f"stand after 50-70 N (15 shoves): {stands}")
+    assert stands["knee lift"] > stands["lift in z"]
