@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "sim_test_support.hpp"
@@ -252,4 +253,64 @@ TEST(FloatingBaseToTheBit, KinematicsMassMatrixBiasFactorSolveAndPointForces) {
   Mat9 bad = Mat9::Identity();
   bad(3 + kRK, 3 + kRK) = -1.0;
   EXPECT_FALSE(fb_factor(m, bad, d));
+}
+
+// The contact plant forms M + h B in the factor's storage and factors it there
+// (fb_mass_matrix_for_factor, fb_factor_in_place): only the entries fb_factor reads are
+// written, the others keep what they held (here NaN), and the factor and the solves are
+// those of fb_factor on the full M + h B to the bit.
+TEST(FloatingBaseToTheBit, InPlaceFactorIsTheFullMatrixFactor) {
+  auto models = stock_models();
+  const FloatingBaseModel m = build_floating_base_model(*models);
+  FloatingBaseData d, r;
+  std::mt19937_64 rng(43);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int mismatches = 0, compared = 0;
+  for (int k = 0; k < 200; ++k) {
+    Vec9 q = random9(rng, 1.2), v = random9(rng, 3.0);
+    q[0] *= 50.0;
+    fb_kinematics(m, d, q, v);
+    fb_kinematics(m, r, q, v);
+    Mat9 full = fb_mass_matrix(m, r);
+    d.factor.setConstant(std::numeric_limits<double>::quiet_NaN());
+    fb_mass_matrix_for_factor(m, d);
+    Mat9& inplace = d.factor;
+    for (int i = 3; i < kFloatDof; ++i) {
+      const double h = 2e-4 * (1.0 + u(rng));
+      full(i, i) += h;
+      inplace(i, i) += h;
+    }
+    for (int f = 0; f < 2; ++f) {
+      const int np = (k + f) % 3;
+      Vec2 p[2];
+      double cz[2], cx[2];
+      for (int pt = 0; pt < np; ++pt) {
+        p[pt] = fb_point(d, m.foot[f], m.sole[f] + Vec2(u(rng) * 0.1, 0.0));
+        cz[pt] = (k + pt) % 5 == 1 ? 0.0 : 2e-4 * 4e3 * (1.0 + u(rng));
+        cx[pt] = (k + pt) % 4 == 0 ? 0.0 : 2e-4 * 1.9e3;
+      }
+      fb_add_points_damping(m, r, m.foot[f], np, p, cz, cx, full);
+      fb_add_points_damping(m, d, m.foot[f], np, p, cz, cx, inplace);
+    }
+    const bool ok = fb_factor_in_place(m, d);
+    const Mat9 H = d.factor;
+    ASSERT_EQ(fb_factor(m, full, r), ok);
+    for (int i = 0; i < kFloatDof; ++i) {   // the pattern: the diagonal and each row against the coordinates above
+      mismatches += !same_bits(H(i, i), r.factor(i, i));
+      ++compared;
+      for (int a = 0; a < m.num_above[i]; ++a) {
+        mismatches += !same_bits(H(i, m.above[i][a]), r.factor(i, m.above[i][a]));
+        ++compared;
+      }
+    }
+    const Vec9 b = random9(rng, 10.0);
+    mismatches += bit_mismatches(fb_solve(m, d, b), fb_solve(m, r, b));
+    compared += 9;
+    EXPECT_TRUE(fb_solve(m, d, b).allFinite());
+  }
+  std::printf("%d of %d values differ from the full matrix's factor in any bit\n", mismatches, compared);
+  EXPECT_EQ(mismatches, 0);
+  d.factor = Mat9::Identity();
+  d.factor(3 + kRK, 3 + kRK) = -1.0;
+  EXPECT_FALSE(fb_factor_in_place(m, d));
 }

@@ -97,7 +97,10 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
                             const Vec6& thd, const Vec6& V, bool commit, double implicit_h,
                             Vec9& vdot, Vec6& thdd) {
   kinematics(q, v);
-  Mat9 M = fb_mass_matrix(fbm_, fbd_);
+  // M + h B is formed in the factor's storage, only the entries fb_factor reads (its
+  // lower triangle, row = the deeper coordinate) and factored there.
+  fb_mass_matrix_for_factor(fbm_, fbd_);
+  Mat9& M = fbd_.factor;
   Vec9 gen = -fb_bias(fbm_, fbd_);
   // The series-elastic drives (sea_drive.hpp): the link torque on each joint now, the
   // motor accelerations (with the imperfections' torque-constant drop and motor friction;
@@ -118,11 +121,11 @@ void ContactPlant::dynamics(double t, const Vec9& q, const Vec9& v, const Vec6& 
   });
   if (opt_.contact.lock_joints) {
     vdot.setZero();
-    vdot.head<3>() = M.topLeftCorner<3, 3>().llt().solve(gen.head<3>());
+    vdot.head<3>() = M.topLeftCorner<3, 3>().llt().solve(gen.head<3>());   // LLT reads the lower triangle
     thdd.setZero();
     return;
   }
-  fb_factor(fbm_, M, fbd_);   // tree-sparse L^T D L (M + h B keeps M's pattern)
+  fb_factor_in_place(fbm_, fbd_);   // tree-sparse L^T D L (M + h B keeps M's pattern)
   vdot = fb_solve(fbm_, fbd_, gen);
 }
 

@@ -195,9 +195,13 @@ FloatingBaseModel build_floating_base_model(const ComanModels& models) {
   return m;
 }
 
-bool fb_factor(const FloatingBaseModel&, const Mat9& A, FloatingBaseData& d) {
+bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d) {
+  d.factor = A;
+  return fb_factor_in_place(m, d);
+}
+
+bool fb_factor_in_place(const FloatingBaseModel&, FloatingBaseData& d) {
   Mat9& H = d.factor;
-  H = A;
   bool ok = true;
   // kLeafFirst's order: each coordinate after its descendants.
   eliminate<3 + kLA>(H, ok);
@@ -269,7 +273,13 @@ void fb_kinematics(const FloatingBaseModel& m, FloatingBaseData& d, const Vec9& 
   }
 }
 
-const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
+namespace {
+
+// M = sum over the subtrees (floating_base.hpp's closed forms), into M: Full, every entry
+// (both triangles, zeros included); otherwise only the entries fb_factor reads, M(ck, cj)
+// with cj the coordinate of k or of a body above k.  The same values either way.
+template <bool Full>
+inline void mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d, Mat9& M) {
   const Vec2 p0 = d.origin[0];
 #pragma GCC unroll 8
   for (int b = 0; b < kFloatBodies; ++b) {
@@ -286,26 +296,38 @@ const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
     d.sub_mr[p] += d.sub_mr[b];
     d.sub_rot[p] += d.sub_rot[b];
   }
-  Mat9& M = d.M;
-  M.setZero();
+  if (Full) M.setZero();
   M(0, 0) = M(1, 1) = d.sub_mass[0];
+  if (!Full) M(1, 0) = 0.0;
 #pragma GCC unroll 8
   for (int k = 0; k < kFloatBodies; ++k) {
     const int ck = kCoord[k];
     const Vec2 rk = d.origin[k] - p0;
     const Vec2 h = d.sub_mr[k] - d.sub_mass[k] * rk;
     const double K = d.sub_rot[k] - 2.0 * rk.dot(d.sub_mr[k]) + d.sub_mass[k] * rk.squaredNorm();
-    M(0, ck) = M(ck, 0) = h[1];
-    M(1, ck) = M(ck, 1) = -h[0];
+    M(ck, 0) = h[1];
+    M(ck, 1) = -h[0];
+    if (Full) M(0, ck) = h[1], M(1, ck) = -h[0];
 #pragma GCC unroll 4
     for (int i = 0; i < kChainLen[k]; ++i) {
       const int jb = kChain[k][i];
       const int cj = kCoord[jb];
       const double val = K + h.dot(rk - (d.origin[jb] - p0));
-      M(ck, cj) = M(cj, ck) = val;
+      M(ck, cj) = val;
+      if (Full) M(cj, ck) = val;
     }
   }
-  return M;
+}
+
+}  // namespace
+
+const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d) {
+  mass_matrix<true>(m, d, d.M);
+  return d.M;
+}
+
+void fb_mass_matrix_for_factor(const FloatingBaseModel& m, FloatingBaseData& d) {
+  mass_matrix<false>(m, d, d.factor);
 }
 
 const Vec9& fb_bias(const FloatingBaseModel& m, FloatingBaseData& d) {

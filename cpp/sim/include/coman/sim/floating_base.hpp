@@ -89,6 +89,11 @@ struct FloatingBaseData {
 void fb_kinematics(const FloatingBaseModel& m, FloatingBaseData& d, const Vec9& q, const Vec9& v);
 // After fb_kinematics:
 const Mat9& fb_mass_matrix(const FloatingBaseModel& m, FloatingBaseData& d);
+// M's entries that fb_factor reads (the diagonal, and each coordinate's row against the
+// coordinates above it), the same values as fb_mass_matrix's, written into d.factor (the
+// other entries keep what they held), so that M + h B is formed and factored there
+// (fb_factor_in_place) without clearing, mirroring and copying the 9 x 9 matrix.
+void fb_mass_matrix_for_factor(const FloatingBaseModel& m, FloatingBaseData& d);
 const Vec9& fb_bias(const FloatingBaseModel& m, FloatingBaseData& d);   // C v + dU/dq
 double fb_kinetic_energy(const FloatingBaseModel& m, const FloatingBaseData& d);
 double fb_potential_energy(const FloatingBaseModel& m, const FloatingBaseData& d);
@@ -113,6 +118,8 @@ inline Vec2 fb_point_velocity(const FloatingBaseData& d, int body, const Vec2& w
 // entries of A (any matrix with M's pattern: M + h B with B from forces on single bodies'
 // chains); false if a pivot is not positive and finite.
 bool fb_factor(const FloatingBaseModel& m, const Mat9& A, FloatingBaseData& d);
+// fb_factor of what d.factor holds (the same operations, without the copy of A).
+bool fb_factor_in_place(const FloatingBaseModel& m, FloatingBaseData& d);
 // A^{-1} b with the factor of the last fb_factor.
 Vec9 fb_solve(const FloatingBaseModel& m, const FloatingBaseData& d, const Vec9& b);
 
