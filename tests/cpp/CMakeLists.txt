@@ -21,7 +21,7 @@ coman_test(test_feedforward_to_the_bit test_feedforward_to_the_bit.cpp)
 # coman_sim: the simulated plants.
 # (test_sim_common and test_sim_no_alloc run every plant of the registry, MuJoCo's too: a
 # build without MuJoCo fails them rather than skipping; test_sim_mujoco needs the class.)
-set(_coman_sim_tests test_sim_reduced test_sim_contact test_floating_base_to_the_bit test_sim_common test_sim_no_alloc test_sim_imperfections)
+set(_coman_sim_tests test_sim_reduced test_sim_contact test_floating_base_to_the_bit test_sincos test_sim_common test_sim_no_alloc test_sim_imperfections)
 if(COMAN_MUJOCO_FOUND)
   list(APPEND _coman_sim_tests test_sim_mujoco test_sim_mujoco_stages)
 endif()

@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 
+#include "coman/sim/sincos.hpp"
 #include "sim_test_support.hpp"
 
 using namespace coman;
@@ -43,8 +44,8 @@ void ref_kinematics(const FloatingBaseModel& m, FloatingBaseData& d, const Vec9&
       d.phi[b] = d.phi[p] + q[fb.coord];
       d.omega[b] = d.omega[p] + v[fb.coord];
     }
-    const double phi = d.phi[b];
-    const double c = std::cos(phi), s = std::sin(phi);
+    double c, s;   // the plant's sin/cos (tests/cpp/test_sincos.cpp tests it against libm's)
+    fast_sincos(d.phi[b], s, c);
     d.cos_phi[b] = c;
     d.sin_phi[b] = s;
     d.com[b] = d.origin[b] + fb_rotate(d, b, fb.com);

@@ -8,6 +8,7 @@
 
 #include "coman/core/errors.hpp"
 #include "coman/core/sensor_frame.hpp"
+#include "coman/sim/sincos.hpp"
 
 namespace coman::sim {
 
@@ -245,8 +246,8 @@ namespace {
 
 // Body b's trig, CoM and CoM velocity once its origin, pitch and rates are set.
 inline void body_rest(const FloatingBody& fb, FloatingBaseData& d, int b) {
-  const double phi = d.phi[b];   // one cos/sin per body (parents come first)
-  const double c = std::cos(phi), s = std::sin(phi);
+  double c, s;   // one cos/sin per body (parents come first), inline (sincos.hpp)
+  fast_sincos(d.phi[b], s, c);
   d.cos_phi[b] = c;
   d.sin_phi[b] = s;
   d.com[b] = d.origin[b] + fb_rotate(d, b, fb.com);
