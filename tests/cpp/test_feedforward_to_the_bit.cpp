@@ -147,3 +147,34 @@ TEST(FeedforwardToTheBit, DriveSideOfModelCoordinatesAsTheProduct) {
   EXPECT_GT(zeros, 1000);
   EXPECT_EQ(bit_diff, 0) << "of " << compared;
 }
+
+// (S^T)^+ f as the index map (drive_share) against the product with the decomposition's
+// matrix: the same bits for every non-zero result, an equal (zero) value otherwise.
+TEST(FeedforwardToTheBit, DriveShareOfJointTorquesAsTheProduct) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  int compared = 0, bit_diff = 0, zeros = 0;
+  for (Phase ph : {Phase::DS, Phase::LSS, Phase::RSS}) {
+    const FlexibleJointModel& fm = stock_models()->model(ph);
+    ASSERT_TRUE(fm.St_pinv_is_selection) << phase_name(ph);
+    for (int k = 0; k < 2000; ++k) {
+      VecN f(fm.nq());
+      for (int j = 0; j < fm.nq(); ++j) {
+        const int pick = static_cast<int>(rng() % 4);
+        f[j] = pick == 0 ? 0.0 : pick == 1 ? -0.0 : u(rng);
+      }
+      const Vec6 fast = drive_share(fm, f), product = fm.St_pinv * f;
+      for (int i = 0; i < kNumDrives; ++i) {
+        ++compared;
+        if (product[i] == 0.0) {
+          ++zeros;
+          bit_diff += fast[i] == 0.0 ? 0 : 1;
+        } else {
+          bit_diff += same_bits(fast[i], product[i]) ? 0 : 1;
+        }
+      }
+    }
+  }
+  EXPECT_GT(zeros, 1000);
+  EXPECT_EQ(bit_diff, 0) << "of " << compared;
+}

@@ -176,10 +176,11 @@ void motor_reference(const FlexibleJointModel& fm, const JointReference& ref, un
   const Vec6 Sq = drive_side(fm, out.q_link);
   const Vec6 Sqd = rates ? drive_side(fm, qd) : Vec6::Zero();
   const Vec6 Sqdd = rates ? drive_side(fm, qdd) : Vec6::Zero();
-  const Vec6 defl = (fm.St_pinv * f0).cwiseQuotient(fm.P);   // theta_d - S q_d
+  // (S^T)^+ f as its index map too (drive_share).
+  const Vec6 defl = drive_share(fm, f0).cwiseQuotient(fm.P);   // theta_d - S q_d
   out.theta = Sq + defl;
-  out.theta_dot = Sqd + (fm.St_pinv * f1).cwiseQuotient(fm.P);
-  out.theta_ddot = Sqdd + (fm.St_pinv * f2).cwiseQuotient(fm.P);
+  out.theta_dot = Sqd + drive_share(fm, f1).cwiseQuotient(fm.P);
+  out.theta_ddot = Sqdd + drive_share(fm, f2).cwiseQuotient(fm.P);
   const Vec6 spring = fm.P.cwiseProduct(defl);
   const unsigned motor = terms & kFfMotor;
   if (motor == kFfMotor)   // the exact sum, in the order eq. (C1) writes it

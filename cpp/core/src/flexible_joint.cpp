@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
+#include <cmath>
 
 namespace coman {
 
@@ -49,6 +50,13 @@ FlexibleJointModel make_flexible_joint_model(Phase phase, PlanarModel rigid, con
     fm.drive_joint[i] = col < 0 ? 0 : col;
   }
   for (int j = 0; j < S.cols(); ++j) fm.joint_drives[static_cast<std::size_t>(j)] = S.col(j).sum();
+  fm.St_pinv_is_selection = fm.S_is_selection;
+  for (int i = 0; i < kNumDrives; ++i)
+    for (int j = 0; j < fm.St_pinv.cols(); ++j) {
+      const double e = fm.St_pinv(i, j);
+      if (j == fm.drive_joint[i]) fm.St_pinv_entry[i] = e;
+      if ((j == fm.drive_joint[i]) != (e != 0.0) || !std::isfinite(e)) fm.St_pinv_is_selection = false;
+    }
   return fm;
 }
 

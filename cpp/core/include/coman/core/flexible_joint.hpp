@@ -39,6 +39,10 @@ struct FlexibleJointModel {
   bool S_is_selection = false;
   std::array<int, kNumDrives> drive_joint{};
   std::array<double, kMaxDof> joint_drives{};   // drives on each joint (S's column sums)
+  // (S^T)^+ with one non-zero per row, at drive_joint[i] (St_pinv_entry[i]; the stock
+  // models: 1 or 1/2 exactly, from the decomposition): products with it read entries.
+  bool St_pinv_is_selection = false;
+  std::array<double, kNumDrives> St_pinv_entry{};
 
   int nq() const { return rigid.nq; }
   int nx() const { return rigid.nq + kNumDrives; }   // size of q_F = [q; theta]
@@ -49,6 +53,16 @@ inline Vec6 drive_side(const FlexibleJointModel& fm, const VecN& q) {
   if (!fm.S_is_selection) return fm.S * q;
   Vec6 out;
   for (int i = 0; i < kNumDrives; ++i) out[i] = q[fm.drive_joint[i]];
+  return out;
+}
+
+// (S^T)^+ f: joint torques f shared out to the drives (eq. 12).  The index form has the
+// product's bits (its other terms are products with exact zeros) up to the sign of an
+// exactly zero result.
+inline Vec6 drive_share(const FlexibleJointModel& fm, const VecN& f) {
+  if (!fm.St_pinv_is_selection) return fm.St_pinv * f;
+  Vec6 out;
+  for (int i = 0; i < kNumDrives; ++i) out[i] = fm.St_pinv_entry[i] * f[fm.drive_joint[i]];
   return out;
 }
 
