@@ -170,10 +170,6 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   step_land_law: false            # true: from touchdown the landing law (CoP layer's DCM law over both
                                   # feet, load split keeping the rear foot loaded, stance target at the
                                   # capture point); false: the joint-space settling to the feet's middle
-  step_land_target: 1.0           # the landing law's target: the feet's middle moved this fraction of
-                                  # the way to the capture point at touchdown (0: the middle)
-  step_land_split: false          # true: the landing law's load split (front share: the lever rule of
-                                  # the CoP command; through the nearly straight legs' lengths)
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the

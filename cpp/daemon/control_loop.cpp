@@ -304,11 +304,10 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
         // comes to rest over it with the CoP there, xi' = omega (xi - p)), within the stance;
         // a hip pulled back to the feet's middle with the capture point ahead asks for a CoP
         // ahead of the CoM, on the front toe.
-        const double xi = std::clamp(cop_layer_.measure_dcm(frame_), -length, RecoveryStep::kMaxHipAhead);
-        const double x_t = -0.5 * length + step_.config().land_target * (xi + 0.5 * length);
-        length = step_.land(q_td, x_t);
+        const double xi = cop_layer_.measure_dcm(frame_);
+        length = step_.land(q_td, xi);
         landed_rear_x_ = -length;
-        balance_shift_ = x_t - cfg_.cop_balance_x;
+        balance_shift_ = std::clamp(xi, -length, RecoveryStep::kMaxHipAhead) - cfg_.cop_balance_x;
       }
       step_.settle_reference(0.0, r);
       switch_phase(Phase::DS, 0.0, 0.0, r, false);
@@ -594,8 +593,7 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
     if (mode_ == Mode::Walk && sample_ && frame_finite_)
       cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r, ds_right_share());
     else if (mode_ == Mode::Balance && frame_finite_ && landing_ && !stepping_)
-      cop_layer_.landing(frame_, cfg_.cop_balance_x + balance_shift_, landed_rear_x_, std::abs(v_cop_), dt_, r,
-                         step_.config().land_split);
+      cop_layer_.landing(frame_, cfg_.cop_balance_x + balance_shift_, landed_rear_x_, std::abs(v_cop_), dt_, r);
     else if (mode_ == Mode::Balance && frame_finite_ && !stepping_ && !settling_)
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else

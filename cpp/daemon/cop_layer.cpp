@@ -276,14 +276,14 @@ void CopLayer::balance(const SensorFrame& s, double v_cop, double dt, JointRefer
 }
 
 void CopLayer::landing(const SensorFrame& s, double x_target, double rear_x, double v_cop, double dt,
-                       JointReference& r, bool split) {
+                       JointReference& r) {
   if (frame_changed_) estimate(s, min_fz_);   // touchdown this tick: the CoP in the landed foot's frame
   double x = 0.0;
   dcm_ = dcm_of(s.q, s.qdot, true, x);
   // p_d = x_t + (1 + k_dcm / omega) (xi - x_t) (Englsberger et al. 2015, eq. 23), into
   // [rear heel, front toe] with the eq. (27) margin; the lean and the hip strategy as standing.
   step(x_target, x_target, v_cop, dt, false, r);
-  if (!split || !(split_.gain > 0.0)) return;
+  if (!(split_.gain > 0.0)) return;
   if (!dirs_fresh_) {
     leg_length_directions(r.q);
     dirs_fresh_ = true;

@@ -60,8 +60,7 @@ class CopLayer {
   // split of load_split.hpp with the front foot's share the lever rule of that command between
   // the ankles, so that the rear foot stays loaded while the command is behind the front ankle.
   // r is modified in place.
-  void landing(const SensorFrame& s, double x_target, double rear_x, double v_cop, double dt, JointReference& r,
-               bool split = true);
+  void landing(const SensorFrame& s, double x_target, double rear_x, double v_cop, double dt, JointReference& r);
   // The measured DCM x + xdot / omega of posture s in the frame foot's frame now (dcm(), omega()).
   double measure_dcm(const SensorFrame& s) {
     double x = 0.0;

@@ -69,12 +69,6 @@ struct RecoveryStepConfig {
   // measured at touchdown instead of the feet's middle, and the layer's DCM law over the two
   // feet realised by the ankle admittance and the load split; false: the joint-space settling.
   bool land_law = false;
-  // The landing law's target: the feet's middle moved this fraction of the way to the capture
-  // point at touchdown (0: the middle, 1: the capture point; cop_feedback.step_land_target).
-  double land_target = 1.0;
-  // The landing law's load split (cop_feedback.step_land_split): the front foot's share the
-  // lever rule of the CoP command, through the legs' lengths (load_split.hpp).
-  bool land_split = false;
 };
 
 class RecoveryStep {
