@@ -167,9 +167,6 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   step_knee_lift: 0.6             # rad, > 0: the lift made by the swing knee bending this much more
                                   # at mid-swing (step_height unused; touchdown ~0.34 s after the
                                   # trigger instead of ~0.5 s); 0: step_height's lift in z
-  step_land_law: false            # true: from touchdown the landing law (CoP layer's DCM law over both
-                                  # feet, load split keeping the rear foot loaded, stance target at the
-                                  # capture point); false: the joint-space settling to the feet's middle
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the

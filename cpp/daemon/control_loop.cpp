@@ -291,26 +291,14 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
       stepping_ = false;
       settling_ = true;
       step_t0_us_ = now_us;
-      const Vec6 q_td = frame_.all_finite() ? frame_.q : r.q;
+      const double length = step_.land(frame_.all_finite() ? frame_.q : r.q);
+      step_.settle_reference(0.0, r);
+      switch_phase(Phase::DS, 0.0, 0.0, r, false);
       // The CoP layer's frame on the landed foot (flat; the stance foot may be rolled or lift):
       // the middle of the stance is half the step behind its ankle.
       cop_layer_.set_phase(Phase::RSS);
       cop_layer_.set_phase(Phase::DS);
-      double length = step_.land(q_td);
       balance_shift_ = -0.5 * length;
-      landing_ = step_.config().land_law && length > 0.0 && frame_.all_finite();
-      if (landing_) {
-        // The landing law: the stance's target at the capture point measured now (the CoM
-        // comes to rest over it with the CoP there, xi' = omega (xi - p)), within the stance;
-        // a hip pulled back to the feet's middle with the capture point ahead asks for a CoP
-        // ahead of the CoM, on the front toe.
-        const double xi = cop_layer_.measure_dcm(frame_);
-        length = step_.land(q_td, xi);
-        landed_rear_x_ = -length;
-        balance_shift_ = std::clamp(xi, -length, RecoveryStep::kMaxHipAhead) - cfg_.cop_balance_x;
-      }
-      step_.settle_reference(0.0, r);
-      switch_phase(Phase::DS, 0.0, 0.0, r, false);
     }
     return r;
   }
@@ -321,7 +309,7 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     if (t >= step_.time()) {
       settling_ = false;
       balance_q_ = step_.landed();
-      if (!landing_) cop_layer_.reset();   // the landing law goes on with its offsets
+      cop_layer_.reset();
       cop_layer_.set_balance_target(balance_shift_);
     }
     return r;
@@ -463,7 +451,7 @@ void ControlLoop::enter(Mode m, std::int64_t now_us, bool remote) {
   if ((mode_ == Mode::Estop || mode_ == Mode::Safe) && m != Mode::Estop) return;
   if (m == Mode::Hold) hold_q_ = hold_posture();
   if (m == Mode::Balance && mode_ != Mode::Balance) {   // one step per entry
-    stepped_ = stepping_ = settling_ = landing_ = false;
+    stepped_ = stepping_ = settling_ = false;
     toe_pin_.reset();
     heel_pin_.reset();
   }
@@ -592,8 +580,6 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   if (cop_layer_.on()) {
     if (mode_ == Mode::Walk && sample_ && frame_finite_)
       cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r, ds_right_share());
-    else if (mode_ == Mode::Balance && frame_finite_ && landing_ && !stepping_)
-      cop_layer_.landing(frame_, cfg_.cop_balance_x + balance_shift_, landed_rear_x_, std::abs(v_cop_), dt_, r);
     else if (mode_ == Mode::Balance && frame_finite_ && !stepping_ && !settling_)
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else

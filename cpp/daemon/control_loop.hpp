@@ -223,10 +223,6 @@ class ControlLoop {
   bool stepping_ = false, stepped_ = false, settling_ = false;
   std::int64_t step_t0_us_ = 0, steps_taken_ = 0;
   double balance_shift_ = 0.0;   // the CoP layer's target after the step (landed foot's frame)
-  // cop_feedback.step_land_law: from touchdown to the next entry into balance the layer runs
-  // the landing law (CopLayer::landing) towards balance_shift_, the rear ankle at landed_rear_x_.
-  bool landing_ = false;
-  double landed_rear_x_ = 0.0;
   EdgePin toe_pin_, heel_pin_;   // balance: the CoP on the toe / heel edge (the step's trigger)
   const TrajectorySample* sample_ = nullptr;   // this tick's trajectory sample (walk)
   JointReference used_ref_;

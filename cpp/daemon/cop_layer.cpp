@@ -275,30 +275,4 @@ void CopLayer::balance(const SensorFrame& s, double v_cop, double dt, JointRefer
   step(balance_cop_ + balance_shift_, balance_cop_ + balance_shift_, v_cop, dt, false, r);
 }
 
-void CopLayer::landing(const SensorFrame& s, double x_target, double rear_x, double v_cop, double dt,
-                       JointReference& r) {
-  if (frame_changed_) estimate(s, min_fz_);   // touchdown this tick: the CoP in the landed foot's frame
-  double x = 0.0;
-  dcm_ = dcm_of(s.q, s.qdot, true, x);
-  // p_d = x_t + (1 + k_dcm / omega) (xi - x_t) (Englsberger et al. 2015, eq. 23), into
-  // [rear heel, front toe] with the eq. (27) margin; the lean and the hip strategy as standing.
-  step(x_target, x_target, v_cop, dt, false, r);
-  if (!(split_.gain > 0.0)) return;
-  if (!dirs_fresh_) {
-    leg_length_directions(r.q);
-    dirs_fresh_ = true;
-  }
-  // The front (right) foot's share: the lever rule of the CoP command between the ankles
-  // (Kajita et al. 2010's foot-force difference control, load_split.hpp).
-  const double share = planned_right_share(out_.cop_command, rear_x, 0.0, 0.5, split_.min_spread);
-  const double dz = lengthen_right_ - lengthen_left_;
-  const double rate = load_split_rate(split_, share, cop_.fz_left, cop_.fz_right, dz);
-  const double next = std::clamp(dz + dt * rate, -split_.max_offset, split_.max_offset);
-  const double mean = 0.5 * (lengthen_left_ + lengthen_right_);
-  lengthen_right_ = mean + 0.5 * next;
-  lengthen_left_ = mean - 0.5 * next;
-  split_offsets_ = lengthen_left_ * dir_left_ + lengthen_right_ * dir_right_;
-  r.q += split_offsets_;
-}
-
 }  // namespace coman::daemon

@@ -52,21 +52,6 @@ class CopLayer {
   void walk(const SensorFrame& s, const TrajectorySample& smp, double v_cop, double dt, JointReference& r,
             double plan_share_right = 0.5);
   void balance(const SensorFrame& s, double v_cop, double dt, JointReference& r);
-  // The landing law after a recovery step's touchdown (cop_feedback.step_land_law;
-  // docs/daemon.md, "Recovery step"): double support with the frame on the landed (front)
-  // foot, the rear ankle at rear_x < 0.  The DCM law of cop_feedback.hpp (parts 1-4, the
-  // standing gains) towards x_target, its CoP command clamped into the two feet's polygon (rear
-  // heel to front toe), realised by both legs' lean (the ankle admittance) and by the load
-  // split of load_split.hpp with the front foot's share the lever rule of that command between
-  // the ankles, so that the rear foot stays loaded while the command is behind the front ankle.
-  // r is modified in place.
-  void landing(const SensorFrame& s, double x_target, double rear_x, double v_cop, double dt, JointReference& r);
-  // The measured DCM x + xdot / omega of posture s in the frame foot's frame now (dcm(), omega()).
-  double measure_dcm(const SensorFrame& s) {
-    double x = 0.0;
-    dcm_ = dcm_of(s.q, s.qdot, true, x);
-    return dcm_;
-  }
   // r with the offsets as applied now (no update): what the controllers see this tick,
   // for the bumpless transfer at a switch.
   void apply_current(JointReference& r) const {

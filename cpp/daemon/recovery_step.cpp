@@ -101,21 +101,13 @@ void RecoveryStep::plan_for(double T, const Vec6& q0, double xi, double p, doubl
   q_end_ = posture(1.0);
 }
 
-double RecoveryStep::land(const Vec6& q_meas) { return land(q_meas, std::nan("")); }
-
-double RecoveryStep::land(const Vec6& q_meas, double x_hip) {
+double RecoveryStep::land(const Vec6& q_meas) {
   const double x = -frame_position(rss_->rigid, *rss_data_, to_model_coordinates(*rss_, q_meas), rss_->swing_sole_frame)[0];
   const double mag = std::clamp(std::abs(x), cfg_.min_length, cfg_.max_length);
   length_ = x < 0.0 ? -mag : mag;
-  // The hip in the stance (rear) foot's frame: the feet's middle, or x_hip ahead of the front
-  // ankle (at length_), bounded; its height the lower of the start's and what the farther
-  // ankle's reach allows.
-  const double hx = std::isnan(x_hip) ? 0.5 * length_
-                                      : length_ + std::clamp(x_hip, -std::abs(length_), kMaxHipAhead);
-  const double far = std::max(std::abs(hx), std::abs(length_ - hx));
-  const double reach = kReach * (shank_ + thigh_);
-  const double hz = std::min(hip0_z_, foot_ + std::sqrt(std::max(reach * reach - far * far, 0.0)));
-  const Eigen::Vector3d l = leg(hx, hz, 0.0, 0.0), r = leg(hx, hz, length_, 0.0);
+  const double reach = kReach * (shank_ + thigh_), half = 0.5 * length_;
+  const double hz = std::min(hip0_z_, foot_ + std::sqrt(std::max(reach * reach - half * half, 0.0)));
+  const Eigen::Vector3d l = leg(half, hz, 0.0, 0.0), r = leg(half, hz, length_, 0.0);
   q_end_ << l[0], l[1], l[2], r[2], r[1], r[0];
   q_land_ = q_meas;
   return length_;

@@ -64,11 +64,6 @@ struct RecoveryStepConfig {
   // from a nearly straight leg asks the knee for a rate that grows as 1 / sqrt of the leg's
   // slack (dz = l k^2 / 4), which the rate bound turns into a swing of about 1 s.
   double knee_lift = 0.0;
-  // From touchdown, the landing law of its own (cop_feedback.step_land_law; CopLayer::landing):
-  // the stance's target (hip reference and the layer's CoP / DCM target) at the capture point
-  // measured at touchdown instead of the feet's middle, and the layer's DCM law over the two
-  // feet realised by the ankle admittance and the load split; false: the joint-space settling.
-  bool land_law = false;
 };
 
 class RecoveryStep {
@@ -104,12 +99,6 @@ class RecoveryStep {
   // may be rolled, the landed one is flat) (clamped to min/max length), the hip over their middle,
   // blended from q_meas over the swing time (settle_reference); returns that distance.
   double land(const Vec6& q_meas);
-  // The same with the hip over x_hip instead of the feet's middle, x_hip in the landed (front)
-  // foot's frame (its ankle at 0, the rear ankle at -length), kept within
-  // [-length, kMaxHipAhead] (the landing law, CopLayer::landing: the stance's target at the
-  // capture point measured at touchdown).
-  double land(const Vec6& q_meas, double x_hip);
-  static constexpr double kMaxHipAhead = 0.03;   // m, the hip at most this ahead of the front ankle
   void settle_reference(double s_time, JointReference& r) const;
   // The right (swing) sole's x ahead of the left one in posture q (soles flat).
   double swing_sole_x(const Vec6& q) const;

@@ -267,18 +267,6 @@ TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   EXPECT_NE(to_yaml(d).find("step_knee_lift: "), std::string::npos);
   d.recovery_step.knee_lift = 1.5;
   EXPECT_NE(refusal(d).find(": cop_feedback.step_knee_lift: expected a value in"), std::string::npos);
-  // step_land_law: off in the stock file, printed, read from the file, a text not a boolean refused naming it.
-  EXPECT_FALSE(d.recovery_step.land_law);
-  EXPECT_NE(to_yaml(d).find("step_land_law: false"), std::string::npos);
-  const std::string line = "step_land_law: false ";
-  EXPECT_TRUE(load_daemon_config(stock_with(line, "step_land_law: true ", "land_law_on.yaml")).recovery_step.land_law);
-  const std::string bad = stock_with(line, "step_land_law: soon ", "land_law_bad.yaml");
-  try {
-    load_daemon_config(bad);
-    ADD_FAILURE() << "a text for cop_feedback.step_land_law was accepted";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find(bad + ": cop_feedback.step_land_law"), std::string::npos) << e.what();
-  }
 }
 
 // The load split's keys (cop_feedback.load_split_*, load_split.hpp): read from the file,

@@ -481,17 +481,10 @@ TEST(DaemonLoop, CopFeedbackLayerDoesNotAllocate) {
 // Balance with the recovery step (cop_feedback.recovery_step): a setpoint leaning forward puts
 // the capture point past the trigger, the loop plans the step, switches to LSS, swings and
 // lands back in DS (forced at the swing's end on the bolted reduced plant): nothing allocated.
-// With cop_feedback.step_land_law, the landing law (CopLayer::landing: the DCM law over both
-// feet, the load split) from touchdown on, through the settling and after it, allocates nothing either.
-class RecoveryStepAlloc : public ::testing::TestWithParam<bool> {};
-INSTANTIATE_TEST_SUITE_P(DaemonLoop, RecoveryStepAlloc, ::testing::Values(false, true),
-                         [](const auto& i) { return i.param ? "LandingLaw" : "JointSpaceSettling"; });
-TEST_P(RecoveryStepAlloc, RecoveryStepDoesNotAllocate) {
-  const bool land_law = GetParam();
-  Rig r("A", [land_law](DaemonConfig& c) {
+TEST(DaemonLoop, RecoveryStepDoesNotAllocate) {
+  Rig r("A", [](DaemonConfig& c) {
     c.cop_feedback = "on";
     c.recovery_step.enabled = true;
-    c.recovery_step.land_law = land_law;
     c.recovery_step.trigger_margin = -0.05;   // a capture point 40 mm ahead of the ankles steps
     c.cop_gains.max_lean = 0.0;               // the layer does not lean the setpoint back
   });
@@ -504,7 +497,7 @@ TEST_P(RecoveryStepAlloc, RecoveryStepDoesNotAllocate) {
   {
     coman::test::AllocCounter c;
     r.loop->set_mode_local(Mode::Balance, r.now);
-    r.run_as_the_runner(1500);   // the step, the settling and the standing after it
+    r.run_as_the_runner(1000);
     n = c.count();
   }
   EXPECT_EQ(n, 0);

@@ -186,38 +186,3 @@ TEST(RecoveryStep, TheKneeLiftSwingIsShorterUnderTheRateBoundAndClearsTheGround)
   const Vec2 s_mid = sole(r.q);
   EXPECT_GT(s_mid[1], 0.01);
 }
-
-// The landing law's stance (cop_feedback.step_land_law): land(q, x_hip) keeps the measured
-// feet and puts the hip x_hip ahead of the front ankle instead of over the feet's middle,
-// bounded by the rear ankle and kMaxHipAhead; the soles flat, the trunk upright.
-TEST(RecoveryStep, TheLandingLawsStanceHasItsHipOverTheCapturePoint) {
-  const auto models = test::stock_models();
-  RecoveryStepConfig c;
-  c.enabled = true;
-  c.min_length = 0.05;
-  c.max_length = 0.25;
-  RecoveryStep st(c, models->lss, models->rss);
-  st.plan(Vec6::Zero(), 0.12, 0.09, 5.25);
-  JointReference r;
-  st.reference(st.time(), r);
-  const Vec6 q_td = r.q;
-  PlanarData d(models->lss.rigid);
-  const int hip = models->lss.rigid.frame_index("l_thigh");
-  const auto hip_x = [&](const Vec6& q) {
-    return frame_position(models->lss.rigid, d, to_model_coordinates(models->lss, q), hip)[0];
-  };
-  const double length = st.land(q_td);
-  EXPECT_NEAR(hip_x(st.landed()), 0.5 * length, 1e-6);   // the joint-space settling: the middle
-  for (const double x : {-0.03, 0.0, 0.02}) {
-    EXPECT_NEAR(st.land(q_td, x), length, 1e-12);       // the same feet
-    EXPECT_NEAR(hip_x(st.landed()), length + x, 1e-6) << x;
-    const Vec6& q = st.landed();
-    EXPECT_NEAR(q[0] + q[1] + q[2], 0.0, 1e-9);
-    EXPECT_NEAR(q[5] + q[4] + q[3], 0.0, 1e-9);
-    EXPECT_NEAR(st.swing_sole_x(q), length, 1e-6);
-  }
-  st.land(q_td, 0.5);   // beyond the front ankle by more than kMaxHipAhead, or behind the rear one
-  EXPECT_NEAR(hip_x(st.landed()), length + RecoveryStep::kMaxHipAhead, 1e-6);
-  st.land(q_td, -1.0);
-  EXPECT_NEAR(hip_x(st.landed()), 0.0, 1e-6);
-}
