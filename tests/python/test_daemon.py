@@ -51,7 +51,11 @@ def test_state_at_configured_rate_without_gaps_for_10s():
     # requires them counted (above) and reported in the status stream, and prints them.  The
     # daemon's own share is its compute time, which a systematic overrun would show (and the
     # median interval above with it).
-    assert r["status_misses_last"] == r["deadline_misses"], r
+    # (The last status message the test saw; were datagrams dropped, it may be an earlier one.)
+    if r["udp_rcvbuf_errors"] == 0:
+        assert r["status_misses_last"] == r["deadline_misses"], r
+    else:
+        assert r["status_misses_last"] <= r["deadline_misses"], r
     assert r["compute_p50_us_median"] < 250.0, r
     print(f"rate: {r['rate_hz']:.1f} Hz ticks, median interval {r['median_interval_us']} us, "
           f"{r['deadline_misses']} deadline misses, slots {slots_hz:.1f} Hz, "
