@@ -185,6 +185,13 @@ Vec9 random9(std::mt19937_64& rng, double scale) {
   return v;
 }
 
+// A random floating-base state: joint angles and rates, the base far from the origin too.
+void random_state(std::mt19937_64& rng, Vec9& q, Vec9& v) {
+  q = random9(rng, 1.2);
+  v = random9(rng, 3.0);
+  q[0] *= 50.0;
+}
+
 }  // namespace
 
 TEST(FloatingBaseToTheBit, KinematicsMassMatrixBiasFactorSolveAndPointForces) {
@@ -195,8 +202,8 @@ TEST(FloatingBaseToTheBit, KinematicsMassMatrixBiasFactorSolveAndPointForces) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int mismatches = 0, compared = 0;
   for (int k = 0; k < 300; ++k) {
-    Vec9 q = random9(rng, 1.2), v = random9(rng, 3.0);
-    q[0] *= 50.0;   // far from the origin too
+    Vec9 q, v;
+    random_state(rng, q, v);
     fb_kinematics(m, d, q, v);
     ref_kinematics(m, r, q, v);
     for (int b = 0; b < kFloatBodies; ++b) {
@@ -268,8 +275,8 @@ TEST(FloatingBaseToTheBit, InPlaceFactorIsTheFullMatrixFactor) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int mismatches = 0, compared = 0;
   for (int k = 0; k < 200; ++k) {
-    Vec9 q = random9(rng, 1.2), v = random9(rng, 3.0);
-    q[0] *= 50.0;
+    Vec9 q, v;
+    random_state(rng, q, v);
     fb_kinematics(m, d, q, v);
     fb_kinematics(m, r, q, v);
     Mat9 full = fb_mass_matrix(m, r);
