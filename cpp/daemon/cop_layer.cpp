@@ -255,7 +255,7 @@ void CopLayer::swing_foot(const SensorFrame& s, double dt, JointReference& r) {
     Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
     for (int c = 0; c < 3; ++c)
       for (int j = 0; j < fm.nq(); ++j)
-        if (fm.S(swing + c, j) != 0.0) J.col(c) += Jm.col(j) * (fm.S(swing + c, j) / fm.S.col(j).sum());
+        if (fm.S(swing + c, j) != 0.0) J.col(c) += Jm.col(j) * (fm.S(swing + c, j) / fm.joint_drives[static_cast<std::size_t>(j)]);
     const Eigen::Vector3d e = measured_swing_sole_pose(s.q) - p_r;   // the estimate's pass
     const Eigen::Vector3d rate = -swing_gain_ * J.partialPivLu().solve(e);
     // A straight swing leg (hip, knee and ankle in line) makes J singular: no rate is
