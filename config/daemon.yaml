@@ -167,12 +167,6 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   step_knee_lift: 0.6             # rad, > 0: the lift made by the swing knee bending this much more
                                   # at mid-swing (step_height unused; touchdown ~0.34 s after the
                                   # trigger instead of ~0.5 s); 0: step_height's lift in z
-  step_land_ground: false         # true: touchdown finds the ground line through both feet's contacts
-                                  # (the stance foot's roll) and settles both soles flat on it
-  step_land_hip: 0.0              # the settled hip this fraction of the way from the feet's middle
-                                  # to the landed ankle
-  step_land_lower: 0.0            # m, the settled hip this much below its height at touchdown
-  step_land_pitch: 0.0            # probe
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the

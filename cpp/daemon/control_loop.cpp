@@ -291,16 +291,14 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
       stepping_ = false;
       settling_ = true;
       step_t0_us_ = now_us;
-      // The stance foot's contact: its CoP (the toe when it has rolled; unloaded: the toe).
-      const double contact = std::isfinite(cop_.left_x) ? cop_.left_x : kSoleToeX;
-      step_.land(frame_.all_finite() ? frame_.q : r.q, contact);
+      const double length = step_.land(frame_.all_finite() ? frame_.q : r.q);
       step_.settle_reference(0.0, r);
       switch_phase(Phase::DS, 0.0, 0.0, r, false);
       // The CoP layer's frame on the landed foot (flat; the stance foot may be rolled or lift):
-      // the settled hip sits hip_from_landed() from its ankle (the feet's middle by default).
+      // the middle of the stance is half the step behind its ankle.
       cop_layer_.set_phase(Phase::RSS);
       cop_layer_.set_phase(Phase::DS);
-      balance_shift_ = step_.hip_from_landed();
+      balance_shift_ = -0.5 * length;
     }
     return r;
   }

@@ -187,7 +187,6 @@ DaemonConfig load_daemon_config(const std::string& path) {
                                       "balance_hip_edge_excess", "com_offset_time", "recovery_step",
                                       "step_trigger_margin", "step_time", "step_min_length",
                                       "step_max_length", "step_height", "step_pin_time", "step_max_rate", "step_knee_lift",
-                                      "step_land_ground", "step_land_hip", "step_land_lower", "step_land_pitch",
                                       "swing_foot_gain",
                                       "max_swing_foot_offset", "load_split_gain", "load_split_leak_time",
                                       "max_load_split_offset"});
@@ -220,10 +219,6 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.recovery_step.pin_time = cfnum("step_pin_time");
   d.recovery_step.max_rate = cfnum("step_max_rate");
   d.recovery_step.knee_lift = cfnum("step_knee_lift");
-  d.recovery_step.land_ground = boolean(c, child(c, cf, "cop_feedback", "step_land_ground"), "cop_feedback.step_land_ground");
-  d.recovery_step.land_hip = cfnum("step_land_hip");
-  d.recovery_step.land_lower = cfnum("step_land_lower");
-  d.recovery_step.land_pitch = cfnum("step_land_pitch");
   d.cop_swing_foot_gain = cfnum("swing_foot_gain");
   d.cop_max_swing_foot_offset = cfnum("max_swing_foot_offset");
   d.cop_load_split.gain = cfnum("load_split_gain");
@@ -342,8 +337,6 @@ void validate(const DaemonConfig& d) {
   range("cop_feedback.step_pin_time", st.pin_time, 0.0, 1.0, s);
   range("cop_feedback.step_max_rate", st.max_rate, 0.0, 100.0, s);
   range("cop_feedback.step_knee_lift", st.knee_lift, 0.0, 1.0, s);
-  range("cop_feedback.step_land_hip", st.land_hip, 0.0, 1.0, s);
-  range("cop_feedback.step_land_lower", st.land_lower, 0.0, 0.1, s);
   range("cop_feedback.swing_foot_gain", d.cop_swing_foot_gain, 0.0, 1000.0, s);
   range("cop_feedback.max_swing_foot_offset", d.cop_max_swing_foot_offset, 0.0, 0.3, s);
   range("cop_feedback.load_split_gain", d.cop_load_split.gain, 0.0, 0.1, s);
@@ -489,8 +482,6 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  step_min_length: " << d.recovery_step.min_length << "\n  step_max_length: " << d.recovery_step.max_length
     << "\n  step_height: " << d.recovery_step.height << "\n  step_pin_time: " << d.recovery_step.pin_time
     << "\n  step_max_rate: " << d.recovery_step.max_rate << "\n  step_knee_lift: " << d.recovery_step.knee_lift
-    << "\n  step_land_ground: " << (d.recovery_step.land_ground ? "true" : "false")
-    << "\n  step_land_hip: " << d.recovery_step.land_hip << "\n  step_land_lower: " << d.recovery_step.land_lower
     << "\n  swing_foot_gain: " << d.cop_swing_foot_gain
     << "\n  max_swing_foot_offset: " << d.cop_max_swing_foot_offset
     << "\n  load_split_gain: " << d.cop_load_split.gain

@@ -6,7 +6,6 @@
 
 #include "coman/core/feedforward.hpp"
 #include "coman/core/planar_dynamics.hpp"
-#include "coman/core/sole.hpp"
 
 namespace coman::daemon {
 
@@ -102,51 +101,15 @@ void RecoveryStep::plan_for(double T, const Vec6& q0, double xi, double p, doubl
   q_end_ = posture(1.0);
 }
 
-double RecoveryStep::land(const Vec6& q_meas, double stance_contact_x) {
-  const double reach = kReach * (shank_ + thigh_);
-  q_land_ = q_meas;
-  if (!cfg_.land_ground) {
-    const double x = -frame_position(rss_->rigid, *rss_data_, to_model_coordinates(*rss_, q_meas), rss_->swing_sole_frame)[0];
-    const double mag = std::clamp(std::abs(x), cfg_.min_length, cfg_.max_length);
-    length_ = x < 0.0 ? -mag : mag;
-    const double half = 0.5 * length_;
-    const double hx = half + cfg_.land_hip * half;
-    const double hz = std::min(hip0_z_ - cfg_.land_lower,
-                               foot_ + std::sqrt(std::max(reach * reach - std::max(hx * hx, (length_ - hx) * (length_ - hx)), 0.0)));
-    const Eigen::Vector3d l = leg(hx, hz, 0.0, 0.0), r = leg(hx, hz, length_, 0.0);
-    q_end_ << l[0], l[1], l[2], r[2], r[1], r[0];
-    stance_roll_ = 0.0;
-    hip_from_landed_ = hx - length_;
-    return length_;
-  }
-  // In the stance (left) sole's frame: the landed sole's toe and heel points; the ground is the
-  // line through the stance contact P that touches the landed sole from below (both points on
-  // or above it), i.e. at the smaller of the two points' angles seen from P.
-  PlanarData& d = *data_;
-  const VecN qm = to_model_coordinates(*lss_, q_meas);
-  const Vec2 s = frame_position(lss_->rigid, d, qm, lss_->swing_sole_frame);
-  const double ps = frame_pitch(lss_->rigid, d, qm, lss_->swing_sole_frame);
-  const Vec2 P(std::clamp(stance_contact_x, kSoleHeelX, kSoleToeX), 0.0);
-  const Vec2 toe = s + rotate(ps, Vec2(kSoleToeX, 0.0)), heel = s + rotate(ps, Vec2(kSoleHeelX, 0.0));
-  const double a_toe = std::atan2(toe[1] - P[1], toe[0] - P[0]), a_heel = std::atan2(heel[1] - P[1], heel[0] - P[0]);
-  const bool on_toe = a_toe <= a_heel;
-  const double alpha = on_toe ? a_toe : a_heel;
-  stance_roll_ = alpha;
-  // To the ground's frame: rotate by alpha about P (the stance sole pitched alpha toe down), the
-  // stance sole then flattened about P (its origin stays at x = 0), the landed one about its
-  // contact point.
-  const auto ground = [&](const Vec2& p) -> Vec2 { return P + rotate(alpha, p - P); };
-  const double x = ground(on_toe ? toe : heel)[0] - (on_toe ? kSoleToeX : kSoleHeelX);
+double RecoveryStep::land(const Vec6& q_meas) {
+  const double x = -frame_position(rss_->rigid, *rss_data_, to_model_coordinates(*rss_, q_meas), rss_->swing_sole_frame)[0];
   const double mag = std::clamp(std::abs(x), cfg_.min_length, cfg_.max_length);
   length_ = x < 0.0 ? -mag : mag;
-  const Vec2 hip = ground(frame_position(lss_->rigid, d, qm, hip_frame_));
-  const double half = 0.5 * length_;
-  const double hx = half + cfg_.land_hip * half;
-  const double hz = std::min(hip[1] - cfg_.land_lower,
-                             foot_ + std::sqrt(std::max(reach * reach - std::max(hx * hx, (length_ - hx) * (length_ - hx)), 0.0)));
-  const Eigen::Vector3d l = leg(hx, hz, 0.0, 0.0), r = leg(hx, hz, length_, 0.0);
+  const double reach = kReach * (shank_ + thigh_), half = 0.5 * length_;
+  const double hz = std::min(hip0_z_, foot_ + std::sqrt(std::max(reach * reach - half * half, 0.0)));
+  const Eigen::Vector3d l = leg(half, hz, 0.0, 0.0), r = leg(half, hz, length_, 0.0);
   q_end_ << l[0], l[1], l[2], r[2], r[1], r[0];
-  hip_from_landed_ = hx - length_;
+  q_land_ = q_meas;
   return length_;
 }
 
@@ -183,7 +146,7 @@ Vec6 RecoveryStep::posture(double s) const {
   const double lift = cfg_.knee_lift > 0.0 ? knee_lift_height(hx, hz, b * length_, s) : cfg_.height * bump(s);
   const Eigen::Vector3d r = leg(hx, hz, b * length_, lift);
   Vec6 q;
-  q << l[0], l[1], l[2], r[2], r[1], r[0] + b * cfg_.land_pitch;
+  q << l[0], l[1], l[2], r[2], r[1], r[0];
   return q + (1.0 - b) * offset0_;
 }
 

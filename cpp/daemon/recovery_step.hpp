@@ -64,17 +64,6 @@ struct RecoveryStepConfig {
   // from a nearly straight leg asks the knee for a rate that grows as 1 / sqrt of the leg's
   // slack (dz = l k^2 / 4), which the rate bound turns into a swing of about 1 s.
   double knee_lift = 0.0;
-  // Touchdown: the ground line through the two feet's contact points (cop_feedback.step_land_ground):
-  // the stance foot's contact (its CoP, the toe when rolled) and the landed sole's lowest point
-  // on the line through it fix the stance foot's roll without an IMU; the settling then lands
-  // both soles flat on that ground (the stance foot's roll taken out) instead of on the stance
-  // sole's plane.
-  bool land_ground = false;
-  // The settled hip: this fraction of the way from the feet's middle to the landed ankle
-  // (cop_feedback.step_land_hip), and this much below the landing's height (step_land_lower, m).
-  double land_hip = 0.0;
-  double land_lower = 0.0;
-  double land_pitch = 0.0;   // probe: the swing sole pitched heel down by this at touchdown (rad)
 };
 
 class RecoveryStep {
@@ -109,13 +98,7 @@ class RecoveryStep {
   // at the ankles' measured distance (through the landed foot's RSS model: the stance foot
   // may be rolled, the landed one is flat) (clamped to min/max length), the hip over their middle,
   // blended from q_meas over the swing time (settle_reference); returns that distance.
-  // stance_contact_x: the stance foot's contact point along its sole (its measured CoP; used
-  // with land_ground).
-  double land(const Vec6& q_meas, double stance_contact_x = 0.0);
-  // The stance foot's roll found at the last land() (land_ground; 0 otherwise), rad, toe down > 0.
-  double stance_roll() const { return stance_roll_; }
-  // The settled hip's x ahead of the landed ankle (negative: behind it), m.
-  double hip_from_landed() const { return hip_from_landed_; }
+  double land(const Vec6& q_meas);
   void settle_reference(double s_time, JointReference& r) const;
   // The right (swing) sole's x ahead of the left one in posture q (soles flat).
   double swing_sole_x(const Vec6& q) const;
@@ -140,7 +123,6 @@ class RecoveryStep {
   int hip_frame_ = -1;
   double foot_ = 0.0, shank_ = 0.0, thigh_ = 0.0;   // m, heights of the frames at q = 0
   double hip0_x_ = 0.0, hip0_z_ = 0.0, hip1_x_ = 0.0, hip1_z_ = 0.0, length_ = 0.0, time_ = 0.3;
-  double stance_roll_ = 0.0, hip_from_landed_ = 0.0;
   Vec6 q_end_ = Vec6::Zero(), offset0_ = Vec6::Zero(), q_land_ = Vec6::Zero();
 };
 
