@@ -193,3 +193,46 @@ def test_the_knee_lift_swing_lands_sooner_and_stands_after_more_shoves(tmp_path,
                            for controller in "ABC" for f in (50.0, 55.0, 60.0, 65.0, 70.0))
     print(f"stand after 50-70 N (15 shoves): {stands}")
     assert stands["knee lift"] > stands["lift in z"]
+
+
+def test_push_trace_shows_the_stance_roll_the_step_cannot_see(tmp_path, forces):
+    """bench/push_trace runs the daemon's loop (coman.loop) on the contact plant and prints the
+    plant's truth.  After the 0.4 m/s shove with the recovery step on, controller A: the trace
+    steps when the daemon's own run does (same loop, same plant: to the tick) and falls as it
+    does, and it shows what docs/experiments.md ("Session 22") reports and the robot cannot
+    sense without an IMU: the stance foot has rolled onto its toe by more than 0.15 rad at
+    touchdown, the swing foot, landed flat against the stance sole, meets the ground toe first
+    (pitched more than 0.05 rad), and within 50 ms of touchdown the rear (stance) foot carries
+    nothing."""
+    import re
+    import sys
+    from pathlib import Path
+    force = forces[0.4][0]
+    bench = Path(__file__).resolve().parents[2] / "bench" / "push_trace"
+    out = subprocess.run([sys.executable, str(bench), "--controller", "A", "--force", f"{force}",
+                          "--until", "6", "--every", "1", "--key", "recovery_step=true"],
+                         check=True, capture_output=True, text=True, timeout=300).stdout
+    num = r"([-+]?(?:\d+(?:\.\d+)?|nan))"
+    pat = re.compile(rf"^{num} (\w+)\s+L\[x {num} p {num} fz\s+{num} cop {num}\] R\[x {num} p {num} fz\s+{num} cop {num}\]",
+                     re.M)
+    rows = [(float(m[0]), m[1], *map(float, m[2:])) for m in pat.findall(out)]
+    assert rows, out[:500]
+    t = np.array([r[0] for r in rows])
+    phase = [r[1] for r in rows]
+    left_pitch, left_fz = np.array([r[3] for r in rows]), np.array([r[4] for r in rows])
+    right_pitch = np.array([r[7] for r in rows])
+    swing = [i for i, p in enumerate(phase) if p == "LSS"]
+    assert swing, "the trace did not step"
+    td = swing[-1] + 1
+    assert "fell at" in out, "the trace did not fall"
+    lg, pm = shove_run(tmp_path, "A", force, "--config", step_config(tmp_path, recovery_step="true"))
+    assert pm["fell"]
+    ph = np.asarray(lg.phase)
+    daemon_step = float(lg.t[np.flatnonzero(ph != 0)[0]] - lg.t[0])
+    assert abs(t[swing[0]] - daemon_step) < 1.5e-3, (t[swing[0]], daemon_step)
+    print(f"step at {t[swing[0]]:.3f} s (daemon {daemon_step:.3f} s), touchdown {t[td]:.3f} s: stance pitch "
+          f"{left_pitch[td]:+.3f}, landed pitch {right_pitch[td]:+.3f} rad; rear fz 50 ms later "
+          f"{left_fz[td + 50]:.0f} N")
+    assert left_pitch[td] > 0.15
+    assert right_pitch[td] > 0.05
+    assert left_fz[td:td + 50].min() < 1.0
