@@ -307,6 +307,8 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     JointReference r;
     step_.settle_reference(t, r);
     if (t >= step_.time()) {
+      // The landed stance: on the joint references alone, or with the layer back
+      // (step_stance_layer), its target half the step behind the landed ankle.
       settling_ = false;
       balance_q_ = step_.landed();
       cop_layer_.reset();
@@ -580,7 +582,8 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
   if (cop_layer_.on()) {
     if (mode_ == Mode::Walk && sample_ && frame_finite_)
       cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r, ds_right_share());
-    else if (mode_ == Mode::Balance && frame_finite_ && !stepping_ && !settling_)
+    else if (mode_ == Mode::Balance && frame_finite_ && !stepping_ && !settling_ &&
+             (!stepped_ || step_.config().stance_layer))
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else
       cop_layer_.reset();

@@ -187,6 +187,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
                                       "balance_hip_edge_excess", "com_offset_time", "recovery_step",
                                       "step_trigger_margin", "step_time", "step_min_length",
                                       "step_max_length", "step_height", "step_pin_time", "step_max_rate", "step_knee_lift",
+                                      "step_stance_layer",
                                       "swing_foot_gain",
                                       "max_swing_foot_offset", "load_split_gain", "load_split_leak_time",
                                       "max_load_split_offset"});
@@ -219,6 +220,8 @@ DaemonConfig load_daemon_config(const std::string& path) {
   d.recovery_step.pin_time = cfnum("step_pin_time");
   d.recovery_step.max_rate = cfnum("step_max_rate");
   d.recovery_step.knee_lift = cfnum("step_knee_lift");
+  d.recovery_step.stance_layer =
+      boolean(c, child(c, cf, "cop_feedback", "step_stance_layer"), "cop_feedback.step_stance_layer");
   d.cop_swing_foot_gain = cfnum("swing_foot_gain");
   d.cop_max_swing_foot_offset = cfnum("max_swing_foot_offset");
   d.cop_load_split.gain = cfnum("load_split_gain");
@@ -482,6 +485,7 @@ std::string to_yaml(const DaemonConfig& d) {
     << "\n  step_min_length: " << d.recovery_step.min_length << "\n  step_max_length: " << d.recovery_step.max_length
     << "\n  step_height: " << d.recovery_step.height << "\n  step_pin_time: " << d.recovery_step.pin_time
     << "\n  step_max_rate: " << d.recovery_step.max_rate << "\n  step_knee_lift: " << d.recovery_step.knee_lift
+    << "\n  step_stance_layer: " << (d.recovery_step.stance_layer ? "true" : "false")
     << "\n  swing_foot_gain: " << d.cop_swing_foot_gain
     << "\n  max_swing_foot_offset: " << d.cop_max_swing_foot_offset
     << "\n  load_split_gain: " << d.cop_load_split.gain

@@ -64,6 +64,13 @@ struct RecoveryStepConfig {
   // from a nearly straight leg asks the knee for a rate that grows as 1 / sqrt of the leg's
   // slack (dz = l k^2 / 4), which the rate bound turns into a swing of about 1 s.
   double knee_lift = 0.0;
+  // After the settling the robot stands in the landed stance (feet apart) on the joint
+  // references alone (false), or with the CoP layer back on, its frame on the landed foot
+  // (true, cop_feedback.step_stance_layer).  The layer's standing law leans both legs
+  // alike about their ankles, made for the feet together; in the landed stance, A, B and C
+  // stood still after most steps and then fell within 1-3 s with it (docs/experiments.md,
+  // "Session 22").
+  bool stance_layer = false;
 };
 
 class RecoveryStep {
