@@ -153,7 +153,7 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
   balance_max_trunk_accel: 200.0  # rad/s^2
   balance_hip_edge_excess: 0.02   # m of CMP offset wanted while the CoP sits on an edge (foot rolling)
   # Balance: one recovery step when the capture point leaves the polygon (docs/daemon.md)
-  recovery_step: false            # true: step (LSS on the left foot, the right foot swings)
+  recovery_step: true             # step (LSS on the left foot, the right foot swings); false: in place
   step_trigger_margin: -0.02      # m, the capture point this far beyond the polygon's edge (< 0: before it;
                                   # the flat-foot estimate reads ~18 mm low once the foot rolls)
   step_time: 0.3                  # s, the swing

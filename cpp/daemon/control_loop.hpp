@@ -106,6 +106,8 @@ class ControlLoop {
   // Balance: recovery steps taken (cop_feedback.recovery_step) and whether one is under way.
   std::int64_t recovery_steps() const { return steps_taken_; }
   bool stepping() const { return stepping_; }
+  // ... and whether the settling after its touchdown is under way.
+  bool settling() const { return settling_; }
   const RecoveryStep& recovery_step() const { return step_; }
   // walk.gain_blend: the weights of the previous / next single support's gains in the DS
   // controller's now (0, 0 outside DS or with the option off).

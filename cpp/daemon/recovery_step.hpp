@@ -67,9 +67,9 @@ struct RecoveryStepConfig {
   // After the settling the robot stands in the landed stance (feet apart) on the joint
   // references alone (false), or with the CoP layer back on, its frame on the landed foot
   // (true, cop_feedback.step_stance_layer).  The layer's standing law leans both legs
-  // alike about their ankles, made for the feet together; in the landed stance, A, B and C
-  // stood still after most steps and then fell within 1-3 s with it (docs/experiments.md,
-  // "Session 22").
+  // alike about their ankles, which the feet together allow and the feet apart do not (the
+  // hip would be at two places); with it the robot stood after 12 of 27 shoves of 50-70 N
+  // against 25 without (docs/daemon.md, "Recovery step"; docs/experiments.md, "Session 22").
   bool stance_layer = false;
 };
 

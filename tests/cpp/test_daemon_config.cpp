@@ -240,11 +240,19 @@ TEST(DaemonConfig, DsLawAndDsFeedforwardAreOptionalChoicesIndependentOfTheCopLay
   }
 }
 
-// The recovery step's keys (cop_feedback.recovery_step ...): off in the stock file, a bad
-// value refused naming its key.
+// The recovery step's keys (cop_feedback.recovery_step ...): on in the stock file, the landed
+// stance without the layer, a bad value refused naming its key.
 TEST(DaemonConfig, RecoveryStepKeysAreReadAndABadOneNamesItsKey) {
   DaemonConfig d = load_daemon_config(coman::test::source_path("config/daemon.yaml"));
-  EXPECT_FALSE(d.recovery_step.enabled);
+  EXPECT_TRUE(d.recovery_step.enabled);
+  EXPECT_FALSE(d.recovery_step.stance_layer);
+  EXPECT_NE(to_yaml(d).find("step_stance_layer: false"), std::string::npos);
+  const std::string layer = "  step_stance_layer: false ";
+  ASSERT_NE(stock_config().find(layer), std::string::npos);
+  EXPECT_TRUE(load_daemon_config(stock_with(layer, "  step_stance_layer: true ", "stance_layer_on.yaml"))
+                  .recovery_step.stance_layer);
+  expect_refused(stock_with(layer, "  step_stance_layer: 2 ", "stance_layer_bad.yaml"),
+                 "cop_feedback.step_stance_layer: expected true or false");
   EXPECT_GT(d.recovery_step.time, 0.0);
   EXPECT_EQ(refusal(d), "");
   d.recovery_step.time = 0.0;

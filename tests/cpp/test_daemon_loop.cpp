@@ -507,6 +507,57 @@ TEST(DaemonLoop, RecoveryStepDoesNotAllocate) {
   EXPECT_EQ(r.loop->phase(), Phase::DS);
 }
 
+// After a recovery step and its settling the landed stance stands on the joint references
+// alone (cop_feedback.step_stance_layer false, the stock file's): the reference is the
+// landed posture, to the bit after the settling's last tick, the layer's offsets zero.  With the key true
+// the layer is back: its offsets move the reference off that posture (docs/daemon.md,
+// "Recovery step", 4).
+TEST(DaemonLoop, TheLandedStanceStandsOnTheJointReferences) {
+  for (const bool layer : {false, true}) {
+    Rig r("A", [&](DaemonConfig& c) {
+      c.cop_feedback = "on";
+      c.recovery_step.enabled = true;
+      c.recovery_step.trigger_margin = -0.05;   // as RecoveryStepDoesNotAllocate's
+      c.recovery_step.stance_layer = layer;
+    });
+    EXPECT_EQ(r.cfg.recovery_step.stance_layer, layer);
+    r.loop->set_mode_local(Mode::Hold, 0);
+    r.run(0.05);
+    Vec6 sp;
+    sp << -0.35, 0.0, 0.35, 0.35, 0.0, -0.35;   // the CoM beyond the toe, beyond what the lean takes back
+    r.loop->set_balance_setpoint(sp);
+    r.loop->set_mode_local(Mode::Balance, r.now);
+    int at_landed = 0, after = 0;
+    double off = 0.0;
+    for (int i = 0; i < 3000; ++i) {
+      r.loop->tick(r.now);
+      r.now += 1000;
+      TickRecord t;
+      while (r.q->ticks.pop(t)) {
+        if (r.loop->recovery_steps() == 1 && !r.loop->stepping() && !r.loop->settling()) {
+          ++after;
+          at_landed += t.q_d == r.loop->recovery_step().landed();
+          off = std::max(off, (t.q_d - r.loop->recovery_step().landed()).cwiseAbs().maxCoeff());
+        }
+      }
+      StatusRecord st;
+      while (r.q->status.pop(st)) {
+      }
+    }
+    ASSERT_EQ(r.loop->recovery_steps(), 1) << "layer " << layer;
+    ASSERT_GT(after, 700);
+    if (!layer) {
+      // All but the settling's last tick (its blend's rounding, 1e-16) to the bit.
+      EXPECT_GE(at_landed, after - 1);
+      EXPECT_LT(off, 1e-12);
+    } else {
+      EXPECT_GT(off, 1e-4) << "the layer back did not act";
+    }
+    std::printf("step_stance_layer %s: %d of %d ticks at the landed posture, largest offset %.3g rad\n",
+                layer ? "true" : "false", at_landed, after, off);
+  }
+}
+
 // The loop's timing histogram: percentiles over one status interval, and a clear() that
 // zeroes just the used bins leaves nothing behind for the next interval.
 TEST(LoopStats, HistogramQuantilesSurviveClear) {

@@ -23,8 +23,9 @@ def test_rear_pushes_paper_forces_and_speeds(tmp_path):
     """Sec. 5.1 under controller A: the paper's 5-25 N as 0.2 s hand pushes are withstood on
     the contact plant; shoves sized for its 0.2-0.6 m/s initial CoM speeds (each plant's own
     force) are withstood on the reduced plant (the paper's own model: feet bolted); on the
-    contact plant 0.2 and 0.3 m/s are withstood and the fastest, beyond the capture-point
-    bound of a 0.09 m toe, tips the robot over: the fall is reported and the daemon goes safe."""
+    contact plant 0.2-0.4 m/s are withstood (0.3 and 0.4 m/s with a recovery step: beyond the
+    capture-point bound of a 0.09 m toe no ankle strategy stops the CoM) and the fastest tips
+    the robot over all the same: the fall is reported and the daemon goes safe."""
     cli("experiment", "push", "--out", tmp_path)
     runs = json.loads((tmp_path / "runs.json").read_text())
     res = {}
@@ -41,6 +42,7 @@ def test_rear_pushes_paper_forces_and_speeds(tmp_path):
         assert not pm["fell"] and lg.mode[-1] == 2, f"{k}: fell"        # still balancing
         assert pm["cop_excursion_m"] > 0.002                             # the push moved it
         assert pm["recovery_s"] < 3.0
+        assert not pm["stepped"], f"{k}: stepped"                         # in place
     speeds = [res[("forces", "contact", F)][1]["peak_com_speed_m_s"] for F in (5, 10, 15, 20, 25)]
     assert all(b > a for a, b in zip(speeds, speeds[1:]))            # harder pushes, faster CoM
 
@@ -51,13 +53,15 @@ def test_rear_pushes_paper_forces_and_speeds(tmp_path):
         assert pm["peak_com_speed_m_s"] == pytest.approx(v, rel=0.1)      # the shove was sized right
         assert not pm["fell"] and lg.mode[-1] == 2, f"reduced {v} m/s: fell"
         assert pm["recovery_s"] < 3.0
-    # The contact plant: 0.2 and 0.3 m/s recovered (each controller:
-    # tests/python/test_push_recovery.py); the faster ones reported as they come out.
-    for v in (0.2, 0.3):
+    # The contact plant: 0.2-0.4 m/s recovered, 0.2 in place, 0.4 with a step (each controller:
+    # tests/python/test_push_recovery.py); 0.5 reported as it comes out.
+    for v in (0.2, 0.3, 0.4):
         r, pm, lg = res[("speeds", "contact", v)]
         assert not pm["fell"] and lg.mode[-1] == 2, f"contact {v} m/s: fell"
-    for v in (0.4, 0.5):
-        print(f"contact {v} m/s: " + ("fell" if res[("speeds", "contact", v)][1]["fell"] else "recovered"))
+        print(f"contact {v} m/s: recovered in {pm['recovery_s']:.2f} s" + (" after a step" if pm["stepped"] else ""))
+    assert not res[("speeds", "contact", 0.2)][1]["stepped"]
+    assert res[("speeds", "contact", 0.4)][1]["stepped"]
+    print("contact 0.5 m/s: " + ("fell" if res[("speeds", "contact", 0.5)][1]["fell"] else "recovered"))
     fast = res[("speeds", "contact", 0.6)]
     assert fast[1]["fell"]
     assert fast[2].status[-1].fault_flags & 2     # the plant stopped: stale sensors, fall reported

@@ -12,9 +12,9 @@ from coman import analyze, logs, shove
 from coman.daemon_proc import daemon_binary
 
 SPEEDS = (0.2, 0.3, 0.4, 0.5, 0.6)
-# (speed, controller) recovered; the rest are printed as they come out (0.4 m/s falls with
-# each controller: docs/experiments.md says why).
-RECOVERED = {(v, c) for v in (0.2, 0.3) for c in "ABC"}
+# (speed, controller) recovered, with the stock recovery step (0.3 and 0.4 m/s step); the
+# rest are printed as they come out (0.5 and 0.6 m/s fall with each controller).
+RECOVERED = {(v, c) for v in (0.2, 0.3, 0.4) for c in "ABC"}
 # B stands after the shove but its CoP keeps swinging (about +-16 mm, a limit cycle of B's
 # standing gains under the layer's ankle admittance, there before the hip strategy too): it
 # never settles within 5 mm, so its recovery time is not asserted.
@@ -89,11 +89,17 @@ def test_shoves_on_the_contact_plant(tmp_path, forces, controller):
         lg, pm = shove_run(tmp_path, controller, f)
         print(f"[{controller}] {v} m/s ({f:.1f} N, {shove.DURATION} s): "
               + ("fell" if pm["fell"] else f"recovered in {pm['recovery_s']:.2f} s")
+              + (" after a step" if pm["stepped"] else " in place")
               + f"; CoP on the toe for up to {toe_pinned_ms(lg)} ms")
         assert np.abs(lg.volts).max() <= 24.0
         if (v, controller) in RECOVERED:
             assert not pm["fell"] and lg.mode[-1] == 2, f"{controller}, {v} m/s: fell"
-            if controller in SETTLES:
+            if pm["stepped"]:
+                # The landed stance on the joint references: still (the CoP within 5 mm of
+                # where it settles) well before the 6 s run ends; after 0.4 m/s the robot pivots
+                # on the front toe for a while first (docs/experiments.md, "Session 22").
+                assert pm["recovery_s"] < 4.5
+            elif controller in SETTLES:
                 assert pm["recovery_s"] < 3.0
             else:
                 t = lg.t - lg.t[0]
@@ -137,9 +143,8 @@ def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
     the swing, stretched to step_max_rate, keeps the drives off their 24 V for all but a few ms
     of a step (the quintic swing of before saturated them for 105-117 ms of every step,
     bench/push_sweep on main).  0.2 m/s makes no controller step (the trigger wants the CoP
-    pinned on the toe for step_pin_time).  Whether the robot stands is printed, not asserted:
-    with the step on it stands after fewer shoves than without (docs/experiments.md, "Pushes":
-    0.4 m/s falls with each controller, and 0.3 m/s flips with the force within 1 %)."""
+    pinned on the toe for step_pin_time).  Whether the robot stands is printed here and
+    asserted by test_shoves_on_the_contact_plant."""
     cfg = step_config(tmp_path, recovery_step="true")
     for controller in "ABC":
         for v in SPEEDS:
@@ -160,6 +165,30 @@ def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
                   + ("fell" if pm["fell"] else f"stands"))
 
 
+def test_the_landed_stance_stands_on_the_joint_references(tmp_path):
+    """The defect (docs/experiments.md, "Session 22"): with the CoP layer back on in the landed
+    stance (cop_feedback.step_stance_layer: true, as before), the robot stood in the landed
+    stance for a while after many recovery steps and then fell (bench/push_trace --key
+    step_stance_layer=true --controller A --force 55 shows one): the layer's one lean for both
+    legs cannot be made with the feet apart (docs/daemon.md, "Recovery step").  Over the shoves of bench/push_sweep's grid (50-70 N, 0.1 s, A B
+    C, 6 s runs): with the stock landed stance (joint references alone) the robot stands after
+    at least 22 of the 27, at least 8 more than with the layer back."""
+    layer_dir = tmp_path / "layer"
+    layer_dir.mkdir()
+    layer = step_config(layer_dir, step_stance_layer="true")
+    grid = (50.0, 52.5, 55.0, 57.5, 60.0, 62.5, 65.0, 67.5, 70.0)
+    stands = {"joint references": 0, "layer back": 0}
+    for controller in "ABC":
+        for f in grid:
+            _, pm = shove_run(tmp_path, controller, f)
+            stands["joint references"] += not pm["fell"]
+            _, pm = shove_run(layer_dir, controller, f, "--config", layer)
+            stands["layer back"] += not pm["fell"]
+    print(f"stand after 50-70 N (27 shoves): {stands}")
+    assert stands["joint references"] >= 22
+    assert stands["joint references"] >= stands["layer back"] + 8
+
+
 
 def test_the_knee_lift_swing_lands_sooner_and_stands_after_more_shoves(tmp_path, forces):
     """cop_feedback.step_knee_lift (stock 0.6 rad; docs/daemon.md, "Recovery step"): the swing
@@ -168,7 +197,7 @@ def test_the_knee_lift_swing_lands_sooner_and_stands_after_more_shoves(tmp_path,
     shove each controller's swing foot lands sooner after the trigger than with the lift in z
     (step_knee_lift 0), its drives off 24 V; and over shoves of 50-70 N (every other force of
     bench/push_sweep's grid, 6 s runs) the robot stands after more of them with it than with
-    the lift in z.  0.4 m/s still falls with each (docs/experiments.md, "Pushes")."""
+    the lift in z (docs/experiments.md, "Pushes")."""
     cfg = step_config(tmp_path, recovery_step="true")
     z_lift = tmp_path / "z_lift"
     z_lift.mkdir()
@@ -197,9 +226,9 @@ def test_the_knee_lift_swing_lands_sooner_and_stands_after_more_shoves(tmp_path,
 
 def test_push_trace_shows_the_stance_roll_the_step_cannot_see(tmp_path, forces):
     """bench/push_trace runs the daemon's loop (coman.loop) on the contact plant and prints the
-    plant's truth.  After the 0.4 m/s shove with the recovery step on, controller A: the trace
-    steps when the daemon's own run does (same loop, same plant: to the tick) and falls as it
-    does, and it shows what docs/experiments.md ("Session 22") reports and the robot cannot
+    plant's truth.  After the 0.4 m/s shove with the stock recovery step, controller A: the
+    trace steps when the daemon's own run does (same loop, same plant: to the tick) and stands
+    as it does, and it shows what docs/experiments.md ("Session 22") reports and the robot cannot
     sense without an IMU: the stance foot has rolled onto its toe by more than 0.15 rad at
     touchdown, the swing foot, landed flat against the stance sole, meets the ground toe first
     (pitched more than 0.05 rad), and within 50 ms of touchdown the rear (stance) foot carries
@@ -210,7 +239,7 @@ def test_push_trace_shows_the_stance_roll_the_step_cannot_see(tmp_path, forces):
     force = forces[0.4][0]
     bench = Path(__file__).resolve().parents[2] / "bench" / "push_trace"
     out = subprocess.run([sys.executable, str(bench), "--controller", "A", "--force", f"{force}",
-                          "--until", "6", "--every", "1", "--key", "recovery_step=true"],
+                          "--until", "6", "--every", "1"],
                          check=True, capture_output=True, text=True, timeout=300).stdout
     num = r"([-+]?(?:\d+(?:\.\d+)?|nan))"
     pat = re.compile(rf"^{num} (\w+)\s+L\[x {num} p {num} fz\s+{num} cop {num}\] R\[x {num} p {num} fz\s+{num} cop {num}\]",
@@ -224,9 +253,10 @@ def test_push_trace_shows_the_stance_roll_the_step_cannot_see(tmp_path, forces):
     swing = [i for i, p in enumerate(phase) if p == "LSS"]
     assert swing, "the trace did not step"
     td = swing[-1] + 1
-    assert "fell at" in out, "the trace did not fall"
-    lg, pm = shove_run(tmp_path, "A", force, "--config", step_config(tmp_path, recovery_step="true"))
-    assert pm["fell"]
+    # The landed stance on the joint references stands (docs/daemon.md, "Recovery step").
+    assert "not fallen by 6 s" in out, out[-300:]
+    lg, pm = shove_run(tmp_path, "A", force)
+    assert not pm["fell"] and pm["stepped"]
     ph = np.asarray(lg.phase)
     daemon_step = float(lg.t[np.flatnonzero(ph != 0)[0]] - lg.t[0])
     assert abs(t[swing[0]] - daemon_step) < 1.5e-3, (t[swing[0]], daemon_step)

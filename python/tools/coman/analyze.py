@@ -114,10 +114,13 @@ SAFE = operator_command_t.MODE_SAFE
 def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
     """A push on the standing robot: the peak CoM speed it gave (the robot's own CoM
     estimate, differentiated; within 0.3 s of the push's end), the CoP excursion from rest,
-    whether the robot fell (the daemon lost the plant and went safe) and, if not, when the
-    CoP settled (last time it was more than 5 mm from rest, from the push's end).  The rest
-    CoP (mean valid CoP until 0.1 s before the push) is returned as rest_cop_x.  Raises
-    logs.LogError when the log has no valid CoP before the push or no tick in its window."""
+    whether the robot fell (the daemon lost the plant and went safe), whether it took a
+    recovery step (a phase other than double support after the push's start: "stepped") and,
+    if it did not fall, when the CoP settled (last time it was more than 5 mm from where it
+    settles, from the push's end): from rest, or after a step from where it stands in the new
+    stance (the mean valid CoP of the log's last 0.5 s, "settled_cop_x").  The rest CoP (mean
+    valid CoP until 0.1 s before the push) is returned as rest_cop_x.  Raises logs.LogError
+    when the log has no valid CoP before the push or no tick in its window."""
     t = run.t - run.t[0]
     cop = np.where(run.cop_valid, run.cop_x, np.nan)
     before = cop[t < start - 0.1]
@@ -132,8 +135,13 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
     v_com = np.gradient(run.com_x, t)
     end = start + duration
     fell = falls.fall_tick(run) is not None or int(run.mode[-1]) == SAFE
-    after = (t > end) & (np.abs(cop - rest) > 0.005)
-    return {"rest_cop_x": rest,
+    stepped = bool((np.asarray(run.phase)[t >= start] != 0).any())
+    settled = rest
+    if stepped:
+        last = (t > t[-1] - 0.5) & np.isfinite(cop)
+        settled = float(np.mean(cop[last])) if last.any() else float("nan")
+    after = (t > end) & (np.abs(cop - settled) > 0.005)
+    return {"rest_cop_x": rest, "stepped": stepped, "settled_cop_x": settled,
             "peak_com_speed_m_s": float(np.abs(v_com[during]).max()),
             "cop_excursion_m": float(np.nanmax(np.abs(cop[t >= start] - rest))),
             "fell": fell,

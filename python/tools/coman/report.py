@@ -217,7 +217,7 @@ def _push_section(figs, plt, runs) -> list:
                 [f"{r['force_N']:g}", f"{r['push_duration_s']:.2f}", "" if v0 is None else f"{v0:.2f}",
                  f"{pm['peak_com_speed_m_s']:.2f}", f"{1e3 * pm['cop_excursion_m']:.1f}",
                  (f"fell at {_fall(r)['time_s']:.2f} s" if _fall(r) else "fell") if pm["fell"]
-                 else f"{pm['recovery_s']:.2f}"])
+                 else f"{pm['recovery_s']:.2f}" + (" after a step" if pm["stepped"] else "")])
             if r.get("series", "forces") in ("forces", "multiple"):
                 t = lg.t - lg.t[0]
                 cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
@@ -246,7 +246,8 @@ def _push_section(figs, plt, runs) -> list:
                "Its forces (hand pushes of 0.2 s) give smaller speeds here; shoves sized for its speeds "
                "need larger forces, and on the contact plant (feet free to tip, 0.09 m of sole ahead of "
                "the ankle) the faster ones tip the robot over its toes: an ankle strategy cannot stop a "
-               "CoM beyond the capture-point bound (docs/experiments.md).", ""]
+               "CoM beyond the capture-point bound, so the robot steps (cop_feedback.recovery_step; "
+               "\"after a step\": the CoP settled in the new stance; docs/experiments.md).", ""]
         for (series, plant), rows in sorted(tables.items()):
             what = {"forces": "the paper's forces", "speeds": "shoves sized for the paper's CoM speeds",
                     "multiple": "several pushes in a row (Fig. 5 below; duration: first push to the end "
