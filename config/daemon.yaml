@@ -168,8 +168,8 @@ cop_feedback:                     # CoP / ZMP feedback above the joint controlle
                                   # at mid-swing (step_height unused; touchdown ~0.34 s after the
                                   # trigger instead of ~0.5 s); 0: step_height's lift in z
   step_stance_layer: false        # after the step: false, the landed stance on the joint references
-                                  # alone; true, the CoP layer back on (its lean, made for the feet
-                                  # together, lost most recovered steps within 1-3 s)
+                                  # alone; true, the CoP layer back on (its one lean for both legs
+                                  # suits the feet together: 12 of 27 shoves of 50-70 N stood, 25 without)
   com_offset_time: 0.2            # s, walking: the plant's CoM offset from the model, from the CoP
                                   # standing before the first lift-off, then held (0: off)
   swing_foot_gain: 5.0            # 1/s, walking: the swing sole kept at its planned pose through the

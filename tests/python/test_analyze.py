@@ -110,6 +110,27 @@ def test_push_metrics_refuses_logs_without_rest_cop_or_push_window(tmp_path):
         analyze.push_metrics(lg, 0.5, 0.2)
 
 
+def test_push_metrics_after_a_step_settles_on_the_new_stance(tmp_path):
+    """A recovery step (a phase other than double support after the push) moves where the CoP
+    settles: the settling is measured against the new stance (the mean valid CoP of the last
+    0.5 s), not the rest before the push, and the run says it stepped."""
+    lg = logs.read(synthetic(tmp_path / "s.lcmlog"))
+    t = lg.t - lg.t[0]
+    assert t[-1] > 0.95
+    lg.phase[:] = 0                                          # standing throughout
+    in_place = analyze.push_metrics(lg, 0.2, 0.05)
+    assert not in_place["stepped"] and in_place["settled_cop_x"] == in_place["rest_cop_x"]
+    lg.phase[(t > 0.25) & (t < 0.35)] = 1                    # the step: single support
+    lg.cop_x[t >= 0.25] = 0.09                               # the new stance's CoP...
+    lg.cop_x[(t > 0.4) & (t < 0.45)] = 0.2                   # ... after it has rocked
+    lg.cop_valid[:] = True
+    pm = analyze.push_metrics(lg, 0.2, 0.05)
+    assert pm["stepped"] and not pm["fell"]
+    assert pm["settled_cop_x"] == pytest.approx(0.09)
+    assert pm["recovery_s"] == pytest.approx(t[t < 0.45].max() - 0.25, abs=2e-3)
+    assert pm["rest_cop_x"] == pytest.approx(0.01)
+
+
 def test_cli_reports_bad_log_without_traceback(tmp_path):
     import subprocess, sys
     junk = tmp_path / "junk.lcmlog"

@@ -118,7 +118,8 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
     recovery step (a phase other than double support after the push's start: "stepped") and,
     if it did not fall, when the CoP settled (last time it was more than 5 mm from where it
     settles, from the push's end): from rest, or after a step from where it stands in the new
-    stance (the mean valid CoP of the log's last 0.5 s, "settled_cop_x").  The rest CoP (mean
+    stance (the mean valid CoP of the log's last 0.5 s, "settled_cop_x"; none valid there:
+    NaN, and recovery_s None as for a fall).  The rest CoP (mean
     valid CoP until 0.1 s before the push) is returned as rest_cop_x.  Raises logs.LogError
     when the log has no valid CoP before the push or no tick in its window."""
     t = run.t - run.t[0]
@@ -145,7 +146,8 @@ def push_metrics(run: logs.RunLog, start: float, duration: float) -> dict:
             "peak_com_speed_m_s": float(np.abs(v_com[during]).max()),
             "cop_excursion_m": float(np.nanmax(np.abs(cop[t >= start] - rest))),
             "fell": fell,
-            "recovery_s": None if fell else (float(t[after].max() - end) if after.any() else 0.0)}
+            "recovery_s": None if fell or not np.isfinite(settled)
+            else (float(t[after].max() - end) if after.any() else 0.0)}
 
 
 def fall_line(r: dict) -> str:

@@ -217,7 +217,8 @@ def _push_section(figs, plt, runs) -> list:
                 [f"{r['force_N']:g}", f"{r['push_duration_s']:.2f}", "" if v0 is None else f"{v0:.2f}",
                  f"{pm['peak_com_speed_m_s']:.2f}", f"{1e3 * pm['cop_excursion_m']:.1f}",
                  (f"fell at {_fall(r)['time_s']:.2f} s" if _fall(r) else "fell") if pm["fell"]
-                 else f"{pm['recovery_s']:.2f}" + (" after a step" if pm["stepped"] else "")])
+                 else ("no valid CoP to settle on" if pm["recovery_s"] is None else f"{pm['recovery_s']:.2f}")
+                 + (" after a step" if pm["stepped"] else "")])
             if r.get("series", "forces") in ("forces", "multiple"):
                 t = lg.t - lg.t[0]
                 cop = np.where(lg.cop_valid, lg.cop_x, np.nan)
