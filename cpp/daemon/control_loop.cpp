@@ -307,9 +307,11 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
     JointReference r;
     step_.settle_reference(t, r);
     if (t >= step_.time()) {
-      // The landed stance: on the joint references alone, or with the layer back
-      // (step_stance_layer), its target half the step behind the landed ankle.
+      // The landed stance: on the joint references alone (the layer and the trigger stay
+      // off, also after balance is entered again, until a new balance set-point), or with
+      // the layer back (step_stance_layer), its target half the step behind the landed ankle.
       settling_ = false;
+      landed_stance_ = true;
       balance_q_ = step_.landed();
       cop_layer_.reset();
       cop_layer_.set_balance_target(balance_shift_);
@@ -323,7 +325,7 @@ JointReference ControlLoop::balance_reference(std::int64_t now_us) {
   toe_pin_.update(cop_.valid && cop_.x > cop_layer_.toe() - RecoveryStep::kPinBand, dt_, xi_now);
   heel_pin_.update(cop_.valid && cop_.x < cop_layer_.heel() + RecoveryStep::kPinBand, dt_, -xi_now);
   const double xi_toe = std::max(xi_now, toe_pin_.peak), xi_heel = std::min(xi_now, -heel_pin_.peak);
-  if (!stepped_ && cop_layer_.on() && phase_ == Phase::DS && cop_.valid &&
+  if (!stepped_ && !landed_stance_ && cop_layer_.on() && phase_ == Phase::DS && cop_.valid &&
       step_.wanted(xi_toe, xi_heel, cop_layer_.heel(), cop_layer_.toe(), toe_pin_.on_s, heel_pin_.on_s)) {
     const double xi = xi_toe > cop_layer_.toe() + step_.config().trigger_margin ? xi_toe : xi_heel;
     // The step starts from the reference as last applied (the layer's lean and trunk offsets
@@ -489,6 +491,7 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
         case kCmdSetMode: enter(static_cast<Mode>(m.mode), now_us, true); break;
         case kCmdSetSetpoint:
           balance_q_ = m.setpoint;
+          landed_stance_ = false;
           break;
         case kCmdSetController: {
           // A registered controller the gains set has no gains for stays refused (the
@@ -583,7 +586,7 @@ Vec6 ControlLoop::mode_output(std::int64_t now_us, std::uint8_t& ctrl_sat) {
     if (mode_ == Mode::Walk && sample_ && frame_finite_)
       cop_layer_.walk(frame_, *sample_, std::abs(v_cop_), dt_, r, ds_right_share());
     else if (mode_ == Mode::Balance && frame_finite_ && !stepping_ && !settling_ &&
-             (!stepped_ || step_.config().stance_layer))
+             (!landed_stance_ || step_.config().stance_layer))
       cop_layer_.balance(frame_, std::abs(v_cop_), dt_, r);
     else
       cop_layer_.reset();

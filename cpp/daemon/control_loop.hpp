@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <memory>
 
 #include "coman/core/coman_models.hpp"
@@ -75,7 +76,10 @@ class ControlLoop {
 
   // Local (command-line) mode changes, before the loop starts.
   void set_mode_local(Mode m, std::int64_t now_us);
-  void set_balance_setpoint(const Vec6& q) { balance_q_ = q; }
+  void set_balance_setpoint(const Vec6& q) {
+    balance_q_ = q;
+    landed_stance_ = false;
+  }
   // Walking: the trajectory played in walk mode (owned by the caller, outlives the loop).
   void set_trajectory(const Trajectory* t) { traj_ = t; }
   const CopEstimate& cop() const { return cop_; }
@@ -223,6 +227,12 @@ class ControlLoop {
   CopLayer cop_layer_;                    // the CoP / ZMP feedback above the controllers
   RecoveryStep step_;                     // balance: the recovery step
   bool stepping_ = false, stepped_ = false, settling_ = false;
+  // The balance posture is a recovery step's landed stance (feet apart): the CoP layer's
+  // standing law (one lean for the legs in contact) and the step's plan (the right foot
+  // swinging from beside the left) assume the feet together, so both stay off until a new
+  // balance set-point (docs/daemon.md, "Recovery step"); leaving and re-entering balance
+  // keeps it.
+  bool landed_stance_ = false;
   std::int64_t step_t0_us_ = 0, steps_taken_ = 0;
   double balance_shift_ = 0.0;   // the CoP layer's target after the step (landed foot's frame)
   EdgePin toe_pin_, heel_pin_;   // balance: the CoP on the toe / heel edge (the step's trigger)

@@ -509,7 +509,8 @@ TEST(DaemonLoop, RecoveryStepDoesNotAllocate) {
 
 // After a recovery step and its settling the landed stance stands on the joint references
 // alone (cop_feedback.step_stance_layer false, the stock file's): the reference is the
-// landed posture, to the bit after the settling's last tick, the layer's offsets zero.  With the key true
+// landed posture, to the bit after the settling's last tick, the layer's offsets zero, also
+// after balance is left and entered again (until a new set-point).  With the key true
 // the layer is back: its offsets move the reference off that posture (docs/daemon.md,
 // "Recovery step", 4).
 TEST(DaemonLoop, TheLandedStanceStandsOnTheJointReferences) {
@@ -555,6 +556,29 @@ TEST(DaemonLoop, TheLandedStanceStandsOnTheJointReferences) {
     }
     std::printf("step_stance_layer %s: %d of %d ticks at the landed posture, largest offset %.3g rad\n",
                 layer ? "true" : "false", at_landed, after, off);
+    if (layer) continue;
+    // Leaving balance and entering it again keeps the landed stance: no layer, no second
+    // step planned from the feet apart.
+    const Vec6 landed = r.loop->recovery_step().landed();
+    r.loop->set_mode_local(Mode::Hold, r.now);
+    r.run(0.2);
+    r.loop->set_mode_local(Mode::Balance, r.now);
+    double again = 0.0;
+    for (int i = 0; i < 1000; ++i) {
+      r.loop->tick(r.now);
+      r.now += 1000;
+      TickRecord t;
+      while (r.q->ticks.pop(t)) again = std::max(again, (t.q_d - landed).cwiseAbs().maxCoeff());
+      StatusRecord st;
+      while (r.q->status.pop(st)) {
+      }
+    }
+    EXPECT_EQ(again, 0.0);
+    EXPECT_EQ(r.loop->recovery_steps(), 1);
+    // A new set-point (the forward lean again) ends it: the trigger is armed again and steps.
+    r.loop->set_balance_setpoint(sp);
+    r.run(0.5);
+    EXPECT_EQ(r.loop->recovery_steps(), 2);
   }
 }
 
