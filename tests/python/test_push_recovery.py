@@ -168,11 +168,12 @@ def test_a_recovery_step_is_taken_and_its_outcome_reported(tmp_path, forces):
 def test_the_landed_stance_stands_on_the_joint_references(tmp_path):
     """The defect (docs/experiments.md, "Session 22"): with the CoP layer back on in the landed
     stance (cop_feedback.step_stance_layer: true, as before), the robot stood in the landed
-    stance for a while after many recovery steps and then fell (bench/push_trace --key
+    stance for a while after several recovery steps and then fell (bench/push_trace --key
     step_stance_layer=true --controller A --force 55 shows one): the layer's one lean for both
-    legs cannot be made with the feet apart (docs/daemon.md, "Recovery step").  Over the shoves of bench/push_sweep's grid (50-70 N, 0.1 s, A B
-    C, 6 s runs): with the stock landed stance (joint references alone) the robot stands after
-    at least 22 of the 27, at least 8 more than with the layer back."""
+    legs cannot be made with the feet apart (docs/daemon.md, "Recovery step").  Over the
+    shoves of bench/push_sweep's grid (50-70 N, 0.1 s, A B C, 6 s runs): with the stock landed
+    stance (joint references alone) the robot stands after at least 22 of the 27, at least 8
+    more than with the layer back."""
     layer_dir = tmp_path / "layer"
     layer_dir.mkdir()
     layer = step_config(layer_dir, step_stance_layer="true")
