@@ -489,10 +489,7 @@ void ControlLoop::handle(const InboundMsg& m, std::int64_t now_us) {
       switch (m.command) {
         case kCmdHeartbeat: break;
         case kCmdSetMode: enter(static_cast<Mode>(m.mode), now_us, true); break;
-        case kCmdSetSetpoint:
-          balance_q_ = m.setpoint;
-          landed_stance_ = false;
-          break;
+        case kCmdSetSetpoint: set_balance_setpoint(m.setpoint); break;
         case kCmdSetController: {
           // A registered controller the gains set has no gains for stays refused (the
           // status keeps showing the controller in force).

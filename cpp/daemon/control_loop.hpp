@@ -6,7 +6,6 @@
 #pragma once
 
 #include <array>
-#include <cmath>
 #include <memory>
 
 #include "coman/core/coman_models.hpp"

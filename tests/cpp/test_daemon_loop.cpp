@@ -497,7 +497,7 @@ TEST(DaemonLoop, RecoveryStepDoesNotAllocate) {
   {
     coman::test::AllocCounter c;
     r.loop->set_mode_local(Mode::Balance, r.now);
-    r.run_as_the_runner(1000);
+    r.run_as_the_runner(1500);   // the step, the settling and the landed stance after it
     n = c.count();
   }
   EXPECT_EQ(n, 0);
